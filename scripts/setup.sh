@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the Debian packages sfcarve needs (only the missing ones) and builds build/bin/sfcarve.
+# Usage: scripts/setup.sh [build-dir] [extra cmake args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PKGS=(cmake g++ make pkg-config
+      libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libceres-dev libeigen3-dev
+      libboost-program-options-dev libgtest-dev libassimp-dev libbenchmark-dev nlohmann-json3-dev)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+BUILD=${1:-build}
+shift || true
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release "$@" > "$BUILD.cmake.log" 2>&1 || { cat "$BUILD.cmake.log"; exit 1; }
+cmake --build "$BUILD" -j"$(nproc)"

@@ -1,0 +1,5 @@
+add_subdirectory(sfcarve)
+add_subdirectory(samples)
+if(SFCARVE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,35 @@
+// Shared helpers of the CLI subcommands (thin layer over the library).
+#pragma once
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+
+namespace sfcarve::cli {
+
+// Sets the TBB thread count once for the process (0 = all cores).
+inline std::unique_ptr<tbb::global_control> setThreads(int n) {
+  if (n <= 0) n = int(std::max(1u, std::thread::hardware_concurrency()));
+  return std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                               size_t(n));
+}
+
+// Prints "sfcarve: error: MESSAGE" on one line to stderr.
+inline void printError(const std::string& msg) {
+  std::string one = msg;
+  for (auto& ch : one)
+    if (ch == '\n') ch = ' ';
+  std::fprintf(stderr, "sfcarve: error: %s\n", one.c_str());
+}
+
+struct Stopwatch {
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+};
+
+}  // namespace sfcarve::cli
