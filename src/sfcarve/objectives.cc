@@ -1,0 +1,236 @@
+#include "sfcarve/objectives.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "sfcarve/error.h"
+#include "sfcarve/integrals.h"
+
+namespace sfcarve {
+
+namespace {
+
+bool finite(double x) { return std::isfinite(x); }
+
+// Spin residuals from the central second moment C and the com offset (xy, mm) from the spin
+// point. Returns false when I33 <= 0.
+bool spinResiduals(const ObjectiveSpec& spec, const Eigen::Matrix3d& c, double dx, double dy,
+                   double* r) {
+  const Eigen::Matrix3d inertia = c.trace() * Eigen::Matrix3d::Identity() - c;
+  const double i33 = inertia(2, 2);
+  if (!(i33 > 0.0)) return false;
+  const double ss = std::sqrt(spec.w_spin), sc = std::sqrt(spec.w_com),
+               sa = std::sqrt(spec.w_axis);
+  r[0] = ss * inertia(0, 0) / i33;
+  r[1] = ss * inertia(1, 1) / i33;
+  r[2] = ss * std::sqrt(2.0) * inertia(0, 1) / i33;
+  r[3] = sc * dx;
+  r[4] = sc * dy;
+  r[5] = sa * inertia(0, 2) / i33;
+  r[6] = sa * inertia(1, 2) / i33;
+  return true;
+}
+
+Eigen::Vector3d referencePoint(const ObjectiveSpec& spec, const Moments& body) {
+  if (spec.goal == Goal::kSpin) return spec.spin_point;
+  return body.v > 0.0 ? body.centreOfMass() : Eigen::Vector3d::Zero();
+}
+
+}  // namespace
+
+int numResiduals(Goal goal) { return goal == Goal::kSpin ? 7 : 2; }
+
+bool ObjectiveSpec::IsValid(std::string* error) const {
+  std::ostringstream why;
+  if (goal != Goal::kStand && goal != Goal::kSpin) why << "unknown goal; ";
+  if (!target.allFinite()) why << "target must be finite; ";
+  if (!spin_point.allFinite()) why << "spin_point must be finite; ";
+  for (double w : {w_spin, w_com, w_axis}) {
+    if (!finite(w) || w < 0.0) {
+      why << "spin weights must be finite and >= 0; ";
+      break;
+    }
+  }
+  if (goal == Goal::kSpin && !(w_spin + w_com + w_axis > 0.0))
+    why << "at least one spin weight must be > 0; ";
+  const std::string s = why.str();
+  if (error) *error = s;
+  return s.empty();
+}
+
+Eigen::VectorXd residualsFromMoments(const Moments& m, const ObjectiveSpec& spec) {
+  if (!(m.v > 0.0)) throwError(ErrorCode::kInternal, "objective: volume is not positive");
+  Eigen::VectorXd r(numResiduals(spec.goal));
+  const Eigen::Vector3d c = m.centreOfMass();
+  if (spec.goal == Goal::kStand) {
+    r << c.x() - spec.target.x(), c.y() - spec.target.y();
+    return r;
+  }
+  // Central second moment about the spin point for precision (translation invariant).
+  const Moments q = shiftMoments(m, Eigen::Vector3d::Zero(), spec.spin_point);
+  if (!spinResiduals(spec, q.centralSecond(), c.x() - spec.spin_point.x(),
+                     c.y() - spec.spin_point.y(), r.data()))
+    throwError(ErrorCode::kInternal, "objective: I33 is not positive");
+  return r;
+}
+
+double energy(const Moments& m, const ObjectiveSpec& spec) {
+  return 0.5 * residualsFromMoments(m, spec).squaredNorm();
+}
+
+double energy(const Moments& body, const Structure& s, const ObjectiveSpec& spec) {
+  const Eigen::Vector3d ref = referencePoint(spec, body);
+  const Moments rel =
+      shiftMoments(body, Eigen::Vector3d::Zero(), ref) - voidMoments(s, ref);
+  return energy(shiftMoments(rel, ref, Eigen::Vector3d::Zero()), spec);
+}
+
+double comDistance(const Moments& m, const Eigen::Vector2d& target) {
+  const Eigen::Vector3d c = m.centreOfMass();
+  return (Eigen::Vector2d(c.x(), c.y()) - target).norm();
+}
+
+UniformTauObjective::UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom,
+                                         const Moments& base,
+                                         const std::vector<Ijk>& free_cells)
+    : spec_(spec), num_residuals_(sfcarve::numResiduals(spec.goal)) {
+  std::string why;
+  if (!spec.IsValid(&why)) throwError(ErrorCode::kBadOptions, "objective: " + why);
+  ref_ = referencePoint(spec, base);
+  base_ref_ = shiftMoments(base, Eigen::Vector3d::Zero(), ref_);
+  det_ = std::abs(geom.det());
+  aat_ = geom.A * geom.A.transpose();
+  centres_.resize(free_cells.size());
+  for (size_t i = 0; i < free_cells.size(); ++i) {
+    const Eigen::Vector3d c = cellCentre(geom, free_cells[i]) - ref_;
+    centres_[i] = {c.x(), c.y(), c.z()};
+  }
+}
+
+template <typename TauAt, typename JacAt>
+bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt jac_at) const {
+  const size_t n = centres_.size();
+  const bool spin = spec_.goal == Goal::kSpin;
+  // Pass 1: sums of w^3, w^3 c, (spin) w^3 c c^T and w^5 over the free cells.
+  double s0 = 0.0, s5 = 0.0;
+  double s1[3] = {0.0, 0.0, 0.0};
+  double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // xx yy zz xy yz zx
+  for (size_t i = 0; i < n; ++i) {
+    const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
+    const double w3 = w * w * w;
+    const auto& c = centres_[i];
+    s0 += w3;
+    s1[0] += w3 * c[0];
+    s1[1] += w3 * c[1];
+    s1[2] += w3 * c[2];
+    if (spin) {
+      s5 += w3 * w * w;
+      s2[0] += w3 * c[0] * c[0];
+      s2[1] += w3 * c[1] * c[1];
+      s2[2] += w3 * c[2] * c[2];
+      s2[3] += w3 * c[0] * c[1];
+      s2[4] += w3 * c[1] * c[2];
+      s2[5] += w3 * c[2] * c[0];
+    }
+  }
+  const double v = base_ref_.v - det_ * s0;
+  if (!(v > 0.0) || !finite(v)) return false;
+  const Eigen::Vector3d p = base_ref_.p - det_ * Eigen::Vector3d(s1[0], s1[1], s1[2]);
+  const Eigen::Vector3d com = p / v;  // about ref_
+  if (!com.allFinite()) return false;
+
+  if (!spin) {
+    residuals[0] = com.x() + ref_.x() - spec_.target.x();
+    residuals[1] = com.y() + ref_.y() - spec_.target.y();
+    // dc/dtau_i = 6 D w_i^2 (c_i - c) / V.
+    const double k = 6.0 * det_ / v;
+    for (size_t i = 0; i < n; ++i) {
+      double* j = jac_at(i);
+      if (!j) continue;
+      const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
+      const double a = k * w * w;
+      j[0] = a * (centres_[i][0] - com.x());
+      j[1] = a * (centres_[i][1] - com.y());
+    }
+    return true;
+  }
+
+  Eigen::Matrix3d s2m;
+  s2m << s2[0], s2[3], s2[5], s2[3], s2[1], s2[4], s2[5], s2[4], s2[2];
+  const Eigen::Matrix3d pp = base_ref_.pp - det_ * s2m - (det_ * s5 / 12.0) * aat_;
+  const Eigen::Matrix3d cm = pp - p * p.transpose() / v;
+  const Eigen::Vector3d sp = spec_.spin_point - ref_;
+  if (!spinResiduals(spec_, cm, com.x() - sp.x(), com.y() - sp.y(), residuals)) return false;
+  for (int k = 0; k < 7; ++k)
+    if (!finite(residuals[k])) return false;
+
+  const Eigen::Matrix3d inertia = cm.trace() * Eigen::Matrix3d::Identity() - cm;
+  const double i33 = inertia(2, 2), inv33 = 1.0 / i33;
+  const double ss = std::sqrt(spec_.w_spin), sc = std::sqrt(spec_.w_com),
+               sa = std::sqrt(spec_.w_axis), r2 = std::sqrt(2.0);
+  // Ratios q = I_jk / I33 and their derivative (dI_jk - q dI33) / I33.
+  const double q00 = inertia(0, 0) * inv33, q11 = inertia(1, 1) * inv33,
+               q01 = inertia(0, 1) * inv33, q02 = inertia(0, 2) * inv33,
+               q12 = inertia(1, 2) * inv33;
+  const double ktr = aat_.trace();
+  for (size_t i = 0; i < n; ++i) {
+    double* j = jac_at(i);
+    if (!j) continue;
+    const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
+    const double w2 = w * w;
+    // dC/dtau_i = alpha d d^T + beta A A^T, d = c_i - c, alpha = 6 D w^2, beta = (10/12) D w^4.
+    const double alpha = 6.0 * det_ * w2, beta = (10.0 / 12.0) * det_ * w2 * w2;
+    const double dx = centres_[i][0] - com.x(), dy = centres_[i][1] - com.y(),
+                 dz = centres_[i][2] - com.z();
+    const double c00 = alpha * dx * dx + beta * aat_(0, 0);
+    const double c11 = alpha * dy * dy + beta * aat_(1, 1);
+    const double c22 = alpha * dz * dz + beta * aat_(2, 2);
+    const double c01 = alpha * dx * dy + beta * aat_(0, 1);
+    const double c02 = alpha * dx * dz + beta * aat_(0, 2);
+    const double c12 = alpha * dy * dz + beta * aat_(1, 2);
+    const double tr = alpha * (dx * dx + dy * dy + dz * dz) + beta * ktr;
+    // dI = tr(dC) Id - dC.
+    const double i00 = tr - c00, i11 = tr - c11, i22 = tr - c22;
+    const double i01 = -c01, i02 = -c02, i12 = -c12;
+    j[0] = ss * (i00 - q00 * i22) * inv33;
+    j[1] = ss * (i11 - q11 * i22) * inv33;
+    j[2] = ss * r2 * (i01 - q01 * i22) * inv33;
+    j[3] = sc * alpha * dx / v;
+    j[4] = sc * alpha * dy / v;
+    j[5] = sa * (i02 - q02 * i22) * inv33;
+    j[6] = sa * (i12 - q12 * i22) * inv33;
+  }
+  return true;
+}
+
+bool UniformTauObjective::Evaluate(const double* const* tau, double* residuals,
+                                   double** jacobians) const {
+  return evaluateImpl([tau](size_t i) { return tau[i][0]; }, residuals,
+                      [jacobians](size_t i) -> double* {
+                        return jacobians ? jacobians[i] : nullptr;
+                      });
+}
+
+bool UniformTauObjective::Evaluate(const double* tau, double* residuals,
+                                   double* jacobian) const {
+  const int m = num_residuals_;
+  return evaluateImpl([tau](size_t i) { return tau[i]; }, residuals,
+                      [jacobian, m](size_t i) -> double* {
+                        return jacobian ? jacobian + i * size_t(m) : nullptr;
+                      });
+}
+
+Moments UniformTauObjective::moments(const double* tau) const {
+  Moments rel = base_ref_;
+  for (size_t i = 0; i < centres_.size(); ++i) {
+    const double w = std::max(0.0, 1.0 - 2.0 * tau[i]);
+    const double w3 = w * w * w;
+    const Eigen::Vector3d c(centres_[i][0], centres_[i][1], centres_[i][2]);
+    rel.v -= det_ * w3;
+    rel.p -= det_ * w3 * c;
+    rel.pp -= det_ * w3 * c * c.transpose() + (det_ * w3 * w * w / 12.0) * aat_;
+  }
+  return shiftMoments(rel, ref_, Eigen::Vector3d::Zero());
+}
+
+}  // namespace sfcarve

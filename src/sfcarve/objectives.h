@@ -1,0 +1,102 @@
+// Stand and spin objectives as least-squares residuals with exact Jacobians (METHOD.md
+// section 4; paper eq. 6-9, appendix B).
+//
+// Mass model (uniform density): the carved object has moments
+//     M(tau) = base - sum_i hollowBox(cell_i, tau_i)
+// where `base` = body moments (outer mesh) minus the voids of every cell that is not a variable
+// (e.g. dithered cells with per-face offsets), and tau_i in [0, 1/2] is the uniform offset of
+// free cell i in LATTICE units (0 = empty cell, 1/2 = solid, no void).
+//
+// Residuals r (Ceres convention: cost = 0.5 * |r|^2 — every `energy` below is 0.5 |r|^2):
+//   stand (2): (c_x - g_x, c_y - g_y), c = centre of mass (world mm), g = target (world xy mm).
+//   spin  (7): sqrt(w_spin) * (I11/I33, I22/I33, sqrt(2) I12/I33),
+//              sqrt(w_com)  * (c_x - s_x, c_y - s_y)   (s = spin point, world mm),
+//              sqrt(w_axis) * (I13/I33, I23/I33)
+//              with I = tr(C) Id - C the inertia about the centre of mass, C = pp - p p^T / v.
+//   So 2 * energy = w_spin E_spin + w_com E_com + w_axis E_axis exactly as in METHOD section 4.
+#pragma once
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "sfcarve/cell_grid.h"
+#include "sfcarve/lattice_geometry.h"
+#include "sfcarve/moments.h"
+#include "sfcarve/structure.h"
+
+namespace sfcarve {
+
+enum class Goal { kStand, kSpin };
+
+// Number of residuals of a goal: 2 (stand) or 7 (spin).
+int numResiduals(Goal goal);
+
+// What to optimise. Defaults: stand over the world origin.
+struct ObjectiveSpec {
+  Goal goal = Goal::kStand;
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();  // stand: target xy, world mm
+  // Spin: the spin point (world mm), on the z axis through the contact point. Only its x, y
+  // enter the residuals; all three are used as the numerical reference point.
+  Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();
+  double w_spin = 1.0;  // weight of E_spin (dimensionless)
+  double w_com = 1.0;   // weight of E_com (per mm^2)
+  double w_axis = 1.0;  // weight of E_axis (dimensionless)
+
+  bool IsValid(std::string* error) const;
+};
+
+// Residuals (size numResiduals(spec.goal)) of the object with WORLD moments `m`. Reference
+// implementation (no Jacobian); throws Error(kInternal) when m.v <= 0 or (spin) I33 <= 0.
+Eigen::VectorXd residualsFromMoments(const Moments& m, const ObjectiveSpec& spec);
+
+// 0.5 * |residualsFromMoments(m, spec)|^2.
+double energy(const Moments& m, const ObjectiveSpec& spec);
+
+// Energy of the carved structure s: 0.5 |r|^2 of M = body - voidMoments(s). Computed about a
+// reference point near the object (the spin point / the body's centre of mass) for precision.
+double energy(const Moments& body, const Structure& s, const ObjectiveSpec& spec);
+
+// Distance (mm) in xy from `target` (world xy mm) to the centre of mass of `m`.
+double comDistance(const Moments& m, const Eigen::Vector2d& target);
+
+// The fast path used by the solver: residuals and exact Jacobians of M(tau) wrt the uniform
+// tau of every free cell. Evaluation is O(#cells), allocation free and deterministic.
+class UniformTauObjective {
+ public:
+  // base: WORLD moments of body minus fixed voids; free_cells: lattice cells whose uniform tau
+  // is variable, in parameter order. Throws Error(kBadOptions) when !spec.IsValid().
+  UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom, const Moments& base,
+                      const std::vector<Ijk>& free_cells);
+
+  int numResiduals() const { return num_residuals_; }
+  size_t numCells() const { return centres_.size(); }
+  const ObjectiveSpec& spec() const { return spec_; }
+
+  // Ceres layout: tau[i][0] is the tau of free cell i. residuals: numResiduals() values.
+  // jacobians may be null; if not, each non-null jacobians[i] receives numResiduals() values
+  // dr_k / dtau_i. Returns false (nothing meaningful written) when the model is degenerate
+  // (volume <= 0, I33 <= 0 or non-finite values). tau outside [0, 1/2] uses w = max(0, 1-2tau).
+  bool Evaluate(const double* const* tau, double* residuals, double** jacobians) const;
+
+  // Contiguous layout: tau has numCells() values; jacobian (may be null) is column major,
+  // numResiduals() x numCells() (column i = dr/dtau_i).
+  bool Evaluate(const double* tau, double* residuals, double* jacobian) const;
+
+  // WORLD moments of the carved object for the given tau (numCells() values).
+  Moments moments(const double* tau) const;
+
+ private:
+  template <typename TauAt, typename JacAt>
+  bool evaluateImpl(TauAt tau_at, double* residuals, JacAt jac_at) const;
+
+  ObjectiveSpec spec_;
+  int num_residuals_ = 2;
+  Eigen::Vector3d ref_ = Eigen::Vector3d::Zero();  // world mm; all internal moments are about it
+  Moments base_ref_;                               // base about ref_
+  double det_ = 0.0;                               // |det A|, mm^3 per lattice unit^3
+  Eigen::Matrix3d aat_ = Eigen::Matrix3d::Zero();  // A A^T, mm^2
+  std::vector<std::array<double, 3>> centres_;     // free cell centres about ref_, mm
+};
+
+}  // namespace sfcarve

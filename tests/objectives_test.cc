@@ -1,0 +1,273 @@
+#include "sfcarve/objectives.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "sfcarve/body.h"
+#include "sfcarve/error.h"
+#include "sfcarve/integrals.h"
+#include "sfcarve/mesh.h"
+
+namespace sfcarve {
+namespace {
+
+double relErr(const Moments& a, const Moments& b) {
+  const double ev = std::abs(a.v - b.v) / std::max(std::abs(b.v), 1e-300);
+  const double ep = (a.p - b.p).norm() / std::max(b.p.norm(), 1e-300);
+  const double epp = (a.pp - b.pp).norm() / std::max(b.pp.norm(), 1e-300);
+  return std::max(ev, std::max(ep, epp));
+}
+
+// The mesh of the lattice box o + A([lo,hi]): 8 corners, 12 triangles, outward when det A > 0.
+TriMesh boxMesh(const LatticeGeometry& g, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  TriMesh m;
+  for (int b = 0; b < 8; ++b) {
+    const Eigen::Vector3d u((b & 1) ? hi.x() : lo.x(), (b & 2) ? hi.y() : lo.y(),
+                            (b & 4) ? hi.z() : lo.z());
+    m.vertices.push_back(g.toWorld(u));
+  }
+  const int quads[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+  for (const auto& q : quads) {
+    m.triangles.push_back({q[0], q[1], q[2]});
+    m.triangles.push_back({q[0], q[2], q[3]});
+  }
+  if (g.A.determinant() < 0)
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  return m;
+}
+
+// Integrals check that needs sfcarve_body (see integrals_test.cc): the divergence-theorem
+// moments of the 12-triangle mesh of a lattice box equal the closed form.
+TEST(IntegralsVsBody, BodyMeshOfBoxEqualsBoxMoments) {
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> d(-2.0, 2.0), lo_d(-5.0, 5.0), w_d(0.05, 3.0);
+  for (int trial = 0; trial < 10; ++trial) {
+    LatticeGeometry g = LatticeGeometry::make(1.7, 30.0, Eigen::Vector3d(4, -2, 1));
+    if (trial > 0) {  // random A of either orientation
+      do {
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) g.A(r, c) = d(rng);
+      } while (std::abs(g.A.determinant()) < 0.3);
+      g.Ainv = g.A.inverse();
+      g.origin = Eigen::Vector3d(d(rng), d(rng), d(rng)) * 10.0;
+    }
+    Eigen::Vector3d lo, hi;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = lo_d(rng);
+      hi[k] = lo[k] + w_d(rng);
+    }
+    const Moments fromMesh = meshMoments(boxMesh(g, lo, hi));
+    const Moments closed = boxMoments(g, lo, hi);
+    EXPECT_GT(fromMesh.v, 0.0);
+    EXPECT_LT(relErr(fromMesh, closed), 1e-9) << "trial " << trial;
+  }
+}
+
+// A small random problem: an n^3 block of cells inside a larger lattice-box body.
+struct Problem {
+  LatticeGeometry geom;
+  std::vector<Ijk> cells;
+  Moments body;
+  std::vector<double> tau;
+};
+
+Problem makeProblem(int n, unsigned seed) {
+  Problem pr;
+  pr.geom = LatticeGeometry::make(2.0, 30.0, Eigen::Vector3d(15.0, -8.0, 3.0));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) pr.cells.push_back(Ijk(i, j, k));
+  // Body: a box larger than the cells, off-centre so the com is not symmetric.
+  pr.body = boxMoments(pr.geom, Eigen::Vector3d(-1.0, -1.5, -1.0),
+                       Eigen::Vector3d(n + 2.0, n + 1.0, n + 1.5));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> d(0.05, 0.45);
+  for (size_t i = 0; i < pr.cells.size(); ++i) pr.tau.push_back(d(rng));
+  return pr;
+}
+
+ObjectiveSpec standSpec() {
+  ObjectiveSpec s;
+  s.goal = Goal::kStand;
+  s.target = Eigen::Vector2d(16.0, -6.5);
+  return s;
+}
+
+ObjectiveSpec spinSpec() {
+  ObjectiveSpec s;
+  s.goal = Goal::kSpin;
+  s.spin_point = Eigen::Vector3d(16.0, -7.0, 2.0);
+  s.w_spin = 1.3;
+  s.w_com = 0.7;
+  s.w_axis = 2.1;
+  return s;
+}
+
+// Moments of the carved object computed independently through integrals.
+Moments carved(const Problem& pr, const std::vector<double>& tau) {
+  Moments m = pr.body;
+  for (size_t i = 0; i < pr.cells.size(); ++i) m -= hollowBoxMoments(pr.geom, pr.cells[i], tau[i]);
+  return m;
+}
+
+void checkAgainstMoments(const ObjectiveSpec& spec) {
+  const Problem pr = makeProblem(3, 11);
+  const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
+  ASSERT_EQ(obj.numResiduals(), numResiduals(spec.goal));
+  Eigen::VectorXd r(obj.numResiduals());
+  ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), nullptr));
+  const Eigen::VectorXd ref = residualsFromMoments(carved(pr, pr.tau), spec);
+  EXPECT_LT((r - ref).norm(), 1e-9 * std::max(1.0, ref.norm())) << r.transpose() << " vs "
+                                                                 << ref.transpose();
+  EXPECT_LT(relErr(obj.moments(pr.tau.data()), carved(pr, pr.tau)), 1e-11);
+}
+
+TEST(Objectives, StandResidualsMatchMoments) { checkAgainstMoments(standSpec()); }
+TEST(Objectives, SpinResidualsMatchMoments) { checkAgainstMoments(spinSpec()); }
+
+void checkJacobian(const ObjectiveSpec& spec) {
+  const Problem pr = makeProblem(3, 5);
+  const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
+  const int m = obj.numResiduals();
+  const size_t n = obj.numCells();
+  Eigen::VectorXd r(m);
+  Eigen::MatrixXd jac(m, n);
+  ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), jac.data()));
+  const double h = 1e-6;
+  Eigen::MatrixXd fd(m, n);
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<double> tp = pr.tau, tm = pr.tau;
+    tp[i] += h;
+    tm[i] -= h;
+    Eigen::VectorXd rp(m), rm(m);
+    ASSERT_TRUE(obj.Evaluate(tp.data(), rp.data(), nullptr));
+    ASSERT_TRUE(obj.Evaluate(tm.data(), rm.data(), nullptr));
+    fd.col(i) = (rp - rm) / (2 * h);
+  }
+  const double scale = jac.cwiseAbs().maxCoeff();
+  ASSERT_GT(scale, 0.0);
+  EXPECT_LT((jac - fd).cwiseAbs().maxCoeff(), 1e-6 * scale)
+      << "max |J| " << scale << "\nJ:\n" << jac.leftCols(4) << "\nFD:\n" << fd.leftCols(4);
+  // Every residual depends on tau (no row is identically zero by construction).
+  for (int k = 0; k < m; ++k) EXPECT_GT(jac.row(k).cwiseAbs().maxCoeff(), 0.0) << "row " << k;
+
+  // Ceres layout: per-cell pointers, some Jacobian blocks not requested.
+  std::vector<const double*> tp(n);
+  std::vector<std::vector<double>> jb(n, std::vector<double>(m, -12345.0));
+  std::vector<double*> jp(n);
+  for (size_t i = 0; i < n; ++i) {
+    tp[i] = &pr.tau[i];
+    jp[i] = (i % 3 == 1) ? nullptr : jb[i].data();
+  }
+  Eigen::VectorXd r2(m);
+  ASSERT_TRUE(obj.Evaluate(tp.data(), r2.data(), jp.data()));
+  EXPECT_EQ((r2 - r).cwiseAbs().maxCoeff(), 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < m; ++k) {
+      if (i % 3 == 1) {
+        EXPECT_EQ(jb[i][k], -12345.0);
+      } else {
+        EXPECT_EQ(jb[i][k], jac(k, i));
+      }
+    }
+  }
+  Eigen::VectorXd r3(m);
+  ASSERT_TRUE(obj.Evaluate(tp.data(), r3.data(), nullptr));
+  EXPECT_EQ((r3 - r).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Objectives, StandJacobianMatchesFiniteDifference) { checkJacobian(standSpec()); }
+TEST(Objectives, SpinJacobianMatchesFiniteDifference) { checkJacobian(spinSpec()); }
+
+TEST(Objectives, StandJacobianIsZeroForSolidCells) {
+  const Problem pr = makeProblem(2, 3);
+  const UniformTauObjective obj(standSpec(), pr.geom, pr.body, pr.cells);
+  std::vector<double> tau(obj.numCells(), 0.5);
+  Eigen::VectorXd r(2);
+  Eigen::MatrixXd jac(2, obj.numCells());
+  ASSERT_TRUE(obj.Evaluate(tau.data(), r.data(), jac.data()));
+  EXPECT_EQ(jac.cwiseAbs().maxCoeff(), 0.0);  // d/dtau (1-2tau)^3 = 0 at tau = 1/2
+  const Eigen::Vector3d c = pr.body.centreOfMass();
+  EXPECT_NEAR(r[0], c.x() - 16.0, 1e-9);
+  EXPECT_NEAR(r[1], c.y() + 6.5, 1e-9);
+}
+
+TEST(Objectives, SpinEnergyIsWeightedSumOfPaperTerms) {
+  const Problem pr = makeProblem(3, 9);
+  const Moments m = carved(pr, pr.tau);
+  const ObjectiveSpec spec = spinSpec();
+  // Independent: principal moments of the xy block (eigen-solve), com, axis terms.
+  const Eigen::Matrix3d inertia = m.inertia();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(inertia.topLeftCorner<2, 2>());
+  const double ic = inertia(2, 2);
+  const double e_spin = (es.eigenvalues().squaredNorm()) / (ic * ic);
+  const Eigen::Vector3d c = m.centreOfMass();
+  const double e_com = std::pow(c.x() - spec.spin_point.x(), 2) +
+                       std::pow(c.y() - spec.spin_point.y(), 2);
+  const double e_axis = (std::pow(inertia(0, 2), 2) + std::pow(inertia(1, 2), 2)) / (ic * ic);
+  const double expect = 0.5 * (spec.w_spin * e_spin + spec.w_com * e_com + spec.w_axis * e_axis);
+  EXPECT_NEAR(energy(m, spec), expect, 1e-10 * expect);
+}
+
+TEST(Objectives, EnergyOfStructure) {
+  const Problem pr = makeProblem(3, 21);
+  auto grid = std::make_shared<CellGrid>();
+  grid->geom = pr.geom;
+  grid->cells = pr.cells;
+  grid->rebuildLookup();  // cells are already sorted: the order is unchanged
+  ASSERT_EQ(grid->cells, pr.cells);
+  Structure s = Structure::uniform(grid, 0.5);
+  for (size_t i = 0; i < pr.tau.size(); ++i) s.setUniform(i, pr.tau[i]);
+  for (const ObjectiveSpec& spec : {standSpec(), spinSpec()}) {
+    const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
+    Eigen::VectorXd r(obj.numResiduals());
+    ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), nullptr));
+    const double e = energy(pr.body, s, spec);
+    EXPECT_NEAR(e, 0.5 * r.squaredNorm(), 1e-9 * std::max(1.0, e));
+  }
+  // Stand energy is half the squared com distance.
+  const Moments m = carved(pr, pr.tau);
+  const double d = comDistance(m, standSpec().target);
+  EXPECT_NEAR(energy(pr.body, s, standSpec()), 0.5 * d * d, 1e-9 * std::max(1.0, d * d));
+}
+
+TEST(Objectives, OptionsValidation) {
+  std::string why;
+  EXPECT_TRUE(standSpec().IsValid(&why)) << why;
+  EXPECT_TRUE(spinSpec().IsValid(&why)) << why;
+  ObjectiveSpec bad = spinSpec();
+  bad.w_com = -1.0;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_FALSE(why.empty());
+  bad = spinSpec();
+  bad.w_spin = bad.w_com = bad.w_axis = 0.0;
+  EXPECT_FALSE(bad.IsValid(&why));
+  bad = standSpec();
+  bad.target.x() = std::nan("");
+  EXPECT_FALSE(bad.IsValid(&why));
+  const Problem pr = makeProblem(2, 1);
+  EXPECT_THROW(UniformTauObjective(bad, pr.geom, pr.body, pr.cells), Error);
+}
+
+TEST(Objectives, DegenerateVolumeIsReported) {
+  const Problem pr = makeProblem(2, 1);
+  // Base = half the cells' own region: carving every cell leaves a negative volume.
+  Moments base;
+  for (const Ijk& c : pr.cells) base += hollowBoxMoments(pr.geom, c, 0.0);
+  base.v *= 0.5;
+  base.p *= 0.5;
+  base.pp *= 0.5;
+  const UniformTauObjective obj(standSpec(), pr.geom, base, pr.cells);
+  std::vector<double> tau(obj.numCells(), 0.0);
+  Eigen::VectorXd r(2);
+  EXPECT_FALSE(obj.Evaluate(tau.data(), r.data(), nullptr));
+  EXPECT_THROW(residualsFromMoments(Moments{}, standSpec()), Error);
+}
+
+}  // namespace
+}  // namespace sfcarve
