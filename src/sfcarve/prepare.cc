@@ -1,0 +1,90 @@
+#include "sfcarve/prepare.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "sfcarve/body.h"
+#include "sfcarve/error.h"
+#include "sfcarve/vdb_io.h"
+
+namespace sfcarve {
+
+bool PrepareOptions::IsValid(std::string* error) const {
+  if (!read.IsValid(error) || !shell.IsValid(error) || !lattice.IsValid(error)) return false;
+  if (!(target_cells >= 1)) {
+    if (error) *error = "target cell count must be >= 1";
+    return false;
+  }
+  return true;
+}
+
+static double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+static std::string lower(std::string s) {
+  for (auto& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+PrepareResult prepare(const std::string& path, const PrepareOptions& o, const StageCallback& cb) {
+  std::string err;
+  if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
+  PrepareResult r;
+  r.name = std::filesystem::path(path).stem().string();
+  auto t0 = std::chrono::steady_clock::now();
+  bool mesh_ok = true;
+  if (lower(std::filesystem::path(path).extension().string()) == ".vdb") {
+    auto ls = readLevelSet(path, o.grid_name);
+    r.outer = levelSetToMesh(*ls, 0.0);
+    if (o.read.scale != 1.0)
+      for (auto& v : r.outer.vertices) v *= o.read.scale;
+    if (r.outer.empty()) throwError(ErrorCode::kBadInput, "level set in '" + path + "' has an empty zero surface");
+    r.outer_rebuilt = true;
+  } else {
+    auto mr = readMesh(path, o.read);
+    r.outer = std::move(mr.mesh);
+    r.warnings = mr.warnings;
+    mesh_ok = mr.topology.closed() && mr.topology.oriented();
+  }
+  r.body = meshMoments(r.outer);
+  if (!(std::abs(r.body.v) > 0) || !std::isfinite(r.body.v))
+    throwError(ErrorCode::kBadInput, "'" + path + "' encloses no volume");
+  r.read_seconds = since(t0);
+  if (cb) cb("read", r.read_seconds);
+
+  r.cell_mm = o.lattice.cell_mm > 0 ? o.lattice.cell_mm
+                                     : autoCellSize(r.body.v, o.lattice.alpha_deg, o.target_cells);
+  const LatticeGeometry g = LatticeGeometry::make(r.cell_mm, o.lattice.alpha_deg);
+  ShellOptions so = o.shell;
+  Eigen::Vector3d lo, hi;
+  r.outer.bounds(&lo, &hi);
+  if (so.voxel_mm <= 0) so.voxel_mm = autoVoxelSize(hi - lo, r.cell_mm);
+  so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
+  r.shell = buildShell(r.outer, mesh_ok, so);
+  for (auto& w : r.shell.warnings) r.warnings.push_back(w);
+  if (r.shell.outer_rebuilt) {
+    r.outer = r.shell.outer;
+    r.outer_rebuilt = true;
+    r.body = meshMoments(r.outer);
+  }
+  r.shell.outer.triangles.clear();  // keep one copy
+  r.shell.outer.vertices.clear();
+  if (cb) cb("shell", r.shell.seconds);
+
+  LatticeOptions lo2 = o.lattice;
+  lo2.cell_mm = r.cell_mm;
+  r.lattice = classifyCells(*r.shell.interior, lo2);
+  if (cb) cb("lattice", r.lattice.seconds);
+  if (r.lattice.grid->size() == 0) {
+    std::ostringstream m;
+    m << "model is too small for one cell: no " << r.cell_mm
+      << " mm cell fits inside the eroded interior (use a smaller --cell or --shell)";
+    throwError(ErrorCode::kBadInput, m.str());
+  }
+  return r;
+}
+
+}  // namespace sfcarve

@@ -1,0 +1,44 @@
+// The first stages shared by `voxelize` and `carve`: read the model (mesh or .vdb level set),
+// build the shell level set and classify the lattice.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sfcarve/lattice.h"
+#include "sfcarve/mesh_io.h"
+#include "sfcarve/moments.h"
+#include "sfcarve/shell.h"
+
+namespace sfcarve {
+
+struct PrepareOptions {
+  MeshReadOptions read;    // --up --scale --units (meshes; .vdb inputs ignore --up/--units? no:
+                           // a .vdb is taken in its own world space, mm, scaled by --scale)
+  std::string grid_name;   // --grid: level set to use from a .vdb input ("" = first)
+  ShellOptions shell;      // --voxel --shell
+  LatticeOptions lattice;  // --cell --alpha
+  double target_cells = 30000;  // used when lattice.cell_mm == 0
+  bool IsValid(std::string* error) const;
+};
+
+struct PrepareResult {
+  std::string name;           // input file stem, for output names
+  TriMesh outer;              // outer surface, world mm (input mesh, or rebuilt)
+  bool outer_rebuilt = false;
+  Moments body;               // exact moments of `outer`
+  ShellResult shell;
+  LatticeResult lattice;
+  double cell_mm = 0.0;
+  std::vector<std::string> warnings;
+  double read_seconds = 0.0;
+};
+
+using StageCallback = std::function<void(const std::string& stage, double seconds)>;
+
+// Throws Error(kBadInput) for unreadable/degenerate input and for a model with no carvable
+// cell (smaller than one cell after the shell); Error(kBadOptions) for bad options.
+PrepareResult prepare(const std::string& path, const PrepareOptions& options,
+                      const StageCallback& on_stage = nullptr);
+
+}  // namespace sfcarve

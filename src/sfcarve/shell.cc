@@ -1,0 +1,146 @@
+#include "sfcarve/shell.h"
+
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "sfcarve/body.h"
+#include "sfcarve/error.h"
+#include "sfcarve/topology.h"
+
+namespace sfcarve {
+
+bool ShellOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(voxel_mm >= 0.0) || !std::isfinite(voxel_mm)) return fail("--voxel must be > 0 mm");
+  if (!(shell_mm >= 0.0) || !std::isfinite(shell_mm)) return fail("--shell must be >= 0 mm");
+  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm)) return fail("reach must be >= 0 mm");
+  return true;
+}
+
+double autoVoxelSize(const Eigen::Vector3d& size, double cell_mm) {
+  const double L = size.maxCoeff();
+  double v = cell_mm > 0 ? cell_mm / 5.0 : L / 200.0;
+  v = std::min(v, L / 150.0);
+  v = std::max(v, L / 1000.0);
+  // Two significant digits, so the printed value is the value used.
+  const double p = std::pow(10.0, std::floor(std::log10(v)) - 1);
+  return std::round(v / p) * p;
+}
+
+TriMesh levelSetToMesh(const openvdb::FloatGrid& grid, double adaptivity) {
+  std::vector<openvdb::Vec3s> pts;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(grid, pts, tris, quads, 0.0, adaptivity);
+  TriMesh m;
+  m.vertices.reserve(pts.size());
+  for (const auto& p : pts) m.vertices.emplace_back(p.x(), p.y(), p.z());
+  for (const auto& t : tris) m.triangles.push_back({int32_t(t[0]), int32_t(t[1]), int32_t(t[2])});
+  for (const auto& q : quads) {
+    m.triangles.push_back({int32_t(q[0]), int32_t(q[1]), int32_t(q[2])});
+    m.triangles.push_back({int32_t(q[0]), int32_t(q[2]), int32_t(q[3])});
+  }
+  // volumeToMesh's winding is not documented: orient outward by the signed volume.
+  if (meshMoments(m).v < 0)
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  return m;
+}
+
+namespace {
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Interior grid = surface + shell (erosion by a constant offset of a distance field).
+// Deep inside, beyond the interior band, meshToVolume leaves inactive values of -background;
+// they are replaced by -depth_mm, the band depth, which is still an upper bound on the true
+// signed distance there, so every stored value is >= the true distance (conservative).
+void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
+  r.interior = r.surface->deepCopy();
+  r.interior->setName("shell");
+  const float shift = float(o.shell_mm);
+  const float deep = float(-depth_mm);
+  for (auto it = r.interior->beginValueAll(); it; ++it) {
+    float v = *it;
+    if (!it.isValueOn() && v < 0) v = deep;
+    it.setValue(v + shift);
+  }
+  r.interior->tree().root().setBackground(r.surface->background() + shift, false);
+  // Voxel estimate of the interior volume (inside voxels and tiles).
+  double n = 0;
+  const double vox = r.voxel_mm * r.voxel_mm * r.voxel_mm;
+  for (auto it = r.interior->cbeginValueAll(); it; ++it) {
+    if (*it < 0) n += double(it.getVoxelCount());
+  }
+  r.interior_volume_mm3 = n * vox;
+  if (n == 0)
+    throwError(ErrorCode::kBadOptions,
+               "the shell (" + std::to_string(o.shell_mm) +
+                   " mm) is thicker than the model: nothing is left to carve");
+}
+
+}  // namespace
+
+ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o) {
+  std::string err;
+  if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
+  openvdb::initialize();
+  const auto t0 = std::chrono::steady_clock::now();
+  ShellResult r;
+  Eigen::Vector3d lo, hi;
+  if (!mesh.bounds(&lo, &hi)) throwError(ErrorCode::kBadInput, "mesh has no vertices");
+  r.voxel_mm = o.voxel_mm > 0 ? o.voxel_mm : autoVoxelSize(hi - lo, 0.0);
+  const double reach = o.reach_mm > 0 ? o.reach_mm : 3 * r.voxel_mm;
+  auto xform = openvdb::math::Transform::createLinearTransform(r.voxel_mm);
+  std::vector<openvdb::Vec3s> pts;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  pts.reserve(mesh.vertices.size());
+  for (const auto& v : mesh.vertices)
+    pts.push_back(xform->worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z())));
+  for (const auto& t : mesh.triangles) tris.emplace_back(t[0], t[1], t[2]);
+  const float ex = 3.0f;
+  const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
+  openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
+  r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, ex, in);
+  r.surface->setName("surface");
+  r.surface->setGridClass(openvdb::GRID_LEVEL_SET);
+  if (mesh_ok) {
+    r.outer = mesh;
+  } else {
+    r.outer = levelSetToMesh(*r.surface, 0.0);
+    r.outer_rebuilt = true;
+    r.warnings.push_back(
+        "the outer surface is rebuilt from the level set (voxel " +
+        std::to_string(r.voxel_mm) + " mm) because the input mesh is not closed and consistently oriented");
+  }
+  finishShell(r, o, in * r.voxel_mm);
+  r.seconds = seconds(t0);
+  return r;
+}
+
+ShellResult buildShellFromLevelSet(const openvdb::FloatGrid& ls, const ShellOptions& o) {
+  // Rebuild through the mesh: gives the outer surface for exact integrals and a band deep
+  // enough for the lattice, at the requested voxel size.
+  TriMesh outer = levelSetToMesh(ls, 0.0);
+  if (outer.empty()) throwError(ErrorCode::kBadInput, "the level set has no zero crossing (empty surface)");
+  const auto topo = analyzeTopology(outer);
+  ShellOptions oo = o;
+  if (oo.voxel_mm <= 0) oo.voxel_mm = ls.voxelSize()[0];
+  ShellResult r = buildShell(outer, true, oo);
+  if (!topo.closed())
+    r.warnings.push_back("the level set's zero surface is not closed (it touches the grid's active region boundary)");
+  r.outer_rebuilt = true;
+  return r;
+}
+
+}  // namespace sfcarve

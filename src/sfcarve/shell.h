@@ -1,0 +1,48 @@
+// The shell stage: outer surface -> narrow-band level set (world-aligned voxels) -> the
+// eroded interior, the region that may be carved (METHOD.md, paper section 4: 0.5 mm shell).
+#pragma once
+#include <openvdb/openvdb.h>
+
+#include <string>
+#include <vector>
+
+#include "sfcarve/mesh.h"
+
+namespace sfcarve {
+
+struct ShellOptions {
+  double voxel_mm = 0.0;  // level-set voxel size, mm; 0 = autoVoxelSize()
+  double shell_mm = 0.5;  // outer wall kept solid (erosion depth), mm
+  // Distances must be exact (not clamped to the band) at least this deep below the eroded
+  // surface, mm: the lattice needs one cell's circumradius. 0 = 3 voxels.
+  double reach_mm = 0.0;
+  bool IsValid(std::string* error) const;
+};
+
+struct ShellResult {
+  openvdb::FloatGrid::Ptr surface;   // SDF of the outer surface, world mm, < 0 inside
+  openvdb::FloatGrid::Ptr interior;  // SDF of the carvable region (= surface + shell_mm), mm
+  TriMesh outer;                     // outer surface used for integrals and output, world mm
+  bool outer_rebuilt = false;        // true when `outer` was rebuilt from the level set
+  double voxel_mm = 0.0;
+  double interior_volume_mm3 = 0.0;  // voxel estimate of the eroded interior
+  double seconds = 0.0;
+  std::vector<std::string> warnings;
+};
+
+// Voxel size derived from the model and the cell size: a fifth of a cell, at most 1/150 and
+// at least 1/1000 of the largest bounding-box side. mm.
+double autoVoxelSize(const Eigen::Vector3d& bbox_size_mm, double cell_mm);
+
+// `mesh_ok` says whether the mesh is closed and consistently oriented; when it is not, the
+// outer surface is rebuilt from the level set and a warning says why.
+// Throws Error(kBadOptions) when the shell is thicker than the model (empty interior).
+ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& options);
+
+// From an existing level set (e.g. a .vdb input): the outer surface is its zero isosurface.
+ShellResult buildShellFromLevelSet(const openvdb::FloatGrid& level_set, const ShellOptions& options);
+
+// Zero isosurface of a level set as a closed, outward-oriented triangle mesh (world mm).
+TriMesh levelSetToMesh(const openvdb::FloatGrid& grid, double adaptivity = 0.0);
+
+}  // namespace sfcarve

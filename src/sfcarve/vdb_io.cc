@@ -1,0 +1,101 @@
+#include "sfcarve/vdb_io.h"
+
+#include <filesystem>
+
+#include "sfcarve/atomic_file.h"
+#include "sfcarve/error.h"
+
+namespace sfcarve {
+
+openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string& name) {
+  openvdb::initialize();
+  if (!std::filesystem::exists(path)) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': no such file");
+  if (std::filesystem::file_size(path) == 0) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': the file is empty");
+  openvdb::GridPtrVecPtr grids;
+  try {
+    openvdb::io::File f(path);
+    f.open(false);
+    grids = f.getGrids();
+    f.close();
+  } catch (const std::exception& e) {
+    throwError(ErrorCode::kBadInput, "cannot read '" + path + "' as a .vdb file: " + e.what());
+  }
+  openvdb::FloatGrid::Ptr fallback;
+  for (const auto& base : *grids) {
+    if (!name.empty() && base->getName() != name) continue;
+    auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+    if (!g) {
+      if (!name.empty())
+        throwError(ErrorCode::kBadInput, "grid '" + name + "' in '" + path + "' is not a float grid (it is " + base->valueType() + ")");
+      continue;
+    }
+    if (g->getGridClass() == openvdb::GRID_LEVEL_SET) {
+      if (!g->transform().isLinear() || !g->hasUniformVoxels())
+        throwError(ErrorCode::kBadInput, "level set '" + g->getName() + "' in '" + path + "' has non-uniform voxels");
+      return g;
+    }
+    if (!name.empty())
+      throwError(ErrorCode::kBadInput, "grid '" + name + "' in '" + path + "' is not a level set (class " +
+                 openvdb::GridBase::gridClassToString(g->getGridClass()) + ")");
+    if (!fallback && g->background() > 0) fallback = g;
+  }
+  if (!name.empty()) throwError(ErrorCode::kBadInput, "no grid named '" + name + "' in '" + path + "'");
+  throwError(ErrorCode::kBadInput, "'" + path + "' holds no level-set float grid (use --grid NAME)");
+}
+
+openvdb::math::Transform::Ptr latticeTransform(const LatticeGeometry& g, int n, double off) {
+  // OpenVDB uses row vectors: world = index * M. Rows 0..2 of the 3x3 part are the images of
+  // the index axes: a_k / n. The translation row maps index 0 to origin + A * off/n.
+  openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = g.A(c, r) / n;
+  const Eigen::Vector3d t = g.origin + g.A * Eigen::Vector3d::Constant(off / n);
+  m(3, 0) = t.x();
+  m(3, 1) = t.y();
+  m(3, 2) = t.z();
+  return openvdb::math::Transform::createLinearTransform(m);
+}
+
+void addLatticeMetadata(openvdb::MetaMap& meta, const LatticeGeometry& g) {
+  meta.insertMeta("sfcarve_version", openvdb::StringMetadata("0.1.0"));
+  meta.insertMeta("units", openvdb::StringMetadata("mm"));
+  meta.insertMeta("alpha_deg", openvdb::DoubleMetadata(g.alpha_deg));
+  meta.insertMeta("cell_mm", openvdb::DoubleMetadata(g.edge_mm));
+  meta.insertMeta("lattice_origin_mm", openvdb::Vec3DMetadata(openvdb::Vec3d(g.origin.x(), g.origin.y(), g.origin.z())));
+  for (int k = 0; k < 3; ++k)
+    meta.insertMeta("lattice_a" + std::to_string(k + 1) + "_mm",
+                    openvdb::Vec3DMetadata(openvdb::Vec3d(g.A(0, k), g.A(1, k), g.A(2, k))));
+}
+
+openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s) {
+  auto grid = openvdb::FloatGrid::create(0.5f);
+  grid->setName("cells");
+  grid->setTransform(latticeTransform(s.grid->geom, 1, 0.5));
+  grid->setGridClass(openvdb::GRID_UNKNOWN);
+  auto acc = grid->getAccessor();
+  for (size_t n = 0; n < s.grid->size(); ++n) {
+    const Ijk& c = s.grid->cells[n];
+    double sum = 0;
+    for (double v : s.off[n]) sum += v;
+    acc.setValueOn(openvdb::Coord(c.x(), c.y(), c.z()), float(sum / 6.0));
+  }
+  addLatticeMetadata(*grid, s.grid->geom);
+  grid->insertMeta("value", openvdb::StringMetadata("mean wall offset tau, lattice units (0.5 = solid)"));
+  grid->insertMeta("index_to_world", openvdb::StringMetadata("origin + A*(index + 0.5): the cell centre"));
+  return grid;
+}
+
+void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta) {
+  openvdb::initialize();
+  writeAtomically(path, [&](const std::string& tmp) {
+    try {
+      openvdb::io::File f(tmp);
+      f.write(grids, meta);
+      f.close();
+    } catch (const std::exception& e) {
+      throwError(ErrorCode::kIo, "cannot write '" + path + "': " + e.what());
+    }
+  });
+}
+
+}  // namespace sfcarve

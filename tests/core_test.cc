@@ -1,0 +1,97 @@
+// Lattice geometry facts of METHOD.md section 1, and body integrals of simple solids.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sfcarve/body.h"
+#include "sfcarve/lattice_geometry.h"
+#include "test_meshes.h"
+
+namespace sfcarve {
+namespace {
+
+double deg(double rad) { return rad * 180.0 / M_PI; }
+
+TEST(LatticeGeometry, FacesAreThirtyDegreesFromVertical) {
+  const auto g = LatticeGeometry::make(3.0, 30.0);
+  for (int a = 0; a < 3; ++a) {
+    const Eigen::Vector3d n = g.A.col((a + 1) % 3).cross(g.A.col((a + 2) % 3)).normalized();
+    // A face's angle from vertical equals the angle of its normal from horizontal.
+    const double from_vertical = deg(std::asin(std::abs(n.z())));
+    EXPECT_NEAR(from_vertical, 30.0, 1e-9) << "face " << a;
+  }
+}
+
+TEST(LatticeGeometry, EdgesRise4089DegreesAndHaveTheGivenLength) {
+  const auto g = LatticeGeometry::make(3.0, 30.0);
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d a = g.A.col(k);
+    EXPECT_NEAR(a.norm(), 3.0, 1e-12);
+    EXPECT_GT(a.z(), 0.0);  // every basis vector points upward
+    EXPECT_NEAR(deg(std::asin(a.z() / a.norm())), 40.89, 0.005);
+  }
+}
+
+TEST(LatticeGeometry, DeltaDetAndHeight) {
+  const double l = 2.5;
+  const auto g = LatticeGeometry::make(l, 30.0);
+  EXPECT_NEAR(g.s, std::sqrt(1.5), 1e-12);
+  EXPECT_NEAR(l / g.h, 1.0801, 1e-4);
+  EXPECT_NEAR(g.det(), g.s * g.h * g.h * g.h, 1e-12);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(g.faceDistance(a) / l, 0.98198, 1e-5);
+  EXPECT_NEAR(g.cellHeight() / g.h, 2.1213, 1e-4);
+  // Round trip world <-> lattice.
+  const Eigen::Vector3d u(0.3, -2.0, 5.5);
+  EXPECT_LT((g.toLattice(g.toWorld(u)) - u).norm(), 1e-12);
+}
+
+TEST(LatticeGeometry, OtherAnglesKeepFacesAtAlpha) {
+  for (double alpha : {15.0, 45.0, 60.0}) {
+    const auto g = LatticeGeometry::make(1.0, alpha);
+    const Eigen::Vector3d n = g.A.col(1).cross(g.A.col(2)).normalized();
+    EXPECT_NEAR(deg(std::asin(std::abs(n.z()))), alpha, 1e-9);
+  }
+}
+
+TEST(Body, BoxMomentsMatchAnalytic) {
+  const Eigen::Vector3d lo(1, 2, 3), hi(4, 7, 5);
+  const Moments m = meshMoments(testing::makeBox(lo, hi));
+  const Eigen::Vector3d d = hi - lo;
+  const double v = d.prod();
+  EXPECT_NEAR(m.v, v, 1e-9);
+  EXPECT_LT((m.centreOfMass() - 0.5 * (lo + hi)).norm(), 1e-12);
+  const Eigen::Matrix3d I = m.inertia();
+  EXPECT_NEAR(I(0, 0), v * (d.y() * d.y() + d.z() * d.z()) / 12, 1e-9);
+  EXPECT_NEAR(I(2, 2), v * (d.x() * d.x() + d.y() * d.y()) / 12, 1e-9);
+  EXPECT_NEAR(I(0, 1), 0.0, 1e-9);
+}
+
+TEST(Body, SphereMomentsConvergeToAnalytic) {
+  const double r = 10;
+  double prev_err = 1e9;
+  for (int sub = 2; sub <= 5; ++sub) {
+    const Moments m = meshMoments(testing::makeIcosphere(r, sub, Eigen::Vector3d(5, 0, 0)));
+    const double v = 4.0 / 3.0 * M_PI * r * r * r;
+    const double err = std::abs(m.v - v) / v;
+    EXPECT_LT(err, prev_err * 0.3) << sub;  // second-order convergence
+    prev_err = err;
+    EXPECT_NEAR(m.centreOfMass().x(), 5.0, 1e-9);
+    const double i_sphere = 0.4 * v * r * r;
+    EXPECT_NEAR(m.inertia()(1, 1) / i_sphere, 1.0, 3 * err + 1e-9);
+  }
+  EXPECT_LT(prev_err, 1e-3);
+}
+
+TEST(Body, ContactRegionOfABox) {
+  const Moments m = meshMoments(testing::makeBox({0, 0, 0}, {4, 2, 1}));
+  const auto cr = contactRegion(testing::makeBox({0, 0, 0}, {4, 2, 1}));
+  EXPECT_EQ(cr.hull.size(), 4u);
+  EXPECT_NEAR(cr.area_mm2, 8.0, 1e-12);
+  EXPECT_NEAR(cr.centroid.x(), 2.0, 1e-12);
+  const Eigen::Vector2d c = m.centreOfMass().head<2>();
+  EXPECT_NEAR(signedMargin(cr.hull, c), 1.0, 1e-12);
+  EXPECT_NEAR(signedMargin(cr.hull, Eigen::Vector2d(6, 1)), -2.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace sfcarve

@@ -1,0 +1,68 @@
+// sfcarve voxelize IN -o OUT.vdb : shell level set + carvable lattice cells, for inspection.
+#include <cstdio>
+#include <iostream>
+
+#include "cli_common.h"
+#include "model_options.h"
+#include "sfcarve/atomic_file.h"
+#include "sfcarve/error.h"
+#include "sfcarve/structure.h"
+#include "sfcarve/vdb_io.h"
+
+namespace sfcarve::cli {
+
+int runVoxelize(int argc, char** argv) {
+  ModelFlags f;
+  std::string in, out;
+  po::options_description main("usage: sfcarve voxelize IN -o OUT.vdb [options]\n\n"
+                               "Builds the shell level set and classifies the rhombohedral lattice.\n"
+                               "IN: .obj .stl .ply .off mesh, or a .vdb level set. Writes grids `shell`\n"
+                               "(eroded-interior signed distance, world mm) and `cells` (one voxel per\n"
+                               "carvable cell on the lattice transform, value tau = 0.5 solid)");
+  main.add_options()("help,h", "show this help")
+      ("output,o", po::value(&out), "output .vdb file")
+      ("input", po::value(&in), "input model");
+  po::options_description all;
+  all.add(main).add(modelOptions(f));
+  auto vm = parseArgs(argc, argv, all);
+  if (vm.count("help")) {
+    std::cout << all << "\n";
+    return 0;
+  }
+  if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
+  if (out.empty()) throw Error(ErrorCode::kBadOptions, "no output given: use -o OUT.vdb");
+  checkModelFlags(f, vm);
+  checkWritable(out);
+  auto tc = setThreads(f.threads);
+  Stopwatch total;
+  auto stage = [](const std::string& s, double sec) {
+    std::fprintf(stderr, "  %-8s %8.3f s\n", s.c_str(), sec);
+  };
+  PrepareResult r = prepare(in, f.prepare, stage);
+  for (const auto& w : r.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
+  Structure s = Structure::uniform(r.lattice.grid, 0.5);
+  openvdb::GridPtrVec grids;
+  grids.push_back(r.shell.interior);
+  grids.push_back(makeCellsGrid(s));
+  openvdb::MetaMap meta;
+  addLatticeMetadata(meta, r.lattice.grid->geom);
+  meta.insertMeta("shell_mm", openvdb::DoubleMetadata(f.prepare.shell.shell_mm));
+  meta.insertMeta("voxel_mm", openvdb::DoubleMetadata(r.shell.voxel_mm));
+  Stopwatch w;
+  writeVdb(out, grids, meta);
+  stage("write", w.seconds());
+  const double frac = r.lattice.carvable_volume_mm3 / r.body.v;
+  std::printf("input        %s\n", in.c_str());
+  std::printf("voxel        %.4g mm\n", r.shell.voxel_mm);
+  std::printf("cell         %.4g mm (alpha %.4g deg, delta %.4g mm)\n", r.cell_mm,
+              r.lattice.grid->geom.alpha_deg, r.lattice.grid->geom.delta());
+  std::printf("cells        %zu carvable of %zu tested\n", r.lattice.grid->size(), r.lattice.candidates);
+  std::printf("body volume  %.6g mm^3\n", r.body.v);
+  std::printf("carvable     %.6g mm^3 (%.1f%% of the body)\n", r.lattice.carvable_volume_mm3, 100 * frac);
+  std::printf("time         read %.3f s, shell %.3f s, lattice %.3f s, write %.3f s, total %.3f s\n",
+              r.read_seconds, r.shell.seconds, r.lattice.seconds, w.seconds(), total.seconds());
+  std::printf("wrote        %s\n", out.c_str());
+  return 0;
+}
+
+}  // namespace sfcarve::cli

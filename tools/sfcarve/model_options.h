@@ -1,0 +1,58 @@
+// Command-line options shared by the subcommands that read a model (voxelize, carve).
+#pragma once
+#include <boost/program_options.hpp>
+#include <cstdio>
+#include <string>
+
+#include "sfcarve/prepare.h"
+
+namespace sfcarve::cli {
+namespace po = boost::program_options;
+
+struct ModelFlags {
+  PrepareOptions prepare;
+  int threads = 0;
+};
+
+inline po::options_description modelOptions(ModelFlags& f) {
+  po::options_description d("model and lattice");
+  d.add_options()
+      ("grid", po::value(&f.prepare.grid_name), "level-set grid to use from a .vdb input (default: the first level-set float grid)")
+      ("up", po::value(&f.prepare.read.up)->default_value("z"), "input axis that points up: x|y|z|-x|-y|-z")
+      ("scale", po::value(&f.prepare.read.scale)->default_value(1.0), "uniform scale applied after unit conversion")
+      ("units", po::value(&f.prepare.read.units)->default_value("mm"), "units of the input: mm|cm|m|in")
+      ("voxel", po::value(&f.prepare.shell.voxel_mm)->default_value(0.0, "auto"), "level-set voxel size, mm (auto: cell/5, bounded by the model size)")
+      ("shell", po::value(&f.prepare.shell.shell_mm)->default_value(0.5), "solid outer wall kept uncarved, mm")
+      ("cell", po::value(&f.prepare.lattice.cell_mm)->default_value(0.0, "auto"), "lattice cell edge length, mm (auto: ~30k cells in the body)")
+      ("alpha", po::value(&f.prepare.lattice.alpha_deg)->default_value(30.0), "wall angle from vertical, degrees, in (0, 60]")
+      ("threads", po::value(&f.threads)->default_value(0), "worker threads (0 = all cores)");
+  return d;
+}
+
+// Validates before any work; "negative cell" is caught here since 0 means auto.
+inline void checkModelFlags(const ModelFlags& f, const po::variables_map& vm) {
+  if (vm.count("cell") && !vm["cell"].defaulted() && !(f.prepare.lattice.cell_mm > 0))
+    throw Error(ErrorCode::kBadOptions, "--cell must be a positive length in mm");
+  if (vm.count("voxel") && !vm["voxel"].defaulted() && !(f.prepare.shell.voxel_mm > 0))
+    throw Error(ErrorCode::kBadOptions, "--voxel must be a positive length in mm");
+  if (f.threads < 0) throw Error(ErrorCode::kBadOptions, "--threads must be >= 0");
+  std::string err;
+  if (!f.prepare.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+}
+
+// Parses argv with a positional IN; throws Error(kBadOptions) on unknown/malformed options.
+inline po::variables_map parseArgs(int argc, char** argv, const po::options_description& all,
+                                   const char* positional = "input") {
+  po::positional_options_description pos;
+  pos.add(positional, 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(all).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw Error(ErrorCode::kBadOptions, std::string(e.what()) + " (see --help)");
+  }
+  return vm;
+}
+
+}  // namespace sfcarve::cli
