@@ -1,0 +1,128 @@
+// The exact support rule of METHOD.md section 6, on a Structure (structure.h).
+//
+// All indices are LATTICE index space (cell (i,j,k) is the unit cube [i,i+1]x[j,j+1]x[k,k+1]).
+// Build direction: every lattice basis vector points upward, so a face's lowest vertex is its
+// lattice-space minimum corner, and the height order of faces follows i+j+k of that vertex.
+//
+// The rule (restated):
+//   F_a(v): face of plane u_a = v_a with lowest vertex v; it spans e_b and e_c (b, c the other
+//     two axes) and separates cells C(v - e_a) and C(v). Its lower edges are (v, e_b), (v, e_c).
+//   Present: Structure::faceMaterial(a, v) > 0, or either side is not a carvable cell.
+//   Grounded edge: any of the four cells around it is not carvable.
+//   Lower edge (v, e_b) of F_a(v) is held from below by F_a(v - e_c) or F_c(v - e_a);
+//   lower edge (v, e_c) by F_a(v - e_b) or F_b(v - e_a).
+//   Supported face: each lower edge is grounded or held by a present, supported face.
+//   Faces touching no carvable cell are the shell: present and supported.
+//   Support-free: every present face is supported. A face can therefore neither have a free
+//   lower edge nor hang from its lowest vertex alone.
+//
+// Two implementations that do not share code:
+//   isSupportFree(): the independent full checker (one pass in increasing i+j+k). Ground truth.
+//   SupportState: incremental state for dithering; opens faces and re-checks only the faces
+//   above them (worklist in increasing i+j+k), with undo.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "sfcarve/cell_grid.h"
+#include "sfcarve/structure.h"
+
+namespace sfcarve {
+
+// F_axis(v): the face of plane u_axis = v_axis whose lowest vertex is lattice vertex v (index
+// space); it lies between cells C(v - e_axis) (below) and C(v) (above).
+struct Face {
+  int axis = 0;  // 0, 1, 2 = u1, u2, u3
+  Ijk v = Ijk::Zero();
+  bool operator==(const Face& o) const { return axis == o.axis && v == o.v; }
+  bool operator!=(const Face& o) const { return !(*this == o); }
+};
+// Order by (i+j+k of v, i, j, k, axis): the evaluation order of the rule.
+bool faceLess(const Face& a, const Face& b);
+
+// The independent full checker. Evaluates every face touching at least one carvable cell of
+// s.grid, in increasing i+j+k. Returns true when every present face is supported. When
+// `unsupported` is given it receives every present, unsupported face, sorted by faceLess.
+// Cost O(F log F) for F faces; meant for tests and final verification, not per trial.
+bool isSupportFree(const Structure& s, std::vector<Face>* unsupported = nullptr);
+
+// Incremental support state over the "interior" faces of a grid: faces with carvable cells on
+// both sides (all other faces are present and have grounded lower edges, hence always
+// supported). Holds, per interior face, whether it is present and whether it is supported
+// (supported is kept exact for absent faces too, so closing a face again is also exact).
+//
+// Slots: interior face F_a(v) has slot 3 * id(v) + a, where id is the CellGrid id of C(v).
+class SupportState {
+ public:
+  // Presence from s (faceMaterial > 0); support by one full pass. s.grid must stay alive.
+  explicit SupportState(const Structure& s);
+
+  const CellGrid& grid() const { return *grid_; }
+  // Slot of an interior face, or -1 when either side is not carvable.
+  int32_t slot(const Face& f) const;
+  Face face(int32_t slot) const;
+  // Slot of the face between face-adjacent carvable cells `c0` and `c1` (ids), or -1.
+  int32_t slotBetween(int32_t c0, int32_t c1) const;
+
+  bool present(int32_t slot) const { return present_[size_t(slot)] != 0; }
+  bool supported(int32_t slot) const { return supported_[size_t(slot)] != 0; }
+  // Number of interior faces that are present and not supported.
+  int64_t numUnsupported() const { return num_unsupported_; }
+  bool allSupported() const { return num_unsupported_ == 0; }
+  // Present, unsupported faces, sorted by faceLess.
+  std::vector<Face> unsupportedFaces() const;
+
+  // Sets presence of the given interior slots (invalid slots throw Error kInternal) and
+  // propagates support upward to every face whose status changes. Opening (false) can only
+  // remove support; closing (true) can only add it (and the closed face itself may be
+  // unsupported). Starts a new undo record. Returns allSupported() afterwards.
+  bool setPresent(const std::vector<int32_t>& slots, bool present);
+  bool open(const std::vector<int32_t>& slots) { return setPresent(slots, false); }
+  // Reverts the last setPresent()/open() (one level; no-op when already undone).
+  void undo();
+
+  // Opens `slots` and keeps the opening only if no face that was present and supported
+  // becomes unsupported; otherwise reverts it and returns false. Stops propagating at the
+  // first such face, so a refusal costs no more than the faces it visits. This is the
+  // "no wall becomes floating" test of the dithering DFS.
+  bool tryOpen(const std::vector<int32_t>& slots);
+
+  // Writes the presence state into `s` (same grid): every absent interior face gets offset 0
+  // on both sides; present faces are left as they are. For tests and dithering output.
+  void applyOpenings(Structure* s) const;
+
+  // Work counter: faces re-evaluated by setPresent/tryOpen since construction.
+  int64_t evaluations() const { return evaluations_; }
+
+ private:
+  bool evalSupported(int32_t slot) const;
+  // Propagates from the seeded worklist; stops early when `stop_on_new_unsupported` and a
+  // face that is present turns unsupported. Returns false if stopped early.
+  bool propagate(bool stop_on_new_unsupported);
+  void pushDependents(int32_t slot);
+  void setSupported(int32_t slot, bool value);
+
+  const CellGrid* grid_ = nullptr;
+  std::shared_ptr<const CellGrid> grid_keep_;
+  std::vector<std::array<int32_t, 6>> nbr_;  // per cell: ids of c-e0, c+e0, c-e1, ... or -1
+  std::vector<int32_t> level_;               // per cell: i+j+k
+  std::vector<uint8_t> present_;             // per slot (0 for non-interior slots)
+  std::vector<uint8_t> supported_;           // per slot (1 for non-interior slots)
+  int64_t num_unsupported_ = 0;
+  int64_t evaluations_ = 0;
+
+  struct Change {
+    int32_t slot;
+    uint8_t present, supported;  // old values
+  };
+  std::vector<Change> log_;                                // undo record of the last call
+  int64_t log_unsupported_ = 0;                            // num_unsupported_ before it
+  std::vector<std::pair<int32_t, int32_t>> heap_;          // (level, slot) min-heap
+  std::vector<uint32_t> queued_;                           // per slot: stamp when queued
+  uint32_t stamp_ = 0;
+};
+
+}  // namespace sfcarve
