@@ -1,6 +1,9 @@
 #include "sfcarve/vdb_io.h"
 
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
@@ -20,7 +23,6 @@ openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string&
   } catch (const std::exception& e) {
     throwError(ErrorCode::kBadInput, "cannot read '" + path + "' as a .vdb file: " + e.what());
   }
-  openvdb::FloatGrid::Ptr fallback;
   for (const auto& base : *grids) {
     if (!name.empty() && base->getName() != name) continue;
     auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
@@ -37,7 +39,6 @@ openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string&
     if (!name.empty())
       throwError(ErrorCode::kBadInput, "grid '" + name + "' in '" + path + "' is not a level set (class " +
                  openvdb::GridBase::gridClassToString(g->getGridClass()) + ")");
-    if (!fallback && g->background() > 0) fallback = g;
   }
   if (!name.empty()) throwError(ErrorCode::kBadInput, "no grid named '" + name + "' in '" + path + "'");
   throwError(ErrorCode::kBadInput, "'" + path + "' holds no level-set float grid (use --grid NAME)");
@@ -85,6 +86,32 @@ openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s) {
   return grid;
 }
 
+// OpenVDB writes a random UUID into every file header (36 ASCII characters at byte 21:
+// magic 8, file version 4, library version 4+4, has-grid-offsets 1). Replace it by a UUID
+// derived from the file's other bytes (FNV-1a), so the same grids give the same bytes.
+static void makeUuidDeterministic(const std::string& file) {
+  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+  if (!f) return;
+  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  constexpr size_t kAt = 21, kLen = 36;
+  if (bytes.size() < kAt + kLen) return;
+  const std::string old = bytes.substr(kAt, kLen);
+  if (old[8] != '-' || old[13] != '-' || old[18] != '-' || old[23] != '-') return;
+  uint64_t h1 = 1469598103934665603ull, h2 = 1099511628211ull ^ 0x9e3779b97f4a7c15ull;
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    if (i >= kAt && i < kAt + kLen) continue;
+    const auto b = static_cast<unsigned char>(bytes[i]);
+    h1 = (h1 ^ b) * 1099511628211ull;
+    h2 = (h2 ^ b) * 0x100000001b3ull + 0x7f;
+  }
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%08x-%04x-%04x-%04x-%012llx", unsigned(h1 >> 32),
+                unsigned((h1 >> 16) & 0xffff), unsigned(h1 & 0xffff), unsigned(h2 >> 48),
+                static_cast<unsigned long long>(h2 & 0xffffffffffffull));
+  f.seekp(kAt);
+  f.write(buf, kLen);
+}
+
 void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta) {
   openvdb::initialize();
   writeAtomically(path, [&](const std::string& tmp) {
@@ -92,6 +119,7 @@ void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids, const o
       openvdb::io::File f(tmp);
       f.write(grids, meta);
       f.close();
+      makeUuidDeterministic(tmp);
     } catch (const std::exception& e) {
       throwError(ErrorCode::kIo, "cannot write '" + path + "': " + e.what());
     }
