@@ -1,0 +1,121 @@
+// sfcarve verify MESH: independent printability and mass-property check of any closed mesh.
+#include <boost/program_options.hpp>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "cli_common.h"
+#include "sfcarve/atomic_file.h"
+#include "sfcarve/error.h"
+#include "sfcarve/mesh_io.h"
+#include "sfcarve/verify.h"
+
+namespace sfcarve::cli {
+namespace po = boost::program_options;
+
+int runVerify(int argc, char** argv) {
+  VerifyOptions opt;
+  MeshReadOptions read;
+  std::string mesh_path, json_path;
+  int threads = 0;
+  bool quiet = false;
+
+  po::options_description d(
+      "usage: sfcarve verify MESH [options]\n"
+      "\n"
+      "Checks any closed multi-shell triangle mesh (STL, OBJ, PLY, OFF, 3MF), using only the\n"
+      "mesh: topology (closed, oriented, shells, voids = inward-facing shells), mass properties\n"
+      "(volume, centre of mass, inertia), and printability slice by slice: islands and\n"
+      "overhang over internal voids fail; overhang of the outer surface is reported only.\n"
+      "Exit codes: 0 pass, 1 a check failed, 2 the input could not be read or bad options.\n"
+      "\n"
+      "options");
+  // clang-format off
+  d.add_options()
+      ("help,h", "show this help")
+      ("json", po::value(&json_path), "write the machine-readable report to FILE")
+      ("layer", po::value(&opt.layer_mm)->default_value(opt.layer_mm, "0.2"),
+       "layer height, mm")
+      ("max-overhang", po::value(&opt.max_overhang_deg)->default_value(opt.max_overhang_deg),
+       "largest overhang over voids, degrees from vertical: material may reach "
+       "layer*tan(angle) + one pixel beyond the layer below")
+      ("pixel", po::value(&opt.pixel_mm)->default_value(opt.pixel_mm, "0.05"),
+       "raster pixel size in xy, mm")
+      ("stand", po::bool_switch(&opt.stand),
+       "check that the centre of mass projects inside the support polygon")
+      ("contact-eps", po::value(&opt.contact_eps_mm)->default_value(opt.contact_eps_mm, "0.1"),
+       "height band above the lowest point that touches the ground, mm")
+      ("spin", po::bool_switch(&opt.spin),
+       "report spin properties (E_spin, axis angle, com offset); informational")
+      ("max-spin-energy", po::value(&opt.max_spin_energy)->default_value(0.0),
+       "with --spin: fail when E_spin exceeds this (0 = off)")
+      ("max-axis-angle", po::value(&opt.max_axis_angle_deg)->default_value(0.0),
+       "with --spin: fail when the largest principal axis is farther from z, degrees (0 = off)")
+      ("worst", po::value(&opt.worst_layers)->default_value(opt.worst_layers),
+       "how many worst layers to list per defect kind")
+      ("up", po::value(&read.up)->default_value(read.up),
+       "input axis that points up: x|y|z|-x|-y|-z")
+      ("units", po::value(&read.units)->default_value(read.units),
+       "units of the input: mm|cm|m|in")
+      ("scale", po::value(&read.scale)->default_value(read.scale),
+       "uniform scale applied after unit conversion")
+      ("threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")
+      ("quiet,q", po::bool_switch(&quiet), "print only the verdict line");
+  po::options_description hidden;
+  hidden.add_options()("mesh", po::value(&mesh_path), "input mesh");
+  // clang-format on
+  po::options_description all;
+  all.add(d).add(hidden);
+  po::positional_options_description pos;
+  pos.add("mesh", 1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(all).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    throw Error(ErrorCode::kBadOptions, std::string(e.what()) + " (see sfcarve verify --help)");
+  }
+  if (vm.count("help")) {
+    std::cout << d << "\n";
+    return 0;
+  }
+  if (mesh_path.empty())
+    throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
+  std::string err;
+  if (!opt.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (!read.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (threads < 0) throw Error(ErrorCode::kBadOptions, "--threads must be >= 0");
+  if (!json_path.empty()) checkWritable(json_path);
+  const auto gc = setThreads(threads);
+
+  Stopwatch sw;
+  const MeshReadResult in = readMesh(mesh_path, read);
+  const double t_read = sw.seconds();
+  const VerifyReport rep = verifyMesh(in.mesh, opt);
+  const double t_all = sw.seconds();
+
+  if (!json_path.empty()) {
+    nlohmann::json j = rep.toJson();
+    j["input"] = mesh_path;
+    j["warnings"] = in.warnings;
+    const std::string text = j.dump(2) + "\n";
+    writeAtomically(json_path, [&](const std::string& tmp) {
+      std::ofstream f(tmp, std::ios::binary);
+      f << text;
+      f.close();
+      if (!f) throw Error(ErrorCode::kIo, "cannot write " + tmp);
+    });
+  }
+  if (quiet) {
+    std::printf("%s %s\n", rep.passed() ? "PASS" : "FAIL", mesh_path.c_str());
+  } else {
+    std::printf("sfcarve verify %s\n", mesh_path.c_str());
+    for (const auto& w : in.warnings) std::printf("warning: %s\n", w.c_str());
+    std::fputs(rep.summary().c_str(), stdout);
+    std::printf("time: read %.2f s, verify %.2f s\n", t_read, t_all - t_read);
+  }
+  return rep.passed() ? 0 : 1;
+}
+
+}  // namespace sfcarve::cli
