@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <string>
 
+#include "sfcarve/error.h"
 #include "sfcarve/prepare.h"
 
 namespace sfcarve::cli {
@@ -32,12 +33,12 @@ inline po::options_description modelOptions(ModelFlags& f) {
 // Validates before any work; "negative cell" is caught here since 0 means auto.
 inline void checkModelFlags(const ModelFlags& f, const po::variables_map& vm) {
   if (vm.count("cell") && !vm["cell"].defaulted() && !(f.prepare.lattice.cell_mm > 0))
-    throw Error(ErrorCode::kBadOptions, "--cell must be a positive length in mm");
+    throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions, "--cell must be a positive length in mm");
   if (vm.count("voxel") && !vm["voxel"].defaulted() && !(f.prepare.shell.voxel_mm > 0))
-    throw Error(ErrorCode::kBadOptions, "--voxel must be a positive length in mm");
-  if (f.threads < 0) throw Error(ErrorCode::kBadOptions, "--threads must be >= 0");
+    throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions, "--voxel must be a positive length in mm");
+  if (f.threads < 0) throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions, "--threads must be >= 0");
   std::string err;
-  if (!f.prepare.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (!f.prepare.IsValid(&err)) throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions, err);
 }
 
 // Parses argv with a positional IN; throws Error(kBadOptions) on unknown/malformed options.
@@ -50,7 +51,7 @@ inline po::variables_map parseArgs(int argc, char** argv, const po::options_desc
     po::store(po::command_line_parser(argc, argv).options(all).positional(pos).run(), vm);
     po::notify(vm);
   } catch (const po::error& e) {
-    throw Error(ErrorCode::kBadOptions, std::string(e.what()) + " (see --help)");
+    throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions, std::string(e.what()) + " (see --help)");
   }
   return vm;
 }

@@ -1,0 +1,106 @@
+// sfcarve carve IN --goal stand -o OUTDIR : the whole pipeline, writing mesh + .vdb + JSON.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "cli_common.h"
+#include "model_options.h"
+#include "sfcarve/atomic_file.h"
+#include "sfcarve/carve.h"
+#include "sfcarve/error.h"
+#include "sfcarve/mesh_io.h"
+
+namespace sfcarve::cli {
+
+static Eigen::Vector2d parseXY(const std::string& s) {
+  std::istringstream in(s);
+  double x, y;
+  char comma;
+  if (!(in >> x >> comma >> y) || comma != ',' || !(in >> std::ws).eof())
+    throw Error(ErrorCode::kBadOptions, "--target must be X,Y in mm (got '" + s + "')");
+  return {x, y};
+}
+
+int runCarve(int argc, char** argv) {
+  ModelFlags f;
+  CarveOptions co;
+  std::string in, outdir, goal = "stand", format = "stl", target;
+  po::options_description main(
+      "usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
+      "Carves support-free voids so the printed model stands (or spins). Writes\n"
+      "OUTDIR/NAME.stl (outer surface + inward void shells), OUTDIR/NAME.vdb (grids shell,\n"
+      "cells, voids) and OUTDIR/NAME.json (report). Exit 3 when the goal cannot be reached\n"
+      "by carving alone (the best result is still written)");
+  main.add_options()("help,h", "show this help")
+      ("input", po::value(&in), "input model (.obj .stl .ply .off, or .vdb level set)")
+      ("output,o", po::value(&outdir), "output directory (created if missing)")
+      ("goal", po::value(&goal)->default_value("stand"), "stand | spin")
+      ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
+      ("target", po::value(&target), "stand target X,Y in mm (default: centre of the contact region)")
+      ("contact-eps", po::value(&co.contact_eps_mm)->default_value(0.1), "height above the lowest point that counts as ground contact, mm")
+      ("tmin", po::value(&co.t_min_mm)->default_value(0.25), "minimum printable wall (perpendicular), mm")
+      ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
+      ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(4), "void SDF samples per cell edge")
+      ("adaptivity", po::value(&co.voids.adaptivity)->default_value(1.0), "volumeToMesh adaptivity of the voids, [0, 1]");
+  po::options_description all;
+  all.add(main).add(modelOptions(f));
+  auto vm = parseArgs(argc, argv, all);
+  if (vm.count("help")) {
+    std::cout << all << "\n";
+    return 0;
+  }
+  if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
+  if (outdir.empty()) throw Error(ErrorCode::kBadOptions, "no output directory given: use -o OUTDIR");
+  if (goal == "stand") co.goal = Goal::kStand;
+  else if (goal == "spin") co.goal = Goal::kSpin;
+  else throw Error(ErrorCode::kBadOptions, "--goal must be stand or spin (got '" + goal + "')");
+  if (!target.empty()) co.target = parseXY(target);
+  parseMeshFormat(format);
+  checkModelFlags(f, vm);
+  co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  std::string err;
+  if (!co.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  {
+    std::error_code ec;
+    std::filesystem::create_directories(outdir, ec);
+    checkWritable((std::filesystem::path(outdir) / "probe").string());
+  }
+  auto tc = setThreads(f.threads);
+  Stopwatch total;
+  auto stage = [](const std::string& s, double sec) { std::fprintf(stderr, "sfcarve: %-8s %8.3f s\n", s.c_str(), sec); };
+  PrepareResult model = prepare(in, f.prepare, stage);
+  for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
+  std::fprintf(stderr, "sfcarve: %zu cells of %.3g mm (voxel %.3g mm)\n", model.lattice.grid->size(),
+               model.cell_mm, model.shell.voxel_mm);
+  CarveResult r = carve(model, co, [](const std::string& m) { std::fprintf(stderr, "sfcarve: %s\n", m.c_str()); });
+  const std::string report = carveReportJson(model, co, r, in);
+  CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report);
+
+  std::printf("cells          %zu (cell %.4g mm, alpha %.4g deg)\n", model.lattice.grid->size(), model.cell_mm,
+              model.lattice.grid->geom.alpha_deg);
+  std::printf("iterations     %zu\n", r.iterations.size());
+  std::printf("distance (mm)  input %.3f | idealized %.3f | naive %.3f | dithered %.3f%s\n", r.input.distance_mm,
+              r.idealized.distance_mm, r.naive.distance_mm, r.dithered.distance_mm,
+              r.used_naive ? " (naive was better: used)" : "");
+  std::printf("com predicted  (%.3f, %.3f, %.3f) mm, measured on mesh differs by %.4f mm\n",
+              r.predicted.centreOfMass().x(), r.predicted.centreOfMass().y(), r.predicted.centreOfMass().z(),
+              r.com_difference_mm);
+  std::printf("support margin %.3f mm (measured %.3f mm)\n", r.margin_mm, r.measured_margin_mm);
+  std::printf("voids          %.6g mm^3 (%.1f%% of the body), %zu cavities, %zu void triangles\n",
+              r.void_volume_mm3, 100 * r.mass_saved, r.voids.cavities, r.voids.triangles);
+  std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
+  std::printf("time           %.2f s\n", total.seconds());
+  std::printf("wrote          %s\n               %s\n               %s\n", out.mesh_path.c_str(),
+              out.vdb_path.c_str(), out.json_path.c_str());
+  if (co.goal == Goal::kStand && !r.goal_reached) {
+    std::fprintf(stderr,
+                 "sfcarve: the model cannot be balanced by carving alone: best support margin %.3f mm "
+                 "(the centre of mass stays outside the support polygon); the best result was written\n",
+                 r.margin_mm);
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace sfcarve::cli
