@@ -66,6 +66,9 @@ class SupportState {
   Face face(int32_t slot) const;
   // Slot of the face between face-adjacent carvable cells `c0` and `c1` (ids), or -1.
   int32_t slotBetween(int32_t c0, int32_t c1) const;
+  // Face neighbours of cell `c` (id): ids of c - e0, c + e0, c - e1, c + e1, c - e2, c + e2,
+  // or -1 where not carvable.
+  const std::array<int32_t, 6>& neighbors(int32_t c) const { return nbr_[size_t(c)]; }
 
   bool present(int32_t slot) const { return present_[size_t(slot)] != 0; }
   bool supported(int32_t slot) const { return supported_[size_t(slot)] != 0; }
@@ -118,10 +121,10 @@ class SupportState {
     int32_t slot;
     uint8_t present, supported;  // old values
   };
-  std::vector<Change> log_;                                // undo record of the last call
-  int64_t log_unsupported_ = 0;                            // num_unsupported_ before it
-  std::vector<std::pair<int32_t, int32_t>> heap_;          // (level, slot) min-heap
-  std::vector<uint32_t> queued_;                           // per slot: stamp when queued
+  std::vector<Change> log_;                        // undo record of the last call
+  int64_t log_unsupported_ = 0;                    // num_unsupported_ before it
+  std::vector<std::pair<int32_t, int32_t>> heap_;  // (level, slot) min-heap
+  std::vector<uint32_t> queued_;                   // per slot: stamp when queued
   uint32_t stamp_ = 0;
 };
 
