@@ -1,0 +1,632 @@
+// Voids to mesh: exact union-of-boxes SDF on the sheared grid, per-colour volumeToMesh.
+#include "sfcarve/voids.h"
+
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <vector>
+
+#include "sfcarve/error.h"
+#include "sfcarve/topology.h"
+
+namespace sfcarve {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Floor division for possibly negative a, b > 0.
+inline int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+// An axis-aligned box in index space (closed).
+struct Box {
+  double lo[3], hi[3];
+};
+
+// Squared Euclidean distance from x to the closed box (0 inside).
+inline double sqDist(const double x[3], const Box& b) {
+  double s = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double d = std::max(b.lo[a] - x[a], x[a] - b.hi[a]);
+    if (d > 0.0) s += d * d;
+  }
+  return s;
+}
+
+struct UnionFind {
+  std::vector<int32_t> parent;
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int32_t find(int32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(int32_t a, int32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b) std::swap(a, b);
+    parent[a] = b;  // the smaller id becomes the root
+  }
+};
+
+// Everything derived from the structure that the fills and checks need.
+struct VoidContext {
+  const CellGrid* grid = nullptr;
+  int n = 4;            // samples per cell
+  double band = 3.0;    // narrow-band half width, index units
+  int ring = 1;         // neighbourhood radius in cells covering the band
+  std::vector<uint8_t> hollow;  // per cell id
+  std::vector<Box> box;         // per cell id, index units (valid when hollow)
+  std::vector<int32_t> colour;  // per cell id, -1 when not hollow
+
+  // The boxes (in colour `filter`, or all when filter < 0) and the complement pieces within
+  // `ring` cells of lattice cell c. Returns false when there is no box.
+  bool gather(const Ijk& c, int filter, std::vector<Box>* boxes, std::vector<Box>* walls) const {
+    boxes->clear();
+    walls->clear();
+    for (int dz = -ring; dz <= ring; ++dz)
+      for (int dy = -ring; dy <= ring; ++dy)
+        for (int dx = -ring; dx <= ring; ++dx) {
+          const Ijk m = c + Ijk(dx, dy, dz);
+          const int32_t id = grid->find(m);
+          Box cell;
+          for (int a = 0; a < 3; ++a) {
+            cell.lo[a] = double(n) * m[a];
+            cell.hi[a] = double(n) * (m[a] + 1);
+          }
+          const bool in = id >= 0 && hollow[id] && (filter < 0 || colour[id] == filter);
+          if (!in) {
+            walls->push_back(cell);
+            continue;
+          }
+          const Box& b = box[id];
+          boxes->push_back(b);
+          for (int a = 0; a < 3; ++a) {  // the wall slabs of this cell: cell minus box
+            if (b.lo[a] > cell.lo[a]) {
+              Box w = cell;
+              w.hi[a] = b.lo[a];
+              walls->push_back(w);
+            }
+            if (b.hi[a] < cell.hi[a]) {
+              Box w = cell;
+              w.lo[a] = b.hi[a];
+              walls->push_back(w);
+            }
+          }
+        }
+    return !boxes->empty();
+  }
+
+  // Exact signed distance (index units) to the union of `boxes` at x, given the complement
+  // pieces `walls`: outside the distance to the nearest box, inside minus the distance to the
+  // complement. Unclamped (may be -inf when no complement piece is near).
+  static double sdf(const double x[3], const std::vector<Box>& boxes,
+                    const std::vector<Box>& walls) {
+    double out = std::numeric_limits<double>::infinity();
+    for (const Box& b : boxes) out = std::min(out, sqDist(x, b));
+    if (out > 0.0) return std::sqrt(out);
+    double in = std::numeric_limits<double>::infinity();
+    for (const Box& w : walls) {
+      in = std::min(in, sqDist(x, w));
+      if (in == 0.0) break;
+    }
+    return -std::sqrt(in);
+  }
+};
+
+// True when integer sample x lies in the interior of the union of the boxes of colour
+// `filter` (all when < 0): each of its 8 octants is covered by the box of the cell it enters.
+// Equivalent to sdf(x) < 0, the classification volumeToMesh uses at isovalue 0.
+inline bool insideSample(const VoidContext& ctx, int filter, const int x[3]) {
+  const int n = ctx.n;
+  for (int o = 0; o < 8; ++o) {
+    Ijk c;
+    for (int a = 0; a < 3; ++a) c[a] = floorDiv((o >> a) & 1 ? x[a] : x[a] - 1, n);
+    const int32_t id = ctx.grid->find(c);
+    if (id < 0 || !ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) return false;
+    const Box& b = ctx.box[id];
+    for (int a = 0; a < 3; ++a) {
+      const bool up = (o >> a) & 1;
+      if (up ? !(b.lo[a] <= x[a] && x[a] < b.hi[a]) : !(b.lo[a] < x[a] && x[a] <= b.hi[a]))
+        return false;
+    }
+  }
+  return true;
+}
+
+// Exact crossing coordinate (along axis a) of the union boundary on the unit edge from the
+// interior sample `in` to the exterior sample in + dir * e_a.
+inline double edgeCrossing(const VoidContext& ctx, int filter, const int in[3], int a, int dir) {
+  const int n = ctx.n;
+  const int ca = floorDiv(dir > 0 ? in[a] : in[a] - 1, n);  // cell of the open segment
+  double t = dir > 0 ? in[a] + 1.0 : in[a] - 1.0;
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  for (int q = 0; q < 4; ++q) {
+    const bool ub = q & 1, uc = q & 2;
+    Ijk cell;
+    cell[a] = ca;
+    cell[b] = floorDiv(ub ? in[b] : in[b] - 1, n);
+    cell[c] = floorDiv(uc ? in[c] : in[c] - 1, n);
+    const int32_t id = ctx.grid->find(cell);
+    if (id < 0 || !ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) return in[a];
+    const Box& bx = ctx.box[id];
+    t = dir > 0 ? std::min(t, bx.hi[a]) : std::max(t, bx.lo[a]);
+  }
+  return dir > 0 ? std::max(t, double(in[a])) : std::min(t, double(in[a]));
+}
+
+// Sharp-feature placement of a mesh vertex (dual contouring with the exact, axis-aligned
+// planes): in the largest aligned block of dmax, dmax/2, ..., 2 voxels around x whose corner
+// samples differ in sign (a region volumeToMesh may have merged into this vertex), or else in
+// the voxel of x if it has sign changes, each coordinate with
+// crossings along its axis becomes their mean (the QEF minimiser for axis-aligned normals);
+// other coordinates are kept. dmax <= 4.
+Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
+                           int dmax) {
+  bool flags[5 * 5 * 5];
+  for (int d = dmax; d >= 1; d /= 2) {
+    int base[3];
+    for (int a = 0; a < 3; ++a) base[a] = floorDiv(int(std::floor(x[a])), d) * d;
+    const int m = d + 1;
+    if (d > 1) {  // a merged region's coarse cube has a sign change at its corners
+      int insideCorners = 0;
+      for (int o = 0; o < 8; ++o) {
+        const int p[3] = {base[0] + (o & 1) * d, base[1] + ((o >> 1) & 1) * d,
+                          base[2] + ((o >> 2) & 1) * d};
+        insideCorners += insideSample(ctx, filter, p);
+      }
+      if (insideCorners == 0 || insideCorners == 8) continue;
+    }
+    for (int k = 0; k < m; ++k)
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          const int p[3] = {base[0] + i, base[1] + j, base[2] + k};
+          flags[(k * m + j) * m + i] = insideSample(ctx, filter, p);
+        }
+    double sum[3] = {0, 0, 0};
+    int cnt[3] = {0, 0, 0};
+    for (int k = 0; k < m; ++k)
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          const int idx[3] = {i, j, k};
+          const bool f0 = flags[(k * m + j) * m + i];
+          for (int a = 0; a < 3; ++a) {
+            if (idx[a] + 1 >= m) continue;
+            int id2[3] = {i, j, k};
+            id2[a] += 1;
+            const bool f1 = flags[(id2[2] * m + id2[1]) * m + id2[0]];
+            if (f0 == f1) continue;
+            int in[3] = {base[0] + i, base[1] + j, base[2] + k};
+            int dir = 1;
+            if (!f0) {
+              in[a] += 1;
+              dir = -1;
+            }
+            sum[a] += edgeCrossing(ctx, filter, in, a, dir);
+            ++cnt[a];
+          }
+        }
+    if (cnt[0] + cnt[1] + cnt[2] == 0) continue;
+    Eigen::Vector3d y = x;
+    for (int a = 0; a < 3; ++a) {
+      if (cnt[a] > 0) y[a] = sum[a] / cnt[a];
+    }
+    return y;
+  }
+  return x;
+}
+
+// Samples the SDF of the boxes of colour `filter` (all when < 0) into a new level-set grid with
+// an identity (index) transform. Parallel over leaf nodes; each leaf written by one task.
+openvdb::FloatGrid::Ptr fillGrid(const VoidContext& ctx, int filter) {
+  using openvdb::Coord;
+  using LeafT = openvdb::FloatTree::LeafNodeType;
+  const float bg = float(ctx.band);
+  auto grid = openvdb::FloatGrid::create(bg);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+
+  // Leaves touched by the band of some box.
+  std::vector<std::array<int, 3>> origins;
+  for (size_t id = 0; id < ctx.box.size(); ++id) {
+    if (!ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) continue;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = floorDiv(int(std::ceil(ctx.box[id].lo[a] - ctx.band)), 8);
+      hi[a] = floorDiv(int(std::floor(ctx.box[id].hi[a] + ctx.band)), 8);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) origins.push_back({8 * x, 8 * y, 8 * z});
+  }
+  std::sort(origins.begin(), origins.end());
+  origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+  std::vector<LeafT*> leaves(origins.size());
+  auto& tree = grid->tree();
+  for (size_t i = 0; i < origins.size(); ++i) {
+    leaves[i] = tree.touchLeaf(Coord(origins[i][0], origins[i][1], origins[i][2]));
+  }
+
+  const int n = ctx.n;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 8),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    std::vector<Box> boxes, walls;
+    for (size_t li = r.begin(); li != r.end(); ++li) {
+      LeafT* leaf = leaves[li];
+      const Coord o = leaf->origin();
+      int clo[3], chi[3];
+      for (int a = 0; a < 3; ++a) {
+        clo[a] = floorDiv(o[a], n);
+        chi[a] = floorDiv(o[a] + 7, n);
+      }
+      for (int cz = clo[2]; cz <= chi[2]; ++cz)
+        for (int cy = clo[1]; cy <= chi[1]; ++cy)
+          for (int cx = clo[0]; cx <= chi[0]; ++cx) {
+            const Ijk c(cx, cy, cz);
+            if (!ctx.gather(c, filter, &boxes, &walls)) continue;
+            int vlo[3], vhi[3];
+            for (int a = 0; a < 3; ++a) {
+              vlo[a] = std::max(o[a], n * c[a]);
+              vhi[a] = std::min(o[a] + 7, n * c[a] + n - 1);
+            }
+            double x[3];
+            for (int vx = vlo[0]; vx <= vhi[0]; ++vx) {
+              x[0] = vx;
+              for (int vy = vlo[1]; vy <= vhi[1]; ++vy) {
+                x[1] = vy;
+                for (int vz = vlo[2]; vz <= vhi[2]; ++vz) {
+                  x[2] = vz;
+                  const double d = VoidContext::sdf(x, boxes, walls);
+                  if (d >= ctx.band) continue;  // background
+                  const openvdb::Index off = LeafT::coordToOffset(Coord(vx, vy, vz));
+                  if (d <= -ctx.band) {
+                    leaf->setValueOff(off, -bg);
+                  } else {
+                    leaf->setValueOn(off, float(d));
+                  }
+                }
+              }
+            }
+          }
+    }
+  });
+  openvdb::tools::pruneLevelSet(tree);
+  return grid;
+}
+
+// One colour's mesh in index space plus the checks.
+struct ColourMesh {
+  std::vector<Eigen::Vector3d> xs;  // index-space points
+  std::vector<std::array<int32_t, 3>> tris;
+};
+
+// Runs volumeToMesh, triangulates, drops degenerate-index triangles, merges exactly equal
+// points, drops unused points. Level-set polygons face into the negative region, i.e. into the void. Output order follows the
+// mesher's (deterministic) order; points are numbered by first use.
+ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity) {
+  std::vector<openvdb::Vec3s> pts;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(grid, pts, tris, quads, 0.0, adaptivity, true);
+
+  // Exact-duplicate points -> representative (lowest index with that position).
+  std::vector<uint32_t> order(pts.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto less = [&](uint32_t a, uint32_t b) {
+    const auto &p = pts[a], &q = pts[b];
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    if (p[2] != q[2]) return p[2] < q[2];
+    return a < b;
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<uint32_t> rep(pts.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    if (i > 0 && pts[order[i]] == pts[order[i - 1]]) {
+      rep[order[i]] = rep[order[i - 1]];
+    } else {
+      rep[order[i]] = order[i];
+    }
+  }
+
+  ColourMesh m;
+  std::vector<int32_t> newIndex(pts.size(), -1);
+  auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
+    a = rep[a];
+    b = rep[b];
+    c = rep[c];
+    if (a == b || b == c || c == a) return;
+    std::array<int32_t, 3> t;
+    const uint32_t v[3] = {a, b, c};  // volumeToMesh (level set) already faces into the void
+    for (int k = 0; k < 3; ++k) {
+      int32_t& ni = newIndex[v[k]];
+      if (ni < 0) {
+        ni = int32_t(m.xs.size());
+        m.xs.emplace_back(pts[v[k]][0], pts[v[k]][1], pts[v[k]][2]);
+      }
+      t[k] = ni;
+    }
+    m.tris.push_back(t);
+  };
+  m.tris.reserve(2 * quads.size() + tris.size());
+  for (const auto& q : quads) {
+    emit(q[0], q[1], q[2]);
+    emit(q[0], q[2], q[3]);
+  }
+  for (const auto& t : tris) emit(t[0], t[1], t[2]);
+  return m;
+}
+
+}  // namespace
+
+bool VoidMeshOptions::IsValid(std::string* error) const {
+  std::ostringstream e;
+  if (samples_per_cell < 2 || samples_per_cell > 32) {
+    e << "samples_per_cell must be in [2, 32], got " << samples_per_cell;
+  } else if (!(band_samples >= 2.0 && band_samples <= 8.0)) {
+    e << "band_samples must be in [2, 8], got " << band_samples;
+  } else if (!(adaptivity >= 0.0 && adaptivity <= 1.0)) {
+    e << "adaptivity must be in [0, 1], got " << adaptivity;
+  } else if (!(max_deviation_samples > 0.0 && max_deviation_samples <= 2.0)) {
+    e << "max_deviation_samples must be in (0, 2], got " << max_deviation_samples;
+  }
+  if (e.tellp() > 0) {
+    if (error) *error = e.str();
+    return false;
+  }
+  return true;
+}
+
+openvdb::math::Transform::Ptr shearedTransform(const LatticeGeometry& geom,
+                                               int samples_per_cell) {
+  // OpenVDB uses row vectors: world = [index, 1] * M, so M's 3x3 block is (A / N)^T and the
+  // translation row is the origin.
+  openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m(r, c) = geom.A(c, r) / samples_per_cell;
+    m(3, r) = geom.origin(r);
+  }
+  return openvdb::math::Transform::createLinearTransform(m);
+}
+
+VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
+  std::string err;
+  if (!options.IsValid(&err)) throwError(ErrorCode::kBadOptions, "voids: " + err);
+  if (!s.grid) throwError(ErrorCode::kBadInput, "voids: structure has no cell grid");
+  const CellGrid& grid = *s.grid;
+  if (s.off.size() != grid.size()) {
+    throwError(ErrorCode::kBadInput, "voids: structure has " + std::to_string(s.off.size()) +
+                                         " offsets for " + std::to_string(grid.size()) +
+                                         " cells");
+  }
+  for (size_t id = 0; id < s.off.size(); ++id) {
+    for (double o : s.off[id]) {
+      if (!(o >= 0.0 && o <= 1.0)) {
+        throwError(ErrorCode::kBadInput,
+                   "voids: cell " + std::to_string(id) + " has a face offset outside [0, 1]");
+      }
+    }
+  }
+  openvdb::initialize();
+
+  VoidMeshResult res;
+  const Clock::time_point t0 = Clock::now();
+  const int n = options.samples_per_cell;
+  VoidContext ctx;
+  ctx.grid = &grid;
+  ctx.n = n;
+  ctx.band = options.band_samples;
+  ctx.ring = int(std::ceil(options.band_samples / n));
+  const size_t nc = grid.size();
+  ctx.hollow.assign(nc, 0);
+  ctx.box.resize(nc);
+  ctx.colour.assign(nc, -1);
+  const LatticeGeometry& geom = grid.geom;
+  const double detA = std::abs(geom.det());
+  Eigen::Vector3d ref = Eigen::Vector3d::Zero();
+  if (nc > 0) ref = geom.toWorld((grid.box_lo.cast<double>() + 0.5 * grid.box_dims.cast<double>()));
+  Moments q;  // moments of p - ref
+  for (size_t id = 0; id < nc; ++id) {
+    if (!s.hasVoid(id)) continue;
+    ctx.hollow[id] = 1;
+    ++res.carved_cells;
+    const auto& o = s.off[id];
+    const Ijk& c = grid.cells[id];
+    Eigen::Vector3d w, mid;
+    for (int a = 0; a < 3; ++a) {
+      const double lo = c[a] + o[2 * a], hi = c[a] + 1.0 - o[2 * a + 1];
+      ctx.box[id].lo[a] = n * lo;
+      ctx.box[id].hi[a] = n * hi;
+      w[a] = hi - lo;
+      mid[a] = 0.5 * (lo + hi);
+    }
+    const double v = detA * w.prod();
+    const Eigen::Vector3d cq = geom.toWorld(mid) - ref;
+    q.v += v;
+    q.p += v * cq;
+    q.pp += v * (cq * cq.transpose() +
+                 geom.A * (w.cwiseProduct(w) / 12.0).asDiagonal() * geom.A.transpose());
+  }
+  res.predicted.v = q.v;
+  res.predicted.p = q.p + q.v * ref;
+  res.predicted.pp =
+      q.pp + q.p * ref.transpose() + ref * q.p.transpose() + q.v * ref * ref.transpose();
+
+  // Cavities: union through open faces whose cross-sections overlap with positive area.
+  UnionFind uf(nc);
+  for (size_t id = 0; id < nc; ++id) {
+    if (!ctx.hollow[id]) continue;
+    for (int a = 0; a < 3; ++a) {
+      Ijk m = grid.cells[id];
+      m[a] += 1;
+      const int32_t nb = grid.find(m);
+      if (nb < 0 || !ctx.hollow[nb]) continue;
+      if (s.off[id][2 * a + 1] != 0.0 || s.off[nb][2 * a] != 0.0) continue;
+      bool overlap = true;
+      for (int b = 0; b < 3; ++b) {
+        if (b == a) continue;
+        const double lo = std::max(ctx.box[id].lo[b], ctx.box[nb].lo[b]);
+        const double hi = std::min(ctx.box[id].hi[b], ctx.box[nb].hi[b]);
+        if (!(hi > lo)) overlap = false;
+      }
+      if (overlap) uf.unite(int32_t(id), nb);
+    }
+  }
+  std::vector<int32_t> cavity(nc, -1);
+  std::vector<int32_t> rootCavity(nc, -1);
+  std::vector<std::vector<int32_t>> cavityCells;
+  for (size_t id = 0; id < nc; ++id) {
+    if (!ctx.hollow[id]) continue;
+    const int32_t r = uf.find(int32_t(id));
+    if (rootCavity[r] < 0) {
+      rootCavity[r] = int32_t(cavityCells.size());
+      cavityCells.emplace_back();
+    }
+    cavity[id] = rootCavity[r];
+    cavityCells[cavity[id]].push_back(int32_t(id));
+  }
+  res.cavities = cavityCells.size();
+
+  // Greedy colouring in cavity order (= order of lowest cell id).
+  std::vector<int32_t> cavColour(cavityCells.size(), -1);
+  std::vector<uint8_t> used;
+  int ncol = 0;
+  for (size_t cv = 0; cv < cavityCells.size(); ++cv) {
+    used.assign(size_t(ncol) + 1, 0);
+    for (int32_t id : cavityCells[cv]) {
+      const Ijk& c = grid.cells[id];
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int32_t nb = grid.find(c + Ijk(dx, dy, dz));
+            if (nb < 0 || cavity[nb] < 0 || cavity[nb] == int32_t(cv)) continue;
+            const int32_t col = cavColour[cavity[nb]];
+            if (col >= 0) used[col] = 1;
+          }
+    }
+    int col = 0;
+    while (used[col]) ++col;
+    cavColour[cv] = col;
+    ncol = std::max(ncol, col + 1);
+  }
+  res.colours = size_t(ncol);
+  for (size_t id = 0; id < nc; ++id) {
+    if (ctx.hollow[id]) ctx.colour[id] = cavColour[cavity[id]];
+  }
+
+  if (options.build_grid) {
+    res.grid = fillGrid(ctx, -1);
+    res.grid->setName("voids");
+    res.grid->setTransform(shearedTransform(geom, n));
+    res.grid->insertMeta("sfcarve_sdf_units", openvdb::StringMetadata("index samples"));
+    res.grid->insertMeta("sfcarve_samples_per_cell", openvdb::Int32Metadata(n));
+  }
+  res.fill_seconds = secondsSince(t0);
+  if (!options.build_mesh) return res;
+
+  bool allClosed = true;
+  for (int col = 0; col < ncol; ++col) {
+    const Clock::time_point tf = Clock::now();
+    const openvdb::FloatGrid::Ptr cg = fillGrid(ctx, col);
+    res.fill_seconds += secondsSince(tf);
+    const Clock::time_point tm = Clock::now();
+
+    // Fallback ladder of (adaptivity, snap block): the requested adaptivity with snapping in
+    // blocks of up to 2 voxels (OpenVDB merges a box corner into a 2^3 region), the same without
+    // snapping, then adaptivity 0 with per-voxel snapping, then plain adaptivity 0.
+    struct Try {
+      double adaptivity;
+      int snap;
+    };
+    std::vector<Try> ladder;
+    const int firstSnap = options.snap ? (options.adaptivity > 0.0 ? 4 : 1) : 0;
+    ladder.push_back({options.adaptivity, firstSnap});
+    if (options.snap) ladder.push_back({options.adaptivity, 0});
+    if (options.adaptivity > 0.0) {
+      if (options.snap) ladder.push_back({0.0, 1});
+      ladder.push_back({0.0, 0});
+    }
+    // Accept the first try that is closed, oriented, inward, non-degenerate and within the
+    // deviation limit; failing that the first that only has zero-area triangles; else the last.
+    struct Candidate {
+      TriMesh world;
+      MeshTopology topo;
+      double dev = 0.0;
+      bool topoOk = false;
+    };
+    std::vector<Candidate> tried;
+    size_t chosen = SIZE_MAX;
+    for (size_t step = 0; step < ladder.size() && chosen == SIZE_MAX; ++step) {
+      ColourMesh cm = extract(*cg, ladder[step].adaptivity);
+      const int snapBlock = ladder[step].snap;
+      // Snap, then measure every vertex's distance to this colour's union of boxes.
+      std::vector<double> dev(cm.xs.size(), 0.0);
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
+                        [&](const tbb::blocked_range<size_t>& r) {
+        std::vector<Box> boxes, walls;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          if (snapBlock > 0) cm.xs[i] = snapVertex(ctx, col, cm.xs[i], snapBlock);
+          const double x[3] = {cm.xs[i].x(), cm.xs[i].y(), cm.xs[i].z()};
+          const Ijk c(floorDiv(int(std::floor(x[0])), n), floorDiv(int(std::floor(x[1])), n),
+                      floorDiv(int(std::floor(x[2])), n));
+          if (!ctx.gather(c, col, &boxes, &walls)) {
+            dev[i] = std::numeric_limits<double>::infinity();
+            continue;
+          }
+          dev[i] = std::abs(VoidContext::sdf(x, boxes, walls));
+        }
+      });
+      Candidate cand;
+      for (double d : dev) cand.dev = std::max(cand.dev, d);
+      cand.world.vertices.resize(cm.xs.size());
+      for (size_t i = 0; i < cm.xs.size(); ++i) {
+        cand.world.vertices[i] = geom.toWorld(cm.xs[i] / n);
+      }
+      cand.world.triangles = std::move(cm.tris);
+      if (geom.det() < 0.0) {
+        for (auto& t : cand.world.triangles) std::swap(t[1], t[2]);
+      }
+      cand.topo = analyzeTopology(cand.world);
+      cand.topoOk = cand.topo.closed() && cand.topo.oriented();
+      for (const auto& sh : cand.topo.shells) cand.topoOk = cand.topoOk && sh.is_void;
+      if (cand.topoOk && cand.topo.degenerate_triangles == 0 &&
+          cand.dev <= options.max_deviation_samples) {
+        chosen = tried.size();
+      }
+      tried.push_back(std::move(cand));
+    }
+    if (chosen == SIZE_MAX) {
+      for (size_t i = 0; i < tried.size() && chosen == SIZE_MAX; ++i) {
+        if (tried[i].topoOk && tried[i].dev <= options.max_deviation_samples) chosen = i;
+      }
+    }
+    if (chosen == SIZE_MAX) chosen = tried.size() - 1;
+    res.fallbacks += chosen > 0 ? 1 : 0;
+    const Candidate& best = tried[chosen];
+    const double maxDev = best.dev;
+    const MeshTopology& topo = best.topo;
+    if (!best.topoOk) allClosed = false;
+    res.degenerate_triangles += topo.degenerate_triangles;
+    const TriMesh& world = best.world;
+    res.max_deviation_samples = std::max(res.max_deviation_samples, maxDev);
+    res.shells += topo.shells.size();
+    res.mesh.append(world);
+    res.mesh_seconds += secondsSince(tm);
+  }
+  res.triangles = res.mesh.triangles.size();
+  res.closed = allClosed;
+  return res;
+}
+
+}  // namespace sfcarve

@@ -1,0 +1,381 @@
+#include "sfcarve/voids.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+
+#include "sfcarve/body.h"
+#include "sfcarve/error.h"
+#include "sfcarve/topology.h"
+
+namespace sfcarve {
+namespace {
+
+constexpr double kEdgeMm = 2.0;
+
+std::shared_ptr<CellGrid> makeGrid(const std::vector<Ijk>& cells) {
+  auto g = std::make_shared<CellGrid>();
+  g->geom = LatticeGeometry::make(kEdgeMm, 30.0, Eigen::Vector3d(3.0, -1.0, 5.0));
+  g->cells = cells;
+  g->rebuildLookup();
+  return g;
+}
+
+std::vector<Ijk> block(int nx, int ny, int nz) {
+  std::vector<Ijk> c;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) c.emplace_back(i, j, k);
+  return c;
+}
+
+// Opens the face between cells a and a + e_axis (offset 0 on both sides).
+void openFace(Structure* s, const Ijk& a, int axis) {
+  Ijk b = a;
+  b[axis] += 1;
+  const int32_t ia = s->grid->find(a), ib = s->grid->find(b);
+  ASSERT_GE(ia, 0);
+  ASSERT_GE(ib, 0);
+  s->off[ia][2 * axis + 1] = 0.0;
+  s->off[ib][2 * axis] = 0.0;
+}
+
+// Lattice-space box of a cell.
+void cellBox(const Structure& s, size_t id, Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
+  const Ijk& c = s.grid->cells[id];
+  for (int a = 0; a < 3; ++a) {
+    (*lo)[a] = c[a] + s.off[id][2 * a];
+    (*hi)[a] = c[a] + 1.0 - s.off[id][2 * a + 1];
+  }
+}
+
+// Largest distance (index units) from a mesh vertex to the surface of the nearest box, by brute
+// force over all hollow cells.
+double maxVertexDeviation(const Structure& s, const TriMesh& mesh, int n) {
+  const LatticeGeometry& g = s.grid->geom;
+  double worst = 0.0;
+  for (const auto& p : mesh.vertices) {
+    const Eigen::Vector3d x = g.toLattice(p) * n;
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t id = 0; id < s.grid->size(); ++id) {
+      if (!s.hasVoid(id)) continue;
+      Eigen::Vector3d lo, hi;
+      cellBox(s, id, &lo, &hi);
+      lo *= n;
+      hi *= n;
+      // Distance to the box surface: outside -> Euclidean, inside -> nearest face.
+      const Eigen::Vector3d dout = (lo - x).cwiseMax(x - hi).cwiseMax(0.0);
+      double d = dout.norm();
+      if (d == 0.0) d = (x - lo).cwiseMin(hi - x).minCoeff();
+      best = std::min(best, d);
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+// Bounds on the enclosed volume (mm^3) when every face may move by up to half a sample.
+void volumeBounds(const Structure& s, int n, double* vmin, double* vmax) {
+  const double det = std::abs(s.grid->geom.det());
+  *vmin = *vmax = 0.0;
+  for (size_t id = 0; id < s.grid->size(); ++id) {
+    if (!s.hasVoid(id)) continue;
+    Eigen::Vector3d lo, hi;
+    cellBox(s, id, &lo, &hi);
+    const Eigen::Vector3d w = hi - lo;
+    const Eigen::Vector3d e = Eigen::Vector3d::Constant(1.0 / n);
+    *vmax += det * (w + e).prod();
+    *vmin += det * (w - e).cwiseMax(0.0).prod();
+  }
+}
+
+struct Checked {
+  VoidMeshResult r;
+  MeshTopology topo;
+  double volume = 0.0;  // enclosed (positive) void volume from the mesh, mm^3
+};
+
+Checked run(const Structure& s, const VoidMeshOptions& o = {}) {
+  Checked c;
+  c.r = meshVoids(s, o);
+  c.topo = analyzeTopology(c.r.mesh);
+  c.volume = -meshMoments(c.r.mesh).v;
+  return c;
+}
+
+void expectGoodShells(const Checked& c) {
+  EXPECT_TRUE(c.r.closed);
+  EXPECT_EQ(c.topo.boundary_edges, 0u);
+  EXPECT_EQ(c.topo.nonmanifold_edges, 0u);
+  EXPECT_EQ(c.topo.misoriented_edges, 0u);
+  EXPECT_EQ(c.topo.degenerate_triangles, 0u);
+  for (const auto& sh : c.topo.shells) {
+    EXPECT_TRUE(sh.is_void);
+    EXPECT_LT(sh.signed_volume_mm3, 0.0);
+  }
+  EXPECT_EQ(c.r.shells, c.topo.shells.size());
+  EXPECT_EQ(c.r.triangles, c.r.mesh.triangles.size());
+}
+
+void expectNoUnusedOrDuplicatePoints(const TriMesh& m) {
+  std::vector<int> used(m.vertices.size(), 0);
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) used[t[k]] = 1;
+  for (size_t i = 0; i < used.size(); ++i) EXPECT_TRUE(used[i]) << "unused vertex " << i;
+  std::vector<Eigen::Vector3d> v = m.vertices;
+  std::sort(v.begin(), v.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  EXPECT_TRUE(std::adjacent_find(v.begin(), v.end()) == v.end()) << "duplicated vertex";
+}
+
+TEST(Voids, TransformMapsIndexToLattice) {
+  const auto g = makeGrid({Ijk(0, 0, 0)});
+  for (int n : {2, 4, 7}) {
+    const auto t = shearedTransform(g->geom, n);
+    for (int a = 0; a < 3; ++a) {
+      openvdb::Vec3d x(0, 0, 0);
+      x[a] = n;
+      const openvdb::Vec3d p = t->indexToWorld(x);
+      const Eigen::Vector3d want = g->geom.origin + g->geom.A.col(a);
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
+    }
+    const Eigen::Vector3d u(0.3, -1.7, 2.25);
+    const openvdb::Vec3d p = t->indexToWorld(openvdb::Vec3d(u.x() * n, u.y() * n, u.z() * n));
+    const Eigen::Vector3d want = g->geom.toWorld(u);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
+  }
+}
+
+TEST(Voids, GridIsLevelSetWithShearedTransform) {
+  Structure s = Structure::uniform(makeGrid({Ijk(0, 0, 0)}), 0.2);
+  const auto r = meshVoids(s);
+  ASSERT_TRUE(r.grid);
+  EXPECT_EQ(r.grid->getName(), "voids");
+  EXPECT_EQ(r.grid->getGridClass(), openvdb::GRID_LEVEL_SET);
+  EXPECT_FLOAT_EQ(r.grid->background(), 3.0f);
+  const openvdb::Vec3d p = r.grid->transform().indexToWorld(openvdb::Vec3d(0, 4, 0));
+  const Eigen::Vector3d want = s.grid->geom.origin + s.grid->geom.A.col(1);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
+  // Box [0.8, 3.2]^3 in index space: centre sample (2,2,2) is 1.2 deep, (0,2,2) is 0.8 out.
+  auto acc = r.grid->getConstAccessor();
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(2, 2, 2)), -1.2, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(0, 2, 2)), 0.8, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(-1, 2, 2)), 1.8, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(4, 4, 4)), std::sqrt(3 * 0.8 * 0.8), 1e-5);
+  EXPECT_FLOAT_EQ(acc.getValue(openvdb::Coord(20, 2, 2)), 3.0f);
+}
+
+TEST(Voids, SingleBox) {
+  const double tau = 0.2;
+  Structure s = Structure::uniform(makeGrid({Ijk(2, -1, 3)}), tau);
+  for (int n : {4, 6}) {
+    VoidMeshOptions o;
+    o.samples_per_cell = n;
+    const Checked c = run(s, o);
+    expectGoodShells(c);
+    EXPECT_EQ(c.r.carved_cells, 1u);
+    EXPECT_EQ(c.r.cavities, 1u);
+    EXPECT_EQ(c.r.colours, 1u);
+    ASSERT_EQ(c.topo.shells.size(), 1u);
+    const double det = std::abs(s.grid->geom.det());
+    const double w = 1.0 - 2.0 * tau;
+    EXPECT_NEAR(c.r.predicted.v, det * w * w * w, 1e-12);
+    // Every face within half a sample (1/(2N) lattice units) of its plane.
+    EXPECT_GT(c.volume, det * std::pow(w - 1.0 / n, 3));
+    EXPECT_LT(c.volume, det * std::pow(w + 1.0 / n, 3));
+    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, n), 0.5);
+    EXPECT_LE(c.r.max_deviation_samples, 0.5);
+    EXPECT_LE(c.r.triangles, 24u);
+    expectNoUnusedOrDuplicatePoints(c.r.mesh);
+    // Centroid of the void matches the box centre (within a sample).
+    const Moments m = meshMoments(c.r.mesh);
+    const Eigen::Vector3d centre = s.grid->geom.toWorld(Eigen::Vector3d(2.5, -0.5, 3.5));
+    EXPECT_LT((m.centreOfMass() - centre).norm(), kEdgeMm / n);
+  }
+}
+
+TEST(Voids, MergedCavityIsOneShell) {
+  Structure s = Structure::uniform(makeGrid({Ijk(0, 0, 0), Ijk(1, 0, 0)}), 0.2);
+  openFace(&s, Ijk(0, 0, 0), 0);
+  const Checked c = run(s);
+  expectGoodShells(c);
+  EXPECT_EQ(c.r.cavities, 1u);
+  EXPECT_EQ(c.r.colours, 1u);
+  ASSERT_EQ(c.topo.shells.size(), 1u);
+  const double det = std::abs(s.grid->geom.det());
+  const double n = 4.0, e = 1.0 / n;
+  // One box [0.2, 1.8] x [0.2, 0.8]^2 with faces within half a sample.
+  EXPECT_GT(c.volume, det * (1.6 - e) * (0.6 - e) * (0.6 - e));
+  EXPECT_LT(c.volume, det * (1.6 + e) * (0.6 + e) * (0.6 + e));
+  EXPECT_NEAR(c.r.predicted.v, det * 1.6 * 0.36, 1e-12);
+  EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), 0.5);
+  // No vertex on the shared face's interior (a spurious wall would put some there).
+  for (const auto& p : c.r.mesh.vertices) {
+    const Eigen::Vector3d u = s.grid->geom.toLattice(p);
+    const bool onFace = std::abs(u.x() - 1.0) < 0.2 && u.y() > 0.3 && u.y() < 0.7 &&
+                        u.z() > 0.3 && u.z() < 0.7;
+    EXPECT_FALSE(onFace) << u.transpose();
+  }
+}
+
+TEST(Voids, MergedCavitiesWithStepsAndCorners) {
+  // 2x2x1 block, all internal faces open, one cell narrower: one cavity, one shell.
+  Structure s = Structure::uniform(makeGrid(block(2, 2, 1)), 0.2);
+  openFace(&s, Ijk(0, 0, 0), 0);
+  openFace(&s, Ijk(0, 1, 0), 0);
+  openFace(&s, Ijk(0, 0, 0), 1);
+  openFace(&s, Ijk(1, 0, 0), 1);
+  s.off[s.grid->find(Ijk(1, 1, 0))][4] = 0.3;  // a step on the lower z face
+  const Checked c = run(s);
+  expectGoodShells(c);
+  EXPECT_EQ(c.r.cavities, 1u);
+  EXPECT_EQ(c.topo.shells.size(), 1u);
+  double vmin, vmax;
+  volumeBounds(s, 4, &vmin, &vmax);
+  EXPECT_GT(c.volume, vmin);
+  EXPECT_LT(c.volume, vmax);
+  EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), 0.5);
+}
+
+TEST(Voids, ThinWallGivesTwoSeparateShells) {
+  const double tau = 0.07;  // wall 0.14 lattice units = 0.56 samples at N = 4
+  Structure s = Structure::uniform(makeGrid({Ijk(0, 0, 0), Ijk(1, 0, 0)}), tau);
+  const Checked c = run(s);
+  expectGoodShells(c);
+  EXPECT_EQ(c.r.cavities, 2u);
+  EXPECT_EQ(c.r.colours, 2u);
+  ASSERT_EQ(c.topo.shells.size(), 2u);
+  // The shells are separated by the plane u1 = 1 (strictly), so they cannot intersect.
+  double maxLeft = -1e9, minRight = 1e9;
+  for (const auto& sh : c.topo.shells) {
+    double lo = 1e9, hi = -1e9;
+    for (int32_t t : sh.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const double u = s.grid->geom.toLattice(c.r.mesh.vertices[c.r.mesh.triangles[t][k]]).x();
+        lo = std::min(lo, u);
+        hi = std::max(hi, u);
+      }
+    if (hi < 1.0) maxLeft = std::max(maxLeft, hi);
+    if (lo > 1.0) minRight = std::min(minRight, lo);
+  }
+  EXPECT_LT(maxLeft, 1.0);
+  EXPECT_GT(minRight, 1.0);
+  EXPECT_GT(minRight - maxLeft, 0.0);
+  double vmin, vmax;
+  volumeBounds(s, 4, &vmin, &vmax);
+  EXPECT_GT(c.volume, vmin);
+  EXPECT_LT(c.volume, vmax);
+}
+
+TEST(Voids, ThinWallInsideOneCavityIsKept) {
+  // U-shaped cavity: 2x2 cells, faces open except a 0.14 thick wall between (0,0) and (0,1).
+  Structure s = Structure::uniform(makeGrid(block(2, 2, 1)), 0.2);
+  openFace(&s, Ijk(0, 0, 0), 0);
+  openFace(&s, Ijk(1, 0, 0), 1);
+  openFace(&s, Ijk(0, 1, 0), 0);
+  s.off[s.grid->find(Ijk(0, 0, 0))][3] = 0.07;
+  s.off[s.grid->find(Ijk(0, 1, 0))][2] = 0.07;
+  const Checked c = run(s);
+  expectGoodShells(c);
+  EXPECT_EQ(c.r.cavities, 1u);
+  EXPECT_EQ(c.topo.shells.size(), 1u);
+  EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), 0.5);
+  double vmin, vmax;
+  volumeBounds(s, 4, &vmin, &vmax);
+  EXPECT_GT(c.volume, vmin);
+  EXPECT_LT(c.volume, vmax);
+}
+
+Structure randomBlock(int n, unsigned seed, double open_prob) {
+  Structure s = Structure::uniform(makeGrid(block(n, n, n)), 0.2);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> tau(0.06, 0.35), u01(0.0, 1.0);
+  for (auto& o : s.off)
+    for (double& v : o) v = tau(rng);
+  for (size_t id = 0; id < s.grid->size(); ++id) {
+    if (u01(rng) < 0.1) s.off[id].fill(0.5);  // some solid cells
+  }
+  for (size_t id = 0; id < s.grid->size(); ++id)
+    for (int a = 0; a < 3; ++a) {
+      Ijk m = s.grid->cells[id];
+      m[a] += 1;
+      if (s.grid->find(m) >= 0 && u01(rng) < open_prob) openFace(&s, s.grid->cells[id], a);
+    }
+  return s;
+}
+
+TEST(Voids, RandomBlockIsClosedAndCompact) {
+  for (unsigned seed : {1u, 2u}) {
+    const Structure s = randomBlock(6, seed, seed == 1 ? 0.0 : 0.15);
+    const Checked c = run(s);
+    expectGoodShells(c);
+    EXPECT_GT(c.r.carved_cells, 150u);
+    EXPECT_EQ(c.topo.shells.size(), c.r.cavities);
+    EXPECT_LE(double(c.r.triangles), 24.0 * c.r.carved_cells)
+        << c.r.triangles << " triangles for " << c.r.carved_cells << " cells";
+    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), 0.5);
+    expectNoUnusedOrDuplicatePoints(c.r.mesh);
+    double vmin, vmax;
+    volumeBounds(s, 4, &vmin, &vmax);
+    EXPECT_GT(c.volume, vmin);
+    EXPECT_LT(c.volume, vmax);
+    std::printf("seed %u: cells %zu cavities %zu colours %zu shells %zu tris %zu (%.1f/cell) "
+                "fallbacks %zu dev %.3f vol %.4f pred %.4f\n",
+                seed, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.shells, c.r.triangles,
+                double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
+                c.r.max_deviation_samples, c.volume, c.r.predicted.v);
+  }
+}
+
+TEST(Voids, DeterministicForAnyThreadCount) {
+  const Structure s = randomBlock(6, 3, 0.1);
+  VoidMeshResult a, b;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    a = meshVoids(s);
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    b = meshVoids(s);
+  }
+  ASSERT_EQ(a.mesh.vertices.size(), b.mesh.vertices.size());
+  ASSERT_EQ(a.mesh.triangles.size(), b.mesh.triangles.size());
+  for (size_t i = 0; i < a.mesh.vertices.size(); ++i) {
+    ASSERT_EQ(a.mesh.vertices[i], b.mesh.vertices[i]) << i;
+  }
+  for (size_t i = 0; i < a.mesh.triangles.size(); ++i) {
+    ASSERT_EQ(a.mesh.triangles[i], b.mesh.triangles[i]) << i;
+  }
+  // Same grid: same active voxels and values.
+  ASSERT_EQ(a.grid->activeVoxelCount(), b.grid->activeVoxelCount());
+  auto bacc = b.grid->getConstAccessor();
+  for (auto it = a.grid->cbeginValueOn(); it; ++it) {
+    ASSERT_EQ(*it, bacc.getValue(it.getCoord()));
+  }
+}
+
+TEST(Voids, EmptyAndInvalid) {
+  Structure s = Structure::uniform(makeGrid(block(2, 1, 1)), 0.5);
+  const auto r = meshVoids(s);
+  EXPECT_EQ(r.carved_cells, 0u);
+  EXPECT_TRUE(r.mesh.empty());
+  EXPECT_EQ(r.shells, 0u);
+  VoidMeshOptions o;
+  std::string err;
+  EXPECT_TRUE(o.IsValid(&err));
+  o.samples_per_cell = 1;
+  EXPECT_FALSE(o.IsValid(&err));
+  EXPECT_THROW(meshVoids(s, o), Error);
+  o = VoidMeshOptions();
+  o.adaptivity = 1.5;
+  EXPECT_FALSE(o.IsValid(&err));
+  s.off[0][0] = -0.1;
+  EXPECT_THROW(meshVoids(s), Error);
+}
+
+}  // namespace
+}  // namespace sfcarve
