@@ -426,6 +426,38 @@ TEST(VerifyPrint, SixtyDegreeCeilingFailsAt45AndPassesAt65) {
   EXPECT_TRUE(r65.passed()) << r65.summary();
 }
 
+// Rotates a mesh about the vertical axis through (15, 15) and shifts it.
+TriMesh moved(TriMesh m, double deg, const Vector3d& shift) {
+  const double a = deg * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  for (auto& v : m.vertices) {
+    const double x = v.x() - 15, y = v.y() - 15;
+    v = Vector3d(15 + c * x - s * y, 15 + s * x + c * y, v.z()) + shift;
+  }
+  return m;
+}
+
+// No false positives from the raster or the layer phase: the 30-degree cell (pointed bottom
+// and top) passes at many rotations, shifts, layer heights and pixel sizes, and the 60-degree
+// ceiling fails at 45 degrees in all of them.
+TEST(VerifyPrint, VerdictsAreStableUnderRotationShiftAndResolution) {
+  int runs = 0;
+  for (double deg : {0.0, 17.0, 45.0, 90.0})
+    for (double dz : {0.0, 0.05, 0.1001, 0.137})
+      for (double layer : {0.1, 0.2, 0.3}) {
+        const double pixel = runs % 2 ? 0.05 : 0.037;
+        VerifyOptions o;
+        o.layer_mm = layer;
+        o.pixel_mm = pixel;
+        const Vector3d shift(0.013 * runs, 0.021 * runs, dz);
+        const VerifyReport good = verifyMesh(cubeWith({moved(centredCell(), deg, shift)}), o);
+        EXPECT_TRUE(good.passed()) << deg << " " << dz << " " << layer << "\n" << good.summary();
+        const VerifyReport bad = verifyMesh(cubeWith({moved(slopedCeilingVoid(), deg, shift)}), o);
+        EXPECT_EQ(bad.print.islands_void.regions, 0u) << bad.summary();
+        EXPECT_GT(bad.print.overhang_void.regions, 0u) << deg << " " << dz << " " << layer;
+        ++runs;
+      }
+}
+
 TEST(VerifyPrint, ResultDoesNotDependOnThreads) {
   const TriMesh m = cubeWith({diamondVoid(true), box(Vector3d(3, 3, 3), Vector3d(8, 8, 8))},
                              {box(Vector3d(5, 5, 5), Vector3d(6, 6, 6))});

@@ -282,33 +282,39 @@ class Slicer {
         cross.push_back({int32_t(j), x, int8_t(e.y() < s.y() ? 1 : -1), outer_[t]});
       }
     }
-    std::sort(cross.begin(), cross.end(), [](const Crossing& a, const Crossing& b) {
-      if (a.row != b.row) return a.row < b.row;
-      if (a.x != b.x) return a.x < b.x;
-      return a.w > b.w;
-    });
+    // Counting sort by row, then by x within each row.
+    std::vector<int32_t> first(size_t(grid_.height) + 1, 0);
+    for (const auto& c : cross) ++first[size_t(c.row) + 1];
+    for (int j = 0; j < grid_.height; ++j) first[j + 1] += first[j];
+    std::vector<Crossing> sorted(cross.size());
+    {
+      std::vector<int32_t> pos(first.begin(), first.end() - 1);
+      for (const auto& c : cross) sorted[size_t(pos[c.row]++)] = c;
+    }
     material->beginRows();
     envelope->beginRows();
-    size_t k = 0;
     for (int j = 0; j < grid_.height; ++j) {
-      size_t e = k;
-      while (e < cross.size() && cross[e].row == j) ++e;
+      const auto rb = sorted.begin() + first[j], re = sorted.begin() + first[j + 1];
+      std::sort(rb, re, [](const Crossing& a, const Crossing& b) {
+        if (a.x != b.x) return a.x < b.x;
+        return a.w > b.w;
+      });
+      const size_t k = size_t(first[j]), e = size_t(first[j + 1]);
       // Even-odd fill of everything.
       for (size_t i = k; i + 1 < e; i += 2)
-        material->add(grid_.column(cross[i].x), grid_.column(cross[i + 1].x));
+        material->add(grid_.column(sorted[i].x), grid_.column(sorted[i + 1].x));
       // Nonzero winding of the outer shells.
       int w = 0;
       double xa = 0.0;
       for (size_t i = k; i < e; ++i) {
-        if (!cross[i].outer) continue;
-        const int w2 = w + cross[i].w;
-        if (w <= 0 && w2 > 0) xa = cross[i].x;
-        if (w > 0 && w2 <= 0) envelope->add(grid_.column(xa), grid_.column(cross[i].x));
+        if (!sorted[i].outer) continue;
+        const int w2 = w + sorted[i].w;
+        if (w <= 0 && w2 > 0) xa = sorted[i].x;
+        if (w > 0 && w2 <= 0) envelope->add(grid_.column(xa), grid_.column(sorted[i].x));
         w = w2;
       }
       material->endRow();
       envelope->endRow();
-      k = e;
     }
   }
 
@@ -339,35 +345,43 @@ struct Analyzer {
   double limit_px;  // allowed distance to the material below, pixels
   int radius;       // floor(limit_px)
 
-  // Marks pixels of `cand` farther than limit_px from every pixel of `below`.
+  // Marks pixels of `cand` farther than limit_px from every pixel of `below` (exact
+  // Euclidean distance between pixel centres). For each row of `below` within the limit, a
+  // span [x0, x1) of `below` covers the candidates in [x0 - w, x1 + w) with
+  // w^2 + dy^2 <= limit^2.
   void farPixels(const Raster& cand, const Raster& below, Raster* out) const {
     const double limit2 = limit_px * limit_px;
-    std::vector<double> best;
+    std::vector<uint8_t> near;
     out->beginRows();
     for (int y = 0; y < height; ++y) {
       for (const Span* c = cand.begin(y); c != cand.end(y); ++c) {
         const int32_t a = c->x0, b = c->x1;
-        best.assign(size_t(b - a), std::numeric_limits<double>::infinity());
-        for (int step = 0; step <= 2 * radius; ++step) {
+        near.assign(size_t(b - a), 0);
+        int64_t pending = b - a;
+        for (int step = 0; step <= 2 * radius && pending > 0; ++step) {
           const int dy = (step + 1) / 2 * ((step & 1) ? 1 : -1);
-          const double dy2 = double(dy) * double(dy);
           const int r = y + dy;
           if (r < 0 || r >= height || below.rowEmpty(r)) continue;
-          const Span *sb = below.begin(r), *se = below.end(r);
-          const Span* s = firstEndingAfter(sb, se, a);
-          for (int32_t x = a; x < b; ++x) {
-            while (s != se && s->x1 <= x) ++s;
-            double dx = std::numeric_limits<double>::infinity();
-            if (s != se) dx = s->x0 <= x ? 0.0 : double(s->x0 - x);
-            if (s != sb) dx = std::min(dx, double(x - (s - 1)->x1 + 1));
-            const double d2 = dx * dx + dy2;
-            double& bx = best[size_t(x - a)];
-            if (d2 < bx) bx = d2;
+          const double rest = limit2 - double(dy) * double(dy);
+          if (rest < 0.0) continue;
+          int32_t w = int32_t(std::floor(std::sqrt(rest)));
+          while (double(w + 1) * double(w + 1) <= rest) ++w;
+          while (w > 0 && double(w) * double(w) > rest) --w;
+          const Span* se = below.end(r);
+          for (const Span* s = firstEndingAfter(below.begin(r), se, a - w); s != se; ++s) {
+            if (s->x0 - w >= b) break;
+            const int32_t lo = std::max(a, s->x0 - w), hi = std::min(b, s->x1 + w);
+            for (int32_t x = lo; x < hi; ++x) {
+              uint8_t& n = near[size_t(x - a)];
+              pending -= 1 - n;
+              n = 1;
+            }
           }
         }
+        if (pending == 0) continue;
         int32_t run = -1;
         for (int32_t x = a; x <= b; ++x) {
-          const bool far = x < b && best[size_t(x - a)] > limit2;
+          const bool far = x < b && !near[size_t(x - a)];
           if (far && run < 0) run = x;
           if (!far && run >= 0) {
             out->add(run, x);
