@@ -1,9 +1,11 @@
 // Shared helpers of the CLI subcommands (thin layer over the library).
 #pragma once
 #include <tbb/global_control.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <string>
 #include <thread>
@@ -23,6 +25,18 @@ inline void printError(const std::string& msg) {
   for (auto& ch : one)
     if (ch == '\n') ch = ' ';
   std::fprintf(stderr, "sfcarve: error: %s\n", one.c_str());
+}
+
+// Progress lines go to stderr when it is a terminal (or SFCARVE_PROGRESS=1), so scripts and
+// tests see only warnings and the one-line error there.
+inline bool progressEnabled() {
+  const char* env = std::getenv("SFCARVE_PROGRESS");
+  if (env) return env[0] == '1';
+  return ::isatty(2) != 0;
+}
+
+inline void progress(const std::string& msg) {
+  if (progressEnabled()) std::fprintf(stderr, "sfcarve: %s\n", msg.c_str());
 }
 
 struct Stopwatch {

@@ -68,12 +68,15 @@ int runCarve(int argc, char** argv) {
   }
   auto tc = setThreads(f.threads);
   Stopwatch total;
-  auto stage = [](const std::string& s, double sec) { std::fprintf(stderr, "sfcarve: %-8s %8.3f s\n", s.c_str(), sec); };
+  auto stage = [](const std::string& s, double sec) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%-8s %8.3f s", s.c_str(), sec);
+    progress(b);
+  };
   PrepareResult model = prepare(in, f.prepare, stage);
   for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
-  std::fprintf(stderr, "sfcarve: %zu cells of %.3g mm (voxel %.3g mm)\n", model.lattice.grid->size(),
-               model.cell_mm, model.shell.voxel_mm);
-  CarveResult r = carve(model, co, [](const std::string& m) { std::fprintf(stderr, "sfcarve: %s\n", m.c_str()); });
+  progress(std::to_string(model.lattice.grid->size()) + " cells");
+  CarveResult r = carve(model, co, progress);
   const std::string report = carveReportJson(model, co, r, in);
   CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report);
 

@@ -36,7 +36,9 @@ int runVoxelize(int argc, char** argv) {
   auto tc = setThreads(f.threads);
   Stopwatch total;
   auto stage = [](const std::string& s, double sec) {
-    std::fprintf(stderr, "  %-8s %8.3f s\n", s.c_str(), sec);
+    char b[96];
+    std::snprintf(b, sizeof b, "%-8s %8.3f s", s.c_str(), sec);
+    progress(b);
   };
   PrepareResult r = prepare(in, f.prepare, stage);
   for (const auto& w : r.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());

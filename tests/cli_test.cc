@@ -1,0 +1,159 @@
+// The CLI end to end: bad inputs give a one-line error, a non-zero exit code and no output;
+// voxelize writes a .vdb that OpenVDB's own vdb_print lists with grids `shell` and `cells`.
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sfcarve/mesh.h"
+#include "test_meshes.h"
+
+namespace sfcarve {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kCli = SFCARVE_BINARY_DIR "/bin/sfcarve";
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+CliRun run(const std::string& args) {
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_cli_test";
+  fs::create_directories(dir);
+  const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
+  const std::string cmd = kCli + " " + args + " >" + o + " 2>" + e;
+  const int st = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+fs::path work() {
+  const fs::path d = fs::temp_directory_path() / "sfcarve_cli_work";
+  fs::create_directories(d);
+  return d;
+}
+
+void writeObj(const fs::path& p, const TriMesh& m) {
+  std::ofstream f(p);
+  for (const auto& v : m.vertices) f << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : m.triangles) f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// Expect: exit code 2, exactly one line on stderr starting "sfcarve: error:" and containing
+// `needle`, and no output file.
+void expectBadInput(const std::string& args, const fs::path& out, const std::string& needle) {
+  fs::remove(out);
+  const CliRun r = run(args);
+  EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("sfcarve: error:", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "error should name '" << needle << "': " << r.err;
+  EXPECT_FALSE(fs::exists(out)) << "output written despite the error";
+}
+
+TEST(Cli, HelpAndUsage) {
+  EXPECT_EQ(run("--help").code, 0);
+  const CliRun v = run("voxelize --help");
+  EXPECT_EQ(v.code, 0);
+  EXPECT_NE(v.out.find("--cell"), std::string::npos);
+  EXPECT_NE(v.out.find("--alpha"), std::string::npos);
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+  EXPECT_EQ(run("voxelize --no-such-flag x.obj -o y.vdb").code, 2);
+}
+
+TEST(Cli, VoxelizeBadInputs) {
+  const fs::path d = work();
+  const fs::path out = d / "out.vdb";
+  expectBadInput("voxelize " + (d / "missing.obj").string() + " -o " + out.string(), out, "missing.obj");
+
+  std::ofstream((d / "empty.obj").string()).close();
+  expectBadInput("voxelize " + (d / "empty.obj").string() + " -o " + out.string(), out, "empty");
+
+  std::ofstream((d / "bad.obj").string()) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99\n";
+  expectBadInput("voxelize " + (d / "bad.obj").string() + " -o " + out.string(), out, "bad.obj");
+
+  std::ofstream((d / "nan.obj").string()) << "v 0 0 0\nv 1 0 nan\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
+  expectBadInput("voxelize " + (d / "nan.obj").string() + " -o " + out.string(), out, "nan.obj");
+
+  std::ofstream((d / "flat.obj").string()) << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\nf 1 3 2\nf 1 4 3\n";
+  expectBadInput("voxelize " + (d / "flat.obj").string() + " -o " + out.string(), out, "flat.obj");
+
+  // A 3 mm cube cannot hold one 3 mm cell inside a 0.5 mm shell.
+  writeObj(d / "tiny.obj", testing::makeBox({0, 0, 0}, {3, 3, 3}));
+  expectBadInput("voxelize " + (d / "tiny.obj").string() + " --cell 3 -o " + out.string(), out, "cell");
+
+  // A .vdb without a level set.
+  openvdb::initialize();
+  auto fog = openvdb::FloatGrid::create(0.0f);
+  fog->setName("density");
+  fog->setGridClass(openvdb::GRID_FOG_VOLUME);
+  fog->tree().setValue(openvdb::Coord(0), 1.0f);
+  {
+    openvdb::io::File f((d / "fog.vdb").string());
+    f.write({fog});
+  }
+  expectBadInput("voxelize " + (d / "fog.vdb").string() + " -o " + out.string(), out, "level");
+
+  // Unwritable output path.
+  writeObj(d / "ball.obj", testing::makeIcosphere(10, 2));
+  expectBadInput("voxelize " + (d / "ball.obj").string() + " -o /nonexistent-dir/out.vdb",
+                 "/nonexistent-dir/out.vdb", "/nonexistent-dir/out.vdb");
+  // Bad option values are refused before any work.
+  expectBadInput("voxelize " + (d / "ball.obj").string() + " --cell -2 -o " + out.string(), out, "--cell");
+  expectBadInput("voxelize " + (d / "ball.obj").string() + " --alpha 75 -o " + out.string(), out, "--alpha");
+  expectBadInput("voxelize " + (d / "ball.obj").string() + " --shell 30 -o " + out.string(), out, "shell");
+}
+
+TEST(Cli, VoxelizeWritesShellAndCellsThatVdbPrintLists) {
+  const fs::path d = work();
+  writeObj(d / "ball.obj", testing::makeIcosphere(10, 3));
+  const fs::path out = d / "ball.vdb";
+  fs::remove(out);
+  const CliRun r = run("voxelize " + (d / "ball.obj").string() + " --cell 1.5 -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("cells"), std::string::npos);
+  EXPECT_NE(r.out.find("% of the body"), std::string::npos);
+  ASSERT_TRUE(fs::exists(out));
+  const std::string cmd = "vdb_print -l " + out.string() + " > " + (d / "vdb_print.txt").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "vdb_print (Debian libopenvdb-tools) failed";
+  std::ifstream f((d / "vdb_print.txt").string());
+  std::stringstream ss;
+  ss << f.rdbuf();
+  EXPECT_NE(ss.str().find("Name: shell"), std::string::npos) << ss.str();
+  EXPECT_NE(ss.str().find("Name: cells"), std::string::npos) << ss.str();
+  EXPECT_NE(ss.str().find("cell_mm: 1.5"), std::string::npos) << ss.str();
+  // Same input, same bytes.
+  const fs::path out2 = d / "ball2.vdb";
+  ASSERT_EQ(run("voxelize " + (d / "ball.obj").string() + " --cell 1.5 --threads 1 -o " + out2.string()).code, 0);
+  std::ifstream a(out.string(), std::ios::binary), b(out2.string(), std::ios::binary);
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  EXPECT_TRUE(sa.str() == sb.str()) << "1 and 2 threads gave different .vdb bytes";
+}
+
+}  // namespace
+}  // namespace sfcarve
