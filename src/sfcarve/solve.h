@@ -1,0 +1,106 @@
+// The continuous solve (METHOD.md section 5): Ceres, bounded, one parameter block of size 1
+// per free cell, one residual block (UniformTauObjective, objectives.h) with exact Jacobians,
+// linear_solver_type = CGNR.
+//
+// Variables: tau_i in [0, 1/2] (LATTICE units), the uniform hollow-box offset of free cell i
+// (0 = empty cell, 1/2 = solid). Fixed cells contribute their exact per-face hollow boxes.
+// Costs are Ceres costs: 0.5 * |r|^2 with r the residuals of objectives.h (stand: mm, so
+// cost = 0.5 * distance^2 in mm^2).
+//
+// Starting point: tau = 1/2 is a stationary point (d/dtau (1-2tau)^3 = 0), so a fully solid
+// start has zero gradient and Ceres stops at once (CONVERGENCE, nothing carved). Hence
+// tau_start must be < 1/2 (default 0.45); explicit tau_init values are used as given (clamped
+// into [0, 1/2]) — a caller passing 1/2 everywhere gets that stationary point back.
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sfcarve/cell_grid.h"
+#include "sfcarve/moments.h"
+#include "sfcarve/objectives.h"
+#include "sfcarve/structure.h"
+
+namespace sfcarve {
+
+struct SolveOptions {
+  Goal goal = Goal::kStand;
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();  // stand: target xy, world mm
+  // Spin (objectives.h): spin point (world mm) and weights of E_spin, E_com (1/mm^2), E_axis.
+  Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();
+  double w_spin = 1.0;
+  double w_com = 1.0;
+  double w_axis = 1.0;
+
+  double tau_start = 0.45;             // start for free cells without tau_init; in [0, 0.5)
+  int max_iterations = 100;            // Ceres max_num_iterations, >= 1
+  int num_threads = 1;                 // Ceres num_threads, >= 1
+  double function_tolerance = 1e-12;   // Ceres: relative cost decrease, > 0
+  double gradient_tolerance = 1e-14;   // Ceres: max-norm of the projected gradient, >= 0
+  double parameter_tolerance = 1e-10;  // Ceres: relative step size, >= 0
+  // Absolute: stop as soon as the cost 0.5 |r|^2 is <= cost_tolerance (0 = off). Stand: mm^2,
+  // 1e-14 <=> 1.4e-7 mm from the target. Ceres reports USER_SUCCESS then.
+  double cost_tolerance = 1e-14;
+  double max_seconds = 1e9;            // Ceres max_solver_time_in_seconds (all rounds), > 0
+  // Active-set rounds, >= 1: after a Ceres solve that stopped with a positive projected
+  // gradient, cells at tau = 0 whose gradient points outward are held constant (the others
+  // released) and Ceres is run again from there, until the projected gradient is <=
+  // gradient_tolerance, the cost stops decreasing (function_tolerance) or max_rounds is hit.
+  // Needed because Ceres projects LM steps onto the bounds and then stalls with tiny steps
+  // when many cells press against tau = 0 (unreachable or nearly unreachable targets).
+  int max_rounds = 8;
+  // Ceres Solver::Options::eta: relative tolerance of each CGNR solve, in (0, 1). Ceres'
+  // default 0.1 makes LM converge only linearly (cost x0.02 per iteration) on this problem;
+  // 1e-8 gives quadratic convergence (40k cells: 5 instead of 13 iterations).
+  double cg_eta = 1e-3;
+
+  bool IsValid(std::string* error) const;
+  ObjectiveSpec objective() const;  // the goal/target/spin part as an ObjectiveSpec
+};
+
+struct SolveInput {
+  Moments body;                           // solid body (outer mesh), WORLD moments
+  std::shared_ptr<const CellGrid> grid;   // the carvable cells
+  // Per grid cell: 1 = variable with uniform tau, 0 = fixed. Empty = every cell is free.
+  std::vector<uint8_t> free;
+  // Offsets of the FIXED cells (e.g. dithered per-face walls): their exact void is subtracted.
+  // Entries of free cells are ignored. Empty `off` (or null grid) = fixed cells are solid.
+  Structure fixed;
+  // Per grid cell start tau for free cells (entries of fixed cells ignored); empty = tau_start.
+  std::vector<double> tau_init;
+};
+
+struct SolveResult {
+  // Per grid cell: the solved tau for free cells; for fixed cells the mean of their six
+  // offsets (0.5 when solid / `fixed` is empty). Lattice units.
+  std::vector<double> tau;
+  Structure structure;        // free cells uniform tau, fixed cells their offsets (same grid)
+  double initial_cost = 0.0;  // 0.5 |r|^2 at the start
+  double final_cost = 0.0;    // 0.5 |r|^2 at the result
+  int iterations = 0;         // Ceres iterations after the initial evaluation, all rounds
+  int rounds = 0;             // Ceres solves run (active-set rounds)
+  // Max-norm of the projected gradient of the cost wrt tau at the result (KKT residual):
+  // 0 at an exact bounded optimum; cells at tau = 1/2 always have gradient 0 (stationary).
+  double projected_gradient = 0.0;
+  double seconds = 0.0;       // wall time of solveContinuous (set-up + solve)
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();  // centre of mass of the result, world mm
+  // Stand: xy distance (mm) from the com to the target; spin: to the spin point.
+  double distance_mm = 0.0;
+  size_t num_free = 0;        // number of variables
+  std::string brief_report;   // Ceres Summary::BriefReport()
+  std::string message;        // Ceres Summary::message (why it stopped)
+  // The last Ceres round reported CONVERGENCE or USER_SUCCESS (a tolerance was met). A converged solve may
+  // sit at a positive distance (unreachable target: the best point within the bounds); check
+  // distance_mm / final_cost for the goal itself.
+  bool converged = false;
+};
+
+// Runs the bounded continuous solve. Throws Error(kBadOptions) for invalid options and
+// Error(kBadInput) for inconsistent input (sizes, null grid, non-positive volume).
+// Deterministic: the same input and options give the same tau (also across num_threads; see
+// the test for the checked tolerance).
+SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options);
+
+}  // namespace sfcarve
