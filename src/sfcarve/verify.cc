@@ -198,6 +198,7 @@ struct LayerResult {
   LayerAgg islands_void, islands_external, overhang_void, overhang_external;
 };
 
+
 // ---------------------------------------------------------------------------------------
 // Slicing.
 
@@ -219,6 +220,13 @@ struct Crossing {
   double x;
   int8_t w;       // winding change moving in +x: +1 entering a CCW contour
   uint8_t outer;  // from an outer (non-void) shell
+};
+
+// Buffers reused from layer to layer within one task (capacity only, no state).
+struct Scratch {
+  std::vector<Crossing> cross, sorted;
+  std::vector<int32_t> first, pos;
+  Raster kept, cand_void, cand_ext, tmp, far;
 };
 
 class Slicer {
@@ -253,9 +261,10 @@ class Slicer {
   double z(int n) const { return z_min_ + (double(n) + 0.5) * layer_; }
 
   // Material (even-odd of all contours) and envelope (union of outer shells) of layer n.
-  void slice(int n, Raster* material, Raster* envelope) const {
+  void slice(int n, Raster* material, Raster* envelope, Scratch* sc) const {
     const double zc = z(n);
-    std::vector<Crossing> cross;
+    std::vector<Crossing>& cross = sc->cross;
+    cross.clear();
     for (int32_t k = start_[n]; k < start_[n + 1]; ++k) {
       const int32_t t = tris_[k];
       const auto& tri = mesh_.triangles[t];
@@ -283,14 +292,14 @@ class Slicer {
       }
     }
     // Counting sort by row, then by x within each row.
-    std::vector<int32_t> first(size_t(grid_.height) + 1, 0);
+    std::vector<int32_t>& first = sc->first;
+    first.assign(size_t(grid_.height) + 1, 0);
     for (const auto& c : cross) ++first[size_t(c.row) + 1];
     for (int j = 0; j < grid_.height; ++j) first[j + 1] += first[j];
-    std::vector<Crossing> sorted(cross.size());
-    {
-      std::vector<int32_t> pos(first.begin(), first.end() - 1);
-      for (const auto& c : cross) sorted[size_t(pos[c.row]++)] = c;
-    }
+    std::vector<Crossing>& sorted = sc->sorted;
+    sorted.resize(cross.size());
+    sc->pos.assign(first.begin(), first.end() - 1);
+    for (const auto& c : cross) sorted[size_t(sc->pos[c.row]++)] = c;
     material->beginRows();
     envelope->beginRows();
     for (int j = 0; j < grid_.height; ++j) {
@@ -393,7 +402,8 @@ struct Analyzer {
     }
   }
 
-  LayerResult compare(const Raster& prev, const Raster& prev_env, const Raster& cur) const {
+  LayerResult compare(const Raster& prev, const Raster& prev_env, const Raster& cur,
+                      Scratch* sc) const {
     LayerResult res;
     // Islands: 8-connected components of cur touching no pixel of prev (8-neighbourhood).
     UnionFind uf = connectSpans(cur);
@@ -412,7 +422,7 @@ struct Analyzer {
     std::vector<int32_t> slot(ns, -1);
     std::vector<PixelRegion> islands;
     std::vector<uint8_t> island_void;
-    Raster kept;  // cur without its island spans
+    Raster& kept = sc->kept;  // cur without its island spans
     kept.beginRows();
     for (int y = 0; y < height; ++y) {
       for (const Span* s = cur.begin(y); s != cur.end(y); ++s) {
@@ -434,7 +444,7 @@ struct Analyzer {
       (island_void[i] ? res.islands_void : res.islands_external).add(islands[i]);
 
     // Overhang: new material (not in prev), split by the envelope below.
-    Raster cand_void, cand_ext, tmp;
+    Raster &cand_void = sc->cand_void, &cand_ext = sc->cand_ext, &tmp = sc->tmp;
     cand_void.beginRows();
     cand_ext.beginRows();
     for (int y = 0; y < height; ++y) {
@@ -446,7 +456,7 @@ struct Analyzer {
       cand_void.endRow();
       cand_ext.endRow();
     }
-    Raster far;
+    Raster& far = sc->far;
     if (!cand_void.spans.empty()) {
       farPixels(cand_void, prev, &far);
       addRegions(far, &res.overhang_void);
@@ -665,10 +675,11 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
         tbb::blocked_range<int>(1, P.layers, 16),
         [&](const tbb::blocked_range<int>& r) {
           Raster prev, prev_env, cur, cur_env;
-          slicer.slice(r.begin() - 1, &prev, &prev_env);
+          Scratch sc;
+          slicer.slice(r.begin() - 1, &prev, &prev_env, &sc);
           for (int n = r.begin(); n != r.end(); ++n) {
-            slicer.slice(n, &cur, &cur_env);
-            results[size_t(n)] = an.compare(prev, prev_env, cur);
+            slicer.slice(n, &cur, &cur_env, &sc);
+            results[size_t(n)] = an.compare(prev, prev_env, cur, &sc);
             std::swap(prev, cur);
             std::swap(prev_env, cur_env);
           }
