@@ -358,6 +358,25 @@ TEST(Voids, DeterministicForAnyThreadCount) {
   }
 }
 
+TEST(Voids, SnappingRestoresCornersAtAnyAdaptivity) {
+  // tau = 0.3 at N = 4: box planes 0.2 sample from the nearest inside samples.
+  Structure s = Structure::uniform(makeGrid({Ijk(0, 0, 0)}), 0.3);
+  const double det = std::abs(s.grid->geom.det()), exact = det * 0.4 * 0.4 * 0.4;
+  for (double ad : {0.0, 1.0}) {
+    VoidMeshOptions o;
+    o.adaptivity = ad;
+    const Checked snapped = run(s, o);
+    expectGoodShells(snapped);
+    EXPECT_NEAR(snapped.volume, exact, 1e-6 * exact) << ad;
+    EXPECT_LT(maxVertexDeviation(s, snapped.r.mesh, 4), 1e-6);
+    o.snap = false;
+    o.max_deviation_samples = 2.0;
+    const Checked plain = run(s, o);
+    EXPECT_TRUE(plain.r.closed);
+    EXPECT_LT(plain.volume, 0.9 * exact) << ad;  // volumeToMesh alone cuts the corners
+  }
+}
+
 TEST(Voids, EmptyAndInvalid) {
   Structure s = Structure::uniform(makeGrid(block(2, 1, 1)), 0.5);
   const auto r = meshVoids(s);

@@ -311,9 +311,9 @@ struct ColourMesh {
   std::vector<std::array<int32_t, 3>> tris;
 };
 
-// Runs volumeToMesh, triangulates, drops degenerate-index triangles, merges exactly equal
-// points, drops unused points. Level-set polygons face into the negative region, i.e. into the void. Output order follows the
-// mesher's (deterministic) order; points are numbered by first use.
+// Runs volumeToMesh, triangulates, drops triangles with a repeated index, merges exactly equal
+// points, drops unused points. Level-set polygons face into the negative region, i.e. into the
+// void. Output order follows the mesher's (deterministic) order; points numbered by first use.
 ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity) {
   std::vector<openvdb::Vec3s> pts;
   std::vector<openvdb::Vec3I> tris;
