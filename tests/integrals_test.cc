@@ -11,7 +11,6 @@
 
 #include "sfcarve/error.h"
 
-
 namespace sfcarve {
 namespace {
 
@@ -59,8 +58,8 @@ Moments midpoint(const LatticeGeometry& g, const Eigen::Vector3d& lo, const Eige
   for (int a = 0; a < n; ++a)
     for (int b = 0; b < n; ++b)
       for (int c = 0; c < n; ++c) {
-        const Eigen::Vector3d u = lo + Eigen::Vector3d(h.x() * (a + 0.5), h.y() * (b + 0.5),
-                                                       h.z() * (c + 0.5));
+        const Eigen::Vector3d u =
+            lo + Eigen::Vector3d(h.x() * (a + 0.5), h.y() * (b + 0.5), h.z() * (c + 0.5));
         const double w = h.prod() * jac;
         const Eigen::Vector3d p = g.origin + g.A * u;
         m.v += w;
@@ -177,8 +176,7 @@ TEST(Integrals, HollowBoxPerFaceOffsets) {
 TEST(Integrals, UniformTauDerivativeMatchesFiniteDifference) {
   std::mt19937 rng(77);
   for (int trial = 0; trial < 6; ++trial) {
-    const LatticeGeometry g =
-        trial == 0 ? LatticeGeometry::make(1.0, 30.0) : randomGeometry(rng);
+    const LatticeGeometry g = trial == 0 ? LatticeGeometry::make(1.0, 30.0) : randomGeometry(rng);
     const Ijk cell(trial - 2, 1, trial);
     const Eigen::Vector3d ref = trial % 2 ? cellCentre(g, cell) : Eigen::Vector3d::Zero();
     for (double tau : {0.0, 0.05, 0.2, 0.33, 0.45, 0.49}) {
@@ -218,8 +216,7 @@ TEST(Integrals, VoidMomentsSumsCells) {
   }
   EXPECT_LT(relErr(voidMoments(s), expect), 1e-9);
   const Eigen::Vector3d ref(1, 1, 1);
-  EXPECT_LT(relErr(shiftMoments(voidMoments(s, ref), ref, Eigen::Vector3d::Zero()), expect),
-            1e-9);
+  EXPECT_LT(relErr(shiftMoments(voidMoments(s, ref), ref, Eigen::Vector3d::Zero()), expect), 1e-9);
   s.off.pop_back();
   EXPECT_THROW(voidMoments(s), Error);
 }

@@ -122,8 +122,8 @@ void checkAgainstMoments(const ObjectiveSpec& spec) {
   Eigen::VectorXd r(obj.numResiduals());
   ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), nullptr));
   const Eigen::VectorXd ref = residualsFromMoments(carved(pr, pr.tau), spec);
-  EXPECT_LT((r - ref).norm(), 1e-9 * std::max(1.0, ref.norm())) << r.transpose() << " vs "
-                                                                 << ref.transpose();
+  EXPECT_LT((r - ref).norm(), 1e-9 * std::max(1.0, ref.norm()))
+      << r.transpose() << " vs " << ref.transpose();
   EXPECT_LT(relErr(obj.moments(pr.tau.data()), carved(pr, pr.tau)), 1e-11);
 }
 
@@ -151,8 +151,9 @@ void checkJacobian(const ObjectiveSpec& spec) {
   }
   const double scale = jac.cwiseAbs().maxCoeff();
   ASSERT_GT(scale, 0.0);
-  EXPECT_LT((jac - fd).cwiseAbs().maxCoeff(), 1e-6 * scale)
-      << "max |J| " << scale << "\nJ:\n" << jac.leftCols(4) << "\nFD:\n" << fd.leftCols(4);
+  EXPECT_LT((jac - fd).cwiseAbs().maxCoeff(), 1e-6 * scale) << "max |J| " << scale << "\nJ:\n"
+                                                            << jac.leftCols(4) << "\nFD:\n"
+                                                            << fd.leftCols(4);
   // Every residual depends on tau (no row is identically zero by construction).
   for (int k = 0; k < m; ++k) EXPECT_GT(jac.row(k).cwiseAbs().maxCoeff(), 0.0) << "row " << k;
 
@@ -207,8 +208,8 @@ TEST(Objectives, SpinEnergyIsWeightedSumOfPaperTerms) {
   const double ic = inertia(2, 2);
   const double e_spin = (es.eigenvalues().squaredNorm()) / (ic * ic);
   const Eigen::Vector3d c = m.centreOfMass();
-  const double e_com = std::pow(c.x() - spec.spin_point.x(), 2) +
-                       std::pow(c.y() - spec.spin_point.y(), 2);
+  const double e_com =
+      std::pow(c.x() - spec.spin_point.x(), 2) + std::pow(c.y() - spec.spin_point.y(), 2);
   const double e_axis = (std::pow(inertia(0, 2), 2) + std::pow(inertia(1, 2), 2)) / (ic * ic);
   const double expect = 0.5 * (spec.w_spin * e_spin + spec.w_com * e_com + spec.w_axis * e_axis);
   EXPECT_NEAR(energy(m, spec), expect, 1e-10 * expect);

@@ -46,8 +46,8 @@ Eigen::Vector3d cellCentre(const LatticeGeometry& geom, const Ijk& cell) {
 Moments hollowBoxMoments(const LatticeGeometry& geom, const Ijk& cell, double tau,
                          const Eigen::Vector3d& ref) {
   const double w = 1.0 - 2.0 * tau;
-  const Eigen::Vector3d c = (geom.origin - ref) +
-                            geom.A * (cell.cast<double>() + Eigen::Vector3d::Constant(0.5));
+  const Eigen::Vector3d c =
+      (geom.origin - ref) + geom.A * (cell.cast<double>() + Eigen::Vector3d::Constant(0.5));
   return boxFromCentre(geom, c, Eigen::Vector3d::Constant(w));
 }
 
@@ -57,8 +57,8 @@ Moments hollowBoxMomentsDerivative(const LatticeGeometry& geom, const Ijk& cell,
   const double w = 1.0 - 2.0 * tau;
   if (!(w > 0.0)) return d;
   const double det = std::abs(geom.det());
-  const Eigen::Vector3d c = (geom.origin - ref) +
-                            geom.A * (cell.cast<double>() + Eigen::Vector3d::Constant(0.5));
+  const Eigen::Vector3d c =
+      (geom.origin - ref) + geom.A * (cell.cast<double>() + Eigen::Vector3d::Constant(0.5));
   const double w2 = w * w;
   d.v = -6.0 * det * w2;
   d.p = d.v * c;
@@ -70,8 +70,7 @@ Moments hollowBoxMoments(const LatticeGeometry& geom, const Ijk& cell, const Fac
                          const Eigen::Vector3d& ref) {
   const Eigen::Vector3d base = cell.cast<double>();
   const Eigen::Vector3d lo = base + Eigen::Vector3d(off[0], off[2], off[4]);
-  const Eigen::Vector3d hi =
-      base + Eigen::Vector3d(1.0 - off[1], 1.0 - off[3], 1.0 - off[5]);
+  const Eigen::Vector3d hi = base + Eigen::Vector3d(1.0 - off[1], 1.0 - off[3], 1.0 - off[5]);
   return boxMoments(geom, lo, hi, ref);
 }
 
@@ -80,9 +79,8 @@ Moments voidMoments(const Structure& s, const Eigen::Vector3d& ref) {
   if (!s.grid) return sum;
   const CellGrid& g = *s.grid;
   if (s.off.size() != g.size()) {
-    throwError(ErrorCode::kInternal, "voidMoments: structure has " +
-                                         std::to_string(s.off.size()) + " offsets for " +
-                                         std::to_string(g.size()) + " cells");
+    throwError(ErrorCode::kInternal, "voidMoments: structure has " + std::to_string(s.off.size()) +
+                                         " offsets for " + std::to_string(g.size()) + " cells");
   }
   for (size_t n = 0; n < g.size(); ++n) {
     sum += hollowBoxMoments(g.geom, g.cells[n], s.off[n], ref);

@@ -19,8 +19,7 @@ bool spinResiduals(const ObjectiveSpec& spec, const Eigen::Matrix3d& c, double d
   const Eigen::Matrix3d inertia = c.trace() * Eigen::Matrix3d::Identity() - c;
   const double i33 = inertia(2, 2);
   if (!(i33 > 0.0)) return false;
-  const double ss = std::sqrt(spec.w_spin), sc = std::sqrt(spec.w_com),
-               sa = std::sqrt(spec.w_axis);
+  const double ss = std::sqrt(spec.w_spin), sc = std::sqrt(spec.w_com), sa = std::sqrt(spec.w_axis);
   r[0] = ss * inertia(0, 0) / i33;
   r[1] = ss * inertia(1, 1) / i33;
   r[2] = ss * std::sqrt(2.0) * inertia(0, 1) / i33;
@@ -80,8 +79,7 @@ double energy(const Moments& m, const ObjectiveSpec& spec) {
 
 double energy(const Moments& body, const Structure& s, const ObjectiveSpec& spec) {
   const Eigen::Vector3d ref = referencePoint(spec, body);
-  const Moments rel =
-      shiftMoments(body, Eigen::Vector3d::Zero(), ref) - voidMoments(s, ref);
+  const Moments rel = shiftMoments(body, Eigen::Vector3d::Zero(), ref) - voidMoments(s, ref);
   return energy(shiftMoments(rel, ref, Eigen::Vector3d::Zero()), spec);
 }
 
@@ -91,8 +89,7 @@ double comDistance(const Moments& m, const Eigen::Vector2d& target) {
 }
 
 UniformTauObjective::UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom,
-                                         const Moments& base,
-                                         const std::vector<Ijk>& free_cells)
+                                         const Moments& base, const std::vector<Ijk>& free_cells)
     : spec_(spec), num_residuals_(sfcarve::numResiduals(spec.goal)) {
   std::string why;
   if (!spec.IsValid(&why)) throwError(ErrorCode::kBadOptions, "objective: " + why);
@@ -205,19 +202,16 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
 
 bool UniformTauObjective::Evaluate(const double* const* tau, double* residuals,
                                    double** jacobians) const {
-  return evaluateImpl([tau](size_t i) { return tau[i][0]; }, residuals,
-                      [jacobians](size_t i) -> double* {
-                        return jacobians ? jacobians[i] : nullptr;
-                      });
+  return evaluateImpl(
+      [tau](size_t i) { return tau[i][0]; }, residuals,
+      [jacobians](size_t i) -> double* { return jacobians ? jacobians[i] : nullptr; });
 }
 
-bool UniformTauObjective::Evaluate(const double* tau, double* residuals,
-                                   double* jacobian) const {
+bool UniformTauObjective::Evaluate(const double* tau, double* residuals, double* jacobian) const {
   const int m = num_residuals_;
-  return evaluateImpl([tau](size_t i) { return tau[i]; }, residuals,
-                      [jacobian, m](size_t i) -> double* {
-                        return jacobian ? jacobian + i * size_t(m) : nullptr;
-                      });
+  return evaluateImpl(
+      [tau](size_t i) { return tau[i]; }, residuals,
+      [jacobian, m](size_t i) -> double* { return jacobian ? jacobian + i * size_t(m) : nullptr; });
 }
 
 Moments UniformTauObjective::moments(const double* tau) const {

@@ -174,8 +174,9 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
         for (int k = 0; k < objective.numResiduals(); ++k)
           g += jac[i * objective.numResiduals() + k] * r[k];
         grad[i] = g;
-        const double v = x[i] <= 0.0 ? std::max(0.0, -g) : x[i] >= 0.5 ? std::max(0.0, g)
-                                                                       : std::abs(g);
+        const double v = x[i] <= 0.0   ? std::max(0.0, -g)
+                         : x[i] >= 0.5 ? std::max(0.0, g)
+                                       : std::abs(g);
         worst = std::max(worst, v);
       }
       return worst;
@@ -245,10 +246,9 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   result.final_cost = cost1;
   const Moments final_m = objective.moments(x.data());
   result.com = final_m.centreOfMass();
-  const Eigen::Vector2d goal_xy = options.goal == Goal::kSpin
-                                      ? Eigen::Vector2d(options.spin_point.x(),
-                                                        options.spin_point.y())
-                                      : options.target;
+  const Eigen::Vector2d goal_xy =
+      options.goal == Goal::kSpin ? Eigen::Vector2d(options.spin_point.x(), options.spin_point.y())
+                                  : options.target;
   result.distance_mm = (result.com.head<2>() - goal_xy).norm();
 
   result.structure.grid = input.grid;
@@ -263,8 +263,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     result.tau[free_ids[i]] = x[i];
     result.structure.setUniform(free_ids[i], x[i]);
   }
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }
 

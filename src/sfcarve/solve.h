@@ -43,7 +43,7 @@ struct SolveOptions {
   // Absolute: stop as soon as the cost 0.5 |r|^2 is <= cost_tolerance (0 = off). Stand: mm^2,
   // 1e-14 <=> 1.4e-7 mm from the target. Ceres reports USER_SUCCESS then.
   double cost_tolerance = 1e-14;
-  double max_seconds = 1e9;            // Ceres max_solver_time_in_seconds (all rounds), > 0
+  double max_seconds = 1e9;  // Ceres max_solver_time_in_seconds (all rounds), > 0
   // Active-set rounds, >= 1: after a Ceres solve that stopped with a positive projected
   // gradient, cells at tau = 0 whose gradient points outward are held constant (the others
   // released) and Ceres is run again from there, until the projected gradient is <=
@@ -61,8 +61,8 @@ struct SolveOptions {
 };
 
 struct SolveInput {
-  Moments body;                           // solid body (outer mesh), WORLD moments
-  std::shared_ptr<const CellGrid> grid;   // the carvable cells
+  Moments body;                          // solid body (outer mesh), WORLD moments
+  std::shared_ptr<const CellGrid> grid;  // the carvable cells
   // Per grid cell: 1 = variable with uniform tau, 0 = fixed. Empty = every cell is free.
   std::vector<uint8_t> free;
   // Offsets of the FIXED cells (e.g. dithered per-face walls): their exact void is subtracted.
@@ -84,16 +84,16 @@ struct SolveResult {
   // Max-norm of the projected gradient of the cost wrt tau at the result (KKT residual):
   // 0 at an exact bounded optimum; cells at tau = 1/2 always have gradient 0 (stationary).
   double projected_gradient = 0.0;
-  double seconds = 0.0;       // wall time of solveContinuous (set-up + solve)
+  double seconds = 0.0;                           // wall time of solveContinuous (set-up + solve)
   Eigen::Vector3d com = Eigen::Vector3d::Zero();  // centre of mass of the result, world mm
   // Stand: xy distance (mm) from the com to the target; spin: to the spin point.
   double distance_mm = 0.0;
-  size_t num_free = 0;        // number of variables
-  std::string brief_report;   // Ceres Summary::BriefReport()
-  std::string message;        // Ceres Summary::message (why it stopped)
-  // The last Ceres round reported CONVERGENCE or USER_SUCCESS (a tolerance was met). A converged solve may
-  // sit at a positive distance (unreachable target: the best point within the bounds); check
-  // distance_mm / final_cost for the goal itself.
+  size_t num_free = 0;       // number of variables
+  std::string brief_report;  // Ceres Summary::BriefReport()
+  std::string message;       // Ceres Summary::message (why it stopped)
+  // The last Ceres round reported CONVERGENCE or USER_SUCCESS (a tolerance was met). A converged
+  // solve may sit at a positive distance (unreachable target: the best point within the bounds);
+  // check distance_mm / final_cost for the goal itself.
   bool converged = false;
 };
 
