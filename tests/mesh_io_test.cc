@@ -134,7 +134,8 @@ std::string plyText(const Box& b) {
     const auto c = b.corner(i);
     s << c.x() << " " << c.y() << " " << c.z() << "\n";
   }
-  for (const auto& q : kQuads) s << "4 " << q[0] << " " << q[1] << " " << q[2] << " " << q[3] << "\n";
+  for (const auto& q : kQuads)
+    s << "4 " << q[0] << " " << q[1] << " " << q[2] << " " << q[3] << "\n";
   return s.str();
 }
 
@@ -145,7 +146,8 @@ std::string offText(const Box& b) {
     const auto c = b.corner(i);
     s << c.x() << " " << c.y() << " " << c.z() << "\n";
   }
-  for (const auto& q : kQuads) s << "4 " << q[0] << " " << q[1] << " " << q[2] << " " << q[3] << "\n";
+  for (const auto& q : kQuads)
+    s << "4 " << q[0] << " " << q[1] << " " << q[2] << " " << q[3] << "\n";
   return s.str();
 }
 
@@ -183,7 +185,8 @@ std::string storedZip(const std::vector<std::pair<std::string, std::string>>& fi
   out += cd;
   pack32(&out, 0x06054b50u);
   pack16(&out, 0), pack16(&out, 0);
-  pack16(&out, static_cast<uint16_t>(files.size())), pack16(&out, static_cast<uint16_t>(files.size()));
+  pack16(&out, static_cast<uint16_t>(files.size())),
+      pack16(&out, static_cast<uint16_t>(files.size()));
   pack32(&out, static_cast<uint32_t>(cd.size())), pack32(&out, cd_offset), pack16(&out, 0);
   return out;
 }
@@ -213,8 +216,8 @@ std::string threeMf(const Box& b) {
       "openxmlformats.org/package/2006/relationships\"><Relationship Target=\"/3D/3DModel.model\""
       " Id=\"rel0\" Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/>"
       "</Relationships>\n";
-  return storedZip({{"[Content_Types].xml", types}, {"_rels/.rels", rels},
-                    {"3D/3DModel.model", m.str()}});
+  return storedZip(
+      {{"[Content_Types].xml", types}, {"_rels/.rels", rels}, {"3D/3DModel.model", m.str()}});
 }
 
 // ---- checks -----------------------------------------------------------------------------------
@@ -381,14 +384,17 @@ TEST(MeshIo, BadInputs) {
   std::string truncated = binaryStl(Box{});
   truncated.resize(84 + 50 * 5);  // header says 12 triangles
   expectBadInput(write(dir.file("truncated.stl"), truncated), "truncated binary stl");
-  expectBadInput(write(dir.file("nan.obj"), "v 0 0 0\nv 10 0 nan\nv 0 10 0\nv 0 0 10\n"
-                                            "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"),
+  expectBadInput(write(dir.file("nan.obj"),
+                       "v 0 0 0\nv 10 0 nan\nv 0 10 0\nv 0 0 10\n"
+                       "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"),
                  "NaN coordinate");
-  expectBadInput(write(dir.file("inf.obj"), "v 0 0 0\nv 10 0 1e999\nv 0 10 0\nv 0 0 10\n"
-                                            "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"),
+  expectBadInput(write(dir.file("inf.obj"),
+                       "v 0 0 0\nv 10 0 1e999\nv 0 10 0\nv 0 0 10\n"
+                       "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"),
                  "infinite coordinate");
-  expectBadInput(write(dir.file("flat.obj"), "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\n"
-                                             "f 1 2 3 4\nf 1 4 3 2\n"),
+  expectBadInput(write(dir.file("flat.obj"),
+                       "v 0 0 0\nv 10 0 0\nv 10 10 0\nv 0 10 0\n"
+                       "f 1 2 3 4\nf 1 4 3 2\n"),
                  "zero-volume flat square");
   expectBadInput(write(dir.file("points.obj"), v3), "vertices only");
   expectBadInput(write(dir.file("lines.obj"), v3 + "l 1 2\nl 2 3\n"), "lines only");
@@ -418,7 +424,8 @@ TEST(MeshIo, WarningsForOpenAndMisorientedMeshes) {
   const MeshReadResult mis = readMesh(write(dir.file("misoriented.obj"), text));
   EXPECT_FALSE(mis.topology.oriented());
   bool found = false;
-  for (const auto& w : mis.warnings) found |= w.find("not consistently oriented") != std::string::npos;
+  for (const auto& w : mis.warnings)
+    found |= w.find("not consistently oriented") != std::string::npos;
   EXPECT_TRUE(found);
 }
 
@@ -433,8 +440,8 @@ TEST(MeshIo, InsideOutMeshIsFlippedWithWarning) {
         std::istringstream f(line.substr(2));
         int a, b, c, d;
         f >> a >> b >> c >> d;
-        line = "f " + std::to_string(d) + " " + std::to_string(c) + " " + std::to_string(b) +
-               " " + std::to_string(a);
+        line = "f " + std::to_string(d) + " " + std::to_string(c) + " " + std::to_string(b) + " " +
+               std::to_string(a);
       }
       text += line + "\n";
     }
@@ -569,7 +576,7 @@ TEST(MeshIo, ShippedSamples) {
       EXPECT_GT(c.area_mm2, 20.0);  // a real contact disc
       EXPECT_LT(margin, -1.0) << "centre of mass must project outside the support polygon";
     } else {
-      EXPECT_GT(c.area_mm2, 0.5);   // a tiny flat for the spin point
+      EXPECT_GT(c.area_mm2, 0.5);  // a tiny flat for the spin point
       EXPECT_LT(c.area_mm2, 200.0);
       // Tilted: the centre of mass is not above the spin point, the principal axes are tilted.
       EXPECT_GT((com - c.centroid).norm(), 1.0);

@@ -89,17 +89,17 @@ TEST(Topology, NonManifoldEdge) {
 
 TEST(Topology, DegenerateTriangles) {
   TriMesh m = box({0, 0, 0}, 10.0);
-  m.vertices.push_back({5, 0, 0});                 // 8: on edge 0-1 (collinear)
-  m.triangles.push_back({0, 0, 1});                // repeated index
-  m.triangles.push_back({0, 8, 1});                // zero area, distinct indices
+  m.vertices.push_back({5, 0, 0});   // 8: on edge 0-1 (collinear)
+  m.triangles.push_back({0, 0, 1});  // repeated index
+  m.triangles.push_back({0, 8, 1});  // zero area, distinct indices
   const MeshTopology t = analyzeTopology(m);
   EXPECT_EQ(t.degenerate_triangles, 2u);
 }
 
 TEST(Topology, ShellsAndVoids) {
   TriMesh m = box({0, 0, 0}, 10.0);
-  m.append(box({3, 3, 3}, 2.0), /*flip=*/true);   // inner void, reversed
-  m.append(box({20, 0, 0}, 1.0));                 // a separate solid
+  m.append(box({3, 3, 3}, 2.0), /*flip=*/true);  // inner void, reversed
+  m.append(box({20, 0, 0}, 1.0));                // a separate solid
   const MeshTopology t = analyzeTopology(m);
   EXPECT_TRUE(t.closed());
   EXPECT_TRUE(t.oriented());
@@ -146,7 +146,8 @@ TEST(Topology, WeldWithTolerance) {
   TriMesh s = soup(box({0, 0, 0}, 10.0));
   // Perturb every copy a little (< 1e-4 mm); exact welding then fails, tolerant welding works.
   for (size_t i = 0; i < s.vertices.size(); ++i) {
-    s.vertices[i] += 1e-5 * Eigen::Vector3d(std::sin(i * 1.0), std::cos(i * 2.0), std::sin(i * 3.0));
+    s.vertices[i] +=
+        1e-5 * Eigen::Vector3d(std::sin(i * 1.0), std::cos(i * 2.0), std::sin(i * 3.0));
   }
   EXPECT_GT(weldVertices(s).vertices.size(), 8u);
   const TriMesh w = weldVertices(s, 1e-3);

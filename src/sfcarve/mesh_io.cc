@@ -1,13 +1,13 @@
 // Mesh reading through assimp (with our own validation around it) and deterministic writers.
 #include "sfcarve/mesh_io.h"
 
-#include <assimp/Exporter.hpp>
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -79,6 +79,11 @@ void prescanObj(const std::string& path, const std::string& text) {
   std::istringstream in(text);
   std::string line;
   for (size_t lineno = 1; std::getline(in, line); ++lineno) {
+    const size_t at = line.find_first_not_of(" \t");
+    if (at == std::string::npos || line[at] != 'v' || at + 1 >= line.size() ||
+        (line[at + 1] != ' ' && line[at + 1] != '\t')) {
+      continue;  // only vertex positions are checked
+    }
     const auto tok = tokens(line);
     if (tok.empty() || tok[0] != "v") continue;
     if (tok.size() < 4) {
@@ -175,8 +180,8 @@ double unitScale(const std::string& units) {
 
 Eigen::Matrix4d toEigen(const aiMatrix4x4& m) {
   Eigen::Matrix4d e;
-  e << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2,
-      m.d3, m.d4;
+  e << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3,
+      m.d4;
   return e;
 }
 
@@ -190,6 +195,8 @@ void collect(const std::string& path, const aiScene* scene, const aiNode* node,
     (*used)[mi] = 1;
     const aiMesh* mesh = scene->mMeshes[mi];
     const int32_t base = static_cast<int32_t>(out->vertices.size());
+    out->vertices.reserve(out->vertices.size() + mesh->mNumVertices);
+    out->triangles.reserve(out->triangles.size() + mesh->mNumFaces);
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       const aiVector3D& p = mesh->mVertices[v];
       if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
@@ -240,7 +247,8 @@ void checkIndices(const TriMesh& mesh) {
   const int32_t nv = static_cast<int32_t>(mesh.vertices.size());
   for (const auto& t : mesh.triangles) {
     for (int32_t i : t) {
-      if (i < 0 || i >= nv) throwError(ErrorCode::kInternal, "writeMesh: triangle index out of range");
+      if (i < 0 || i >= nv)
+        throwError(ErrorCode::kInternal, "writeMesh: triangle index out of range");
     }
   }
 }
@@ -318,8 +326,8 @@ void clearZipTimes(std::string* zip) {
     if (z.size() - i > 22 + 65535) break;
   }
   if (eocd == std::string::npos) throwError(ErrorCode::kInternal, "3MF export: no zip directory");
-  const size_t entries = static_cast<unsigned char>(z[eocd + 10]) |
-                         (static_cast<unsigned char>(z[eocd + 11]) << 8);
+  const size_t entries =
+      static_cast<unsigned char>(z[eocd + 10]) | (static_cast<unsigned char>(z[eocd + 11]) << 8);
   size_t cd = get32(z, eocd + 16);
   for (size_t e = 0; e < entries; ++e) {
     if (cd + 46 > z.size() || get32(z, cd) != 0x02014b50u) {
@@ -350,11 +358,11 @@ void write3mf(const std::string& tmp, const TriMesh& mesh) {
   child->mNumMeshes = 1;
   child->mMeshes = new unsigned[1]{0};
   scene.mRootNode->mNumChildren = 1;
-  scene.mRootNode->mChildren = new aiNode*[1]{child};
+  scene.mRootNode->mChildren = new aiNode* [1] { child };
   scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMeshes = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mMeshes = new aiMesh* [1] { new aiMesh() };
   aiMesh* m = scene.mMeshes[0];
   m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
   m->mMaterialIndex = 0;
@@ -423,6 +431,15 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
     badInput(path, "unsupported format '" + (ext.empty() ? std::string("(no extension)") : ext) +
                        "' (supported: .obj .stl .ply .off .3mf)");
   }
+  if (ext == ".3mf") {
+    // A 3MF package is a zip archive; assimp's 3MF importer leaks when handed anything else.
+    char magic[4] = {0, 0, 0, 0};
+    std::ifstream f(path, std::ios::binary);
+    f.read(magic, 4);
+    if (!f || std::memcmp(magic, "PK\x03\x04", 4) != 0) {
+      badInput(path, "malformed 3MF: not a zip package");
+    }
+  }
   if (ext == ".obj" || ext == ".off") {
     const std::string text = readAll(path);
     if (ext == ".obj") {
@@ -443,8 +460,8 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) badInput(path, "malformed content (incomplete)");
   TriMesh soup;
   std::vector<char> used(scene->mNumMeshes, 0);
-  if (scene->mRootNode) collect(path, scene, scene->mRootNode, Eigen::Matrix4d::Identity(), &used,
-                                &soup);
+  if (scene->mRootNode)
+    collect(path, scene, scene->mRootNode, Eigen::Matrix4d::Identity(), &used, &soup);
   for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
     // Meshes not referenced by a node (should not happen) are taken as they are.
     if (used[i]) continue;

@@ -23,6 +23,13 @@ struct MeshReadResult {
 
 // Throws Error(kBadInput) with a one-line message naming the problem: missing/empty file,
 // unknown format, malformed content, NaN/inf coordinates, no triangles, zero volume.
+// Throws Error(kBadOptions) when !options.IsValid().
+// Details: the format is chosen by extension (.obj .stl .ply .off .3mf, any case); node
+// transforms of the file are applied; points and lines are ignored; exact duplicate positions
+// are welded (weldVertices, tol 0) after assimp converted them to float. Units written inside
+// a file (3MF) are ignored: pass options.units. A mesh whose total signed volume is negative
+// (inside out) is flipped, with a warning. Open / non-manifold / misoriented meshes and
+// zero-area triangles give warnings, not errors.
 MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options = {});
 
 enum class MeshFormat { kStl, kObj, k3mf };
@@ -31,6 +38,10 @@ MeshFormat parseMeshFormat(const std::string& name);
 const char* extensionOf(MeshFormat f);  // ".stl" ...
 
 // Writes atomically (temporary + rename). Binary STL by default. Byte-for-byte deterministic.
+// STL: float32 coordinates, fixed 80-byte header. OBJ: "%.9g" coordinates. 3MF: assimp's
+// exporter (zip timestamps reset to 1980-01-01), which prints coordinates with 6 significant
+// digits (e.g. 123.457 mm): prefer STL/OBJ where sub-micron precision matters.
+// Throws Error(kIo) when the file cannot be written (e.g. the directory does not exist).
 void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format = MeshFormat::kStl);
 
 }  // namespace sfcarve

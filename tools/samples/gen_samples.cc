@@ -37,7 +37,7 @@ using Sdf = std::function<double(const Vector3d&)>;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMeshVoxelMm = 0.6;   // SDF sampling for the mesh extraction
-constexpr double kAdaptivity = 0.005;   // volumeToMesh adaptivity (fewer triangles, closed)
+constexpr double kAdaptivity = 0.005;  // volumeToMesh adaptivity (fewer triangles, closed)
 constexpr double kVdbVoxelMm = 0.5;    // voxel size of the shipped level sets
 constexpr float kVdbHalfWidth = 3.0f;  // narrow band half width, voxels
 constexpr double kCheckVoxelMm = 0.4;  // voxel sum of the carving-feasibility check
@@ -87,8 +87,9 @@ Sample tower() {
   const Vector3d b = a + len * dir;
   Sample s;
   s.name = "tower";
-  s.what = "leaning capsule r 12 mm, 45 mm between cap centres, tilted 35 deg towards +x, "
-           "cut flat 9 mm above its lowest point";
+  s.what =
+      "leaning capsule r 12 mm, 45 mm between cap centres, tilted 35 deg towards +x, "
+      "cut flat 9 mm above its lowest point";
   s.stand = true;
   s.sdf = [=](const Vector3d& p) { return aboveGround(capsule(p, a, b, r), p); };
   s.lo = Vector3d(-r, -r, 0.0);
@@ -104,8 +105,9 @@ Sample spheres() {
   const Vector3d c2 = c1 + dist * Vector3d(std::cos(elev), 0.0, std::sin(elev));
   Sample s;
   s.name = "spheres";
-  s.what = "fused spheres r 20 and 13 mm, centres 30 mm apart, the small one 20 deg above "
-           "horizontal towards +x, cut flat 0.4 mm above the lowest point";
+  s.what =
+      "fused spheres r 20 and 13 mm, centres 30 mm apart, the small one 20 deg above "
+      "horizontal towards +x, cut flat 0.4 mm above the lowest point";
   s.stand = true;
   s.sdf = [=](const Vector3d& p) {
     return aboveGround(std::min(sphere(p, c1, r1), sphere(p, c2, r2)), p);
@@ -131,8 +133,9 @@ Sample ellipsoidSample() {
   const Vector3d c = Vector3d(0.0, 0.0, -cut) - low;
   Sample s;
   s.name = "ellipsoid";
-  s.what = "ellipsoid semi-axes 30, 22, 16 mm, rotated 20 deg about x and 8 deg about y, "
-           "flat cut 0.15 mm above the lowest point";
+  s.what =
+      "ellipsoid semi-axes 30, 22, 16 mm, rotated 20 deg about x and 8 deg about y, "
+      "flat cut 0.15 mm above the lowest point";
   s.stand = false;
   s.sdf = [=](const Vector3d& p) { return aboveGround(ellipsoid(p, c, rot, axes), p); };
   // Bounding box of the ellipsoid: half extents sqrt(diag(M)).
@@ -190,8 +193,8 @@ sfcarve::TriMesh extractMesh(const openvdb::FloatGrid& grid) {
     m.vertices.emplace_back(r(p.x()), r(p.y()), r(p.z()));
   }
   for (const auto& t : tris) {
-    m.triangles.push_back({static_cast<int32_t>(t[0]), static_cast<int32_t>(t[1]),
-                           static_cast<int32_t>(t[2])});
+    m.triangles.push_back(
+        {static_cast<int32_t>(t[0]), static_cast<int32_t>(t[1]), static_cast<int32_t>(t[2])});
   }
   for (const auto& q : quads) {
     const int32_t a = q[0], b = q[1], c = q[2], d = q[3];
@@ -210,7 +213,8 @@ sfcarve::TriMesh extractMesh(const openvdb::FloatGrid& grid) {
   sfcarve::TriMesh out;
   out.vertices = m.vertices;
   for (const auto& t : m.triangles) {
-    const Vector3d n = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+    const Vector3d n =
+        (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
     if (n.norm() > 1e-10) out.triangles.push_back(t);
   }
   // volumeToMesh's winding: make the outward orientation positive.
@@ -250,8 +254,8 @@ void writeVdb(const std::string& path, openvdb::FloatGrid::Ptr grid) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   const std::string hx = std::string(hex) + hex;  // 32 hex digits
-  uuid = hx.substr(0, 8) + "-" + hx.substr(8, 4) + "-" + hx.substr(12, 4) + "-" +
-         hx.substr(16, 4) + "-" + hx.substr(20, 12);
+  uuid = hx.substr(0, 8) + "-" + hx.substr(8, 4) + "-" + hx.substr(12, 4) + "-" + hx.substr(16, 4) +
+         "-" + hx.substr(20, 12);
   bytes.replace(kAt, kLen, uuid);
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
@@ -301,9 +305,10 @@ int run(const std::string& dir) {
   openvdb::initialize();
   std::filesystem::create_directories(dir);
   bool ok = true;
-  std::printf("voxel %.2f mm (mesh, adaptivity %.3f), %.2f mm (.vdb, half width %.0f), "
-              "contact eps %.2f mm, check erosion %.1f mm\n",
-              kMeshVoxelMm, kAdaptivity, kVdbVoxelMm, kVdbHalfWidth, kContactEpsMm, kErodeMm);
+  std::printf(
+      "voxel %.2f mm (mesh, adaptivity %.3f), %.2f mm (.vdb, half width %.0f), "
+      "contact eps %.2f mm, check erosion %.1f mm\n",
+      kMeshVoxelMm, kAdaptivity, kVdbVoxelMm, kVdbHalfWidth, kContactEpsMm, kErodeMm);
   for (const Sample& s : {tower(), spheres(), ellipsoidSample()}) {
     const sfcarve::TriMesh mesh = extractMesh(*sampleSdf(s, kMeshVoxelMm));
     const sfcarve::MeshTopology topo = sfcarve::analyzeTopology(mesh);
@@ -324,9 +329,10 @@ int run(const std::string& dir) {
     bool good = topo.closed() && topo.oriented() && topo.shells.size() == 1 && !c.pointed();
     if (s.stand) {
       const Check k = carveCheck(s, mom, c);
-      std::printf("  check: removing %.0f mm^3 (interior eroded %.1f mm, far side) moves the COM "
-                  "to (%.2f, %.2f): margin %.2f mm\n",
-                  k.removed_mm3, kErodeMm, k.com_fixed.x(), k.com_fixed.y(), k.margin_fixed);
+      std::printf(
+          "  check: removing %.0f mm^3 (interior eroded %.1f mm, far side) moves the COM "
+          "to (%.2f, %.2f): margin %.2f mm\n",
+          k.removed_mm3, kErodeMm, k.com_fixed.x(), k.com_fixed.y(), k.margin_fixed);
       good = good && margin < -1.0 && k.margin_fixed > 1.0;
     } else {
       const Eigen::Matrix3d inertia = mom.inertia();
@@ -338,12 +344,14 @@ int run(const std::string& dir) {
       const double eaxis = (inertia(0, 2) * inertia(0, 2) + inertia(1, 2) * inertia(1, 2)) /
                            (inertia(2, 2) * inertia(2, 2));
       const double ecom = (com.head<2>() - c.centroid).squaredNorm();
-      std::printf("  principal moments %.4g %.4g %.4g mm^5 (about the COM), the axis of the "
-                  "largest tilted %.1f deg from z\n",
-                  pr.moments[0], pr.moments[1], pr.moments[2], tilt);
-      std::printf("  spin energies (METHOD.md 4, spin point = contact centre): E_spin %.3f, "
-                  "E_axis %.4f, E_com %.2f mm^2\n",
-                  espin, eaxis, ecom);
+      std::printf(
+          "  principal moments %.4g %.4g %.4g mm^5 (about the COM), the axis of the "
+          "largest tilted %.1f deg from z\n",
+          pr.moments[0], pr.moments[1], pr.moments[2], tilt);
+      std::printf(
+          "  spin energies (METHOD.md 4, spin point = contact centre): E_spin %.3f, "
+          "E_axis %.4f, E_com %.2f mm^2\n",
+          espin, eaxis, ecom);
     }
     if (!good) {
       std::printf("  FAILED: the sample does not keep its promise\n");
