@@ -97,7 +97,10 @@ void rowIntersection(const Span* a, const Span* ae, const Span* b, const Span* b
   while (a != ae && b != be) {
     const int32_t lo = std::max(a->x0, b->x0), hi = std::min(a->x1, b->x1);
     if (lo < hi) out->add(lo, hi);
-    if (a->x1 < b->x1) ++a; else ++b;
+    if (a->x1 < b->x1)
+      ++a;
+    else
+      ++b;
   }
 }
 
@@ -139,7 +142,10 @@ UnionFind connectSpans(const Raster& r) {
     while (a != ae && b != be) {
       if (a->x0 <= b->x1 && b->x0 <= a->x1)
         uf.unite(int32_t(a - r.spans.data()), int32_t(b - r.spans.data()));
-      if (a->x1 < b->x1) ++a; else ++b;
+      if (a->x1 < b->x1)
+        ++a;
+      else
+        ++b;
     }
   }
   return uf;
@@ -197,7 +203,6 @@ void addRegions(const Raster& r, LayerAgg* agg) {
 struct LayerResult {
   LayerAgg islands_void, islands_external, overhang_void, overhang_external;
 };
-
 
 // ---------------------------------------------------------------------------------------
 // Slicing.
@@ -276,7 +281,10 @@ class Slicer {
         const int j = (i + 1) % 3;
         if (above[i] == above[j]) continue;
         const Eigen::Vector2d q = edgePoint(tri[i], tri[j], zc);
-        if (above[i]) s = q; else e = q;  // contour runs from the down-edge to the up-edge
+        if (above[i])
+          s = q;
+        else
+          e = q;  // contour runs from the down-edge to the up-edge
         ++found;
       }
       if (found != 2) continue;
@@ -414,8 +422,7 @@ struct Analyzer {
       for (const Span* s = cur.begin(y); s != cur.end(y); ++s) {
         const int32_t id = uf.find(int32_t(s - cur.spans.data()));
         for (int r = std::max(0, y - 1); r <= std::min(height - 1, y + 1); ++r)
-          if (!touches[id] && rowTouches(prev.begin(r), prev.end(r), s->x0, s->x1))
-            touches[id] = 1;
+          if (!touches[id] && rowTouches(prev.begin(r), prev.end(r), s->x0, s->x1)) touches[id] = 1;
         env_pixels[id] += rowOverlap(prev_env.begin(y), prev_env.end(y), s->x0, s->x1);
       }
     }
@@ -557,8 +564,8 @@ std::string fmt(const char* f, ...) {
 }
 
 std::string defectLine(const char* name, const DefectStats& s) {
-  std::string out = fmt("  %-28s %zu regions in %zu layers, %.4g mm^2", name, s.regions, s.layers,
-                        s.area_mm2);
+  std::string out =
+      fmt("  %-28s %zu regions in %zu layers, %.4g mm^2", name, s.regions, s.layers, s.area_mm2);
   if (!s.worst.empty()) {
     const auto& w = s.worst[0];
     out += fmt("; worst layer %d (z %.3f mm): %.4g mm^2 at (%.2f, %.2f)", w.layer, w.z_mm,
@@ -568,8 +575,8 @@ std::string defectLine(const char* name, const DefectStats& s) {
 }
 
 std::string defectFailure(const char* name, const DefectStats& s) {
-  std::string out = fmt("%s: %zu regions in %zu layers (%.4g mm^2)", name, s.regions, s.layers,
-                        s.area_mm2);
+  std::string out =
+      fmt("%s: %zu regions in %zu layers (%.4g mm^2)", name, s.regions, s.layers, s.area_mm2);
   if (!s.worst.empty()) {
     const auto& w = s.worst[0];
     out += fmt(", worst layer %d at z %.3f mm, xy (%.2f, %.2f)", w.layer, w.z_mm,
@@ -653,7 +660,8 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
   if (nl > 1e6 || wx > 2e5 || wy > 2e5)
     throwError(ErrorCode::kBadInput,
                fmt("model too large for the raster: %.0f layers, %.0f x %.0f pixels "
-                   "(increase --layer or --pixel)", nl, wx, wy));
+                   "(increase --layer or --pixel)",
+                   nl, wx, wy));
   P.layers = std::max(1, int(nl));
   Grid g;
   g.p = p;
@@ -744,8 +752,8 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
         W.e_axis = (I(0, 2) * I(0, 2) + I(1, 2) * I(1, 2)) / (i33 * i33);
       }
       if (options.max_spin_energy > 0.0 && !(W.e_spin <= options.max_spin_energy))
-        rep.failures.push_back(fmt("spin energy %.4f exceeds %.4f", W.e_spin,
-                                   options.max_spin_energy));
+        rep.failures.push_back(
+            fmt("spin energy %.4f exceeds %.4f", W.e_spin, options.max_spin_energy));
       if (options.max_axis_angle_deg > 0.0 && !(W.axis_angle_deg <= options.max_axis_angle_deg))
         rep.failures.push_back(fmt("largest principal axis is %.3f deg from z (limit %.3f)",
                                    W.axis_angle_deg, options.max_axis_angle_deg));
@@ -823,19 +831,21 @@ std::string VerifyReport::summary() const {
   std::string s;
   s += fmt("topology: %zu vertices, %zu triangles, %zu shells (%zu voids); %s, %s\n",
            topology.vertices, topology.triangles, topology.shells.size(), topology.void_shells,
-           topology.closed ? "closed" : "NOT closed", topology.oriented ? "oriented" : "NOT oriented");
+           topology.closed ? "closed" : "NOT closed",
+           topology.oriented ? "oriented" : "NOT oriented");
   if (!topology.closed || !topology.oriented)
     s += fmt("  boundary edges %zu, non-manifold edges %zu, misoriented edges %zu\n",
              topology.boundary_edges, topology.nonmanifold_edges, topology.misoriented_edges);
   const auto& c = mass.centre_of_mass;
-  s += fmt("mass: volume %.6g mm^3, centre of mass (%.4f, %.4f, %.4f) mm\n", mass.volume_mm3,
-           c.x(), c.y(), c.z());
+  s += fmt("mass: volume %.6g mm^3, centre of mass (%.4f, %.4f, %.4f) mm\n", mass.volume_mm3, c.x(),
+           c.y(), c.z());
   s += fmt("  principal moments %.6g %.6g %.6g mm^5 (unit density)\n", mass.principal_moments(0),
            mass.principal_moments(1), mass.principal_moments(2));
-  s += fmt("print: %d layers of %.3g mm, z %.3f..%.3f mm, %d x %d pixels of %.3g mm, "
-           "overhang limit %.3f mm per layer\n",
-           print.layers, options.layer_mm, print.z_min_mm, print.z_max_mm, print.grid_width,
-           print.grid_height, options.pixel_mm, print.overhang_limit_mm);
+  s +=
+      fmt("print: %d layers of %.3g mm, z %.3f..%.3f mm, %d x %d pixels of %.3g mm, "
+          "overhang limit %.3f mm per layer\n",
+          print.layers, options.layer_mm, print.z_min_mm, print.z_max_mm, print.grid_width,
+          print.grid_height, options.pixel_mm, print.overhang_limit_mm);
   s += defectLine("islands over voids:", print.islands_void);
   s += defectLine("overhang over voids:", print.overhang_void);
   s += defectLine("islands outside (info):", print.islands_external);
@@ -845,10 +855,11 @@ std::string VerifyReport::summary() const {
              stand.support_polygon.size(), stand.support_area_mm2, stand.com_xy_mm.x(),
              stand.com_xy_mm.y(), stand.margin_mm, stand.stands ? "stands" : "FALLS");
   if (has_spin)
-    s += fmt("spin: spin point (%.3f, %.3f)%s, axis %.3f deg from z, com offset %.4f mm, "
-             "E_spin %.5f, E_axis %.3g\n",
-             spin.spin_point_mm.x(), spin.spin_point_mm.y(), spin.pointed ? " (pointed)" : "",
-             spin.axis_angle_deg, spin.com_offset_mm, spin.e_spin, spin.e_axis);
+    s +=
+        fmt("spin: spin point (%.3f, %.3f)%s, axis %.3f deg from z, com offset %.4f mm, "
+            "E_spin %.5f, E_axis %.3g\n",
+            spin.spin_point_mm.x(), spin.spin_point_mm.y(), spin.pointed ? " (pointed)" : "",
+            spin.axis_angle_deg, spin.com_offset_mm, spin.e_spin, spin.e_axis);
   if (passed()) {
     s += "PASS\n";
   } else {

@@ -28,14 +28,14 @@ namespace sfcarve {
 struct VerifyOptions {
   double layer_mm = 0.2;           // layer height, mm, (0, 100]
   double max_overhang_deg = 45.0;  // overhang angle from vertical allowed over voids, [0, 89]
-  double pixel_mm = 0.05;          // raster pixel size in xy, mm, (0, layer-independent]
+  double pixel_mm = 0.05;          // raster pixel size in xy, mm, (0, 100]
   bool stand = false;              // check that the centre of mass projects inside the support
   bool spin = false;               // report spin properties (informational unless thresholds)
   double contact_eps_mm = 0.1;     // height band above the lowest z that touches the ground
   // Optional spin thresholds (only with spin = true); <= 0 disables (informational only).
-  double max_spin_energy = 0.0;    // fail when E_spin exceeds this
-  double max_axis_angle_deg = 0.0; // fail when the largest principal axis is farther from z
-  int worst_layers = 5;            // how many worst layers to list per defect kind, [0, 1000]
+  double max_spin_energy = 0.0;     // fail when E_spin exceeds this
+  double max_axis_angle_deg = 0.0;  // fail when the largest principal axis is farther from z
+  int worst_layers = 5;             // how many worst layers to list per defect kind, [0, 1000]
   bool IsValid(std::string* error) const;
 };
 
@@ -50,18 +50,18 @@ struct DefectRegion {
 // The defects of one kind in one layer.
 struct LayerDefects {
   int layer = 0;
-  double z_mm = 0.0;       // slicing height of the layer, world mm
-  size_t regions = 0;      // connected regions (8-connected pixels)
-  double area_mm2 = 0.0;   // total area in this layer
-  DefectRegion largest;    // the largest region of the layer
+  double z_mm = 0.0;      // slicing height of the layer, world mm
+  size_t regions = 0;     // connected regions (8-connected pixels)
+  double area_mm2 = 0.0;  // total area in this layer
+  DefectRegion largest;   // the largest region of the layer
 };
 
 // All defects of one kind over all layers.
 struct DefectStats {
-  size_t regions = 0;              // connected regions summed over layers
-  size_t layers = 0;               // layers with at least one region
-  double area_mm2 = 0.0;           // total area summed over layers
-  std::vector<LayerDefects> worst; // the layers with the largest area, descending
+  size_t regions = 0;               // connected regions summed over layers
+  size_t layers = 0;                // layers with at least one region
+  double area_mm2 = 0.0;            // total area summed over layers
+  std::vector<LayerDefects> worst;  // the layers with the largest area, descending
 };
 
 struct VerifyShell {
@@ -82,15 +82,15 @@ struct VerifyTopology {
 
 struct VerifyMass {
   double volume_mm3 = 0.0;
-  Eigen::Vector3d centre_of_mass{0.0, 0.0, 0.0};  // world mm
+  Eigen::Vector3d centre_of_mass{0.0, 0.0, 0.0};      // world mm
   Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  // about the centre of mass, unit density,
                                                       // world axes, mm^5
-  Eigen::Vector3d principal_moments{0.0, 0.0, 0.0};  // ascending, mm^5
+  Eigen::Vector3d principal_moments{0.0, 0.0, 0.0};   // ascending, mm^5
   Eigen::Matrix3d principal_axes = Eigen::Matrix3d::Identity();  // columns, unit
 };
 
 struct VerifyPrint {
-  int layers = 0;                      // number of layers sliced
+  int layers = 0;  // number of layers sliced
   double z_min_mm = 0.0, z_max_mm = 0.0;
   Eigen::Vector2d grid_origin_mm{0.0, 0.0};  // world xy of the grid corner
   int grid_width = 0, grid_height = 0;       // pixels
