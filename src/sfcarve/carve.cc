@@ -32,9 +32,10 @@ StageFigure figureOf(const Moments& m, const ObjectiveSpec& spec, const Eigen::V
   return f;
 }
 
-// Makes solid every non-ghost cell whose hollow box is narrower than `min_width` lattice units
-// on some axis (it could not be meshed faithfully). Only adds material: presence of faces and
-// hence the support rule are unchanged. Returns the number of cells changed.
+// Rounds the hollow box of every non-ghost cell that is narrower than `min_width` lattice units
+// on some axis (it could not be meshed faithfully): boxes narrower than min_width/2 become
+// solid, the others are widened to min_width (the walls, > tau_min, thin accordingly). Face
+// material stays > 0 either way, so the support rule is unaffected. Returns the cells changed.
 size_t snapSmallVoids(Structure* s, double tau_min, double min_width) {
   size_t n = 0;
   for (size_t c = 0; c < s->off.size(); ++c) {
@@ -44,10 +45,16 @@ size_t snapSmallVoids(Structure* s, double tau_min, double min_width) {
     for (double v : o) ghost = ghost || v <= tau_min;
     if (ghost) continue;
     const double w = std::min({1 - o[0] - o[1], 1 - o[2] - o[3], 1 - o[4] - o[5]});
-    if (w < min_width) {
+    if (w >= min_width) continue;
+    if (w < 0.5 * min_width || 0.5 * (1 - min_width) <= tau_min) {
       o.fill(0.5);
-      ++n;
+    } else {
+      for (int a = 0; a < 3; ++a) {
+        const double wa = 1 - o[2 * a] - o[2 * a + 1];
+        if (wa < min_width) o[2 * a] = o[2 * a + 1] = 0.5 * (1 - min_width);
+      }
     }
+    ++n;
   }
   return n;
 }
@@ -60,6 +67,10 @@ size_t countChanged(const Structure& a, const Structure& b) {
 }
 
 }  // namespace
+
+int autoSamplesPerCell(double tau_min) {
+  return std::clamp(int(std::ceil(1.0 / tau_min - 1e-9)), 4, 16);
+}
 
 bool CarveOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
@@ -75,6 +86,11 @@ bool CarveOptions::IsValid(std::string* error) const {
   if (!(min_void_samples >= 0)) return fail("min_void_samples must be >= 0");
   if (target && !(std::isfinite(target->x()) && std::isfinite(target->y())))
     return fail("--target must be two finite numbers X,Y in mm");
+  if (voids.samples_per_cell == 0) {
+    VoidMeshOptions v = voids;
+    v.samples_per_cell = 4;
+    return v.IsValid(error);
+  }
   return voids.IsValid(error);
 }
 
@@ -109,7 +125,10 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     throwError(ErrorCode::kBadOptions, "--tmin is thicker than half a cell: use a larger --cell");
   DitherOptions dopt;
   dopt.tau_min = tau_min;
-  const double min_width = opt.min_void_samples / opt.voids.samples_per_cell;
+  VoidMeshOptions vopt = opt.voids;
+  if (vopt.samples_per_cell <= 0) vopt.samples_per_cell = autoSamplesPerCell(tau_min);
+  r.samples_per_cell = vopt.samples_per_cell;
+  const double min_width = opt.min_void_samples / vopt.samples_per_cell;
   auto evaluate = [&](const Structure& s) { return figureOf(model.body - voidMoments(s), spec, r.target); };
 
   r.input = figureOf(model.body, spec, r.target);
@@ -129,7 +148,10 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       in.free.assign(n, 1);
       for (size_t c = 0; c < n; ++c) in.free[c] = prev.cavity[c] < 0;
       in.fixed = prev.structure;
+      // Warm start; a cell at exactly 1/2 sits on a stationary point and would never move.
       in.tau_init = tau;
+      for (double& t : in.tau_init)
+        if (t >= 0.5 - 1e-12) t = opt.tau_start;
     }
     rec.free_cells = have_prev ? size_t(std::count(in.free.begin(), in.free.end(), 1)) : n;
     say("iteration " + std::to_string(it) + ": solving " + std::to_string(rec.free_cells) + " cells");
@@ -198,7 +220,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
 
   say("meshing voids");
   const auto t_mesh = Clock::now();
-  r.voids = meshVoids(r.structure, opt.voids);
+  r.voids = meshVoids(r.structure, vopt);
   r.mesh = model.outer;
   r.mesh.append(r.voids.mesh);
   r.measured = meshMoments(r.mesh);
@@ -237,7 +259,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
   j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
                   {"contact_eps_mm", opt.contact_eps_mm}, {"max_iterations", opt.max_iterations},
-                  {"samples_per_cell", opt.voids.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
+                  {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
   J contact;
   contact["ground_z_mm"] = r.contact.ground_z;
   contact["centroid_mm"] = vec(r.contact.centroid);
@@ -293,6 +315,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                {"void_triangles_per_carved_cell",
                 r.voids.carved_cells ? double(r.voids.triangles) / double(r.voids.carved_cells) : 0.0},
                {"max_vertex_deviation_samples", r.voids.max_deviation_samples},
+               {"void_mesh_closed", r.voids.closed}, {"adaptivity_fallbacks", r.voids.fallbacks},
                {"outer_rebuilt", model.outer_rebuilt}};
   if (timings)
     j["seconds"] = {{"read", model.read_seconds}, {"shell", model.shell.seconds},

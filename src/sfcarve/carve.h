@@ -17,6 +17,7 @@
 //   solid before the energy of a dithered structure is evaluated, so every reported figure is
 //   that of the structure that is meshed.
 #pragma once
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <string>
@@ -31,6 +32,15 @@
 
 namespace sfcarve {
 
+// Samples per cell edge that give the thinnest wall between two voids (2 tau_min) two samples:
+// max(4, ceil(1/tau_min)), at most 16.
+int autoSamplesPerCell(double tau_min);
+inline VoidMeshOptions autoVoidOptions() {
+  VoidMeshOptions v;
+  v.samples_per_cell = 0;
+  return v;
+}
+
 struct CarveOptions {
   Goal goal = Goal::kStand;
   std::optional<Eigen::Vector2d> target;  // stand: world xy mm; default the contact centroid
@@ -41,8 +51,8 @@ struct CarveOptions {
   int solver_iterations = 200;            // Ceres iterations per solve
   int num_threads = 1;                    // Ceres threads (TBB is set by the caller)
   double w_spin = 1.0, w_com = 1.0, w_axis = 1.0;  // spin weights (objectives.h)
-  double min_void_samples = 1.0;          // voids narrower than this many samples become solid
-  VoidMeshOptions voids;                  // --samples-per-cell, adaptivity
+  double min_void_samples = 2.0;          // voids narrower than this many samples are rounded
+  VoidMeshOptions voids = autoVoidOptions();  // samples_per_cell 0 = autoSamplesPerCell()
   bool IsValid(std::string* error) const;
 };
 
@@ -74,6 +84,7 @@ struct CarveResult {
   bool used_naive = false;       // the naive structure was better and is the result
   Structure structure;           // the final printable structure
   size_t snapped_small_voids = 0;
+  int samples_per_cell = 0;      // N used for the voids
   bool support_free = false;     // isSupportFree(structure), checked independently
   Moments predicted;             // exact model: body - hollow boxes, world mm
   double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon

@@ -1,4 +1,6 @@
 // sfcarve carve IN --goal stand -o OUTDIR : the whole pipeline, writing mesh + .vdb + JSON.
+#include <glog/logging.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -41,7 +43,7 @@ int runCarve(int argc, char** argv) {
       ("contact-eps", po::value(&co.contact_eps_mm)->default_value(0.1), "height above the lowest point that counts as ground contact, mm")
       ("tmin", po::value(&co.t_min_mm)->default_value(0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
-      ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(4), "void SDF samples per cell edge")
+      ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: two samples across the thinnest wall, 4..16)")
       ("adaptivity", po::value(&co.voids.adaptivity)->default_value(1.0), "volumeToMesh adaptivity of the voids, [0, 1]");
   po::options_description all;
   all.add(main).add(modelOptions(f));
@@ -67,6 +69,7 @@ int runCarve(int argc, char** argv) {
     checkWritable((std::filesystem::path(outdir) / "probe").string());
   }
   auto tc = setThreads(f.threads);
+  FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings are not for users
   Stopwatch total;
   auto stage = [](const std::string& s, double sec) {
     char b[96];

@@ -1,0 +1,145 @@
+// The stand pipeline end to end on leaning models: it stands after carving, measured on the
+// written mesh, which is closed, 2-manifold and passes the independent verifier.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "sfcarve/body.h"
+#include "sfcarve/carve.h"
+#include "sfcarve/error.h"
+#include "sfcarve/mesh_io.h"
+#include "sfcarve/support.h"
+#include "sfcarve/topology.h"
+#include "sfcarve/verify.h"
+
+namespace sfcarve {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path work() {
+  const fs::path d = fs::temp_directory_path() / "sfcarve_carve_test";
+  fs::create_directories(d);
+  return d;
+}
+
+// A leaning parallelepiped: base [0,20]^2 at z = 0, top shifted by `shift` mm in x at height h.
+fs::path writeLean(const std::string& name, double shift, double h) {
+  const fs::path p = work() / (name + ".obj");
+  std::ofstream f(p);
+  for (int c = 0; c < 8; ++c) {
+    const double x = (c & 1 ? 20.0 : 0.0) + (c & 4 ? shift : 0.0);
+    f << "v " << x << " " << (c & 2 ? 20.0 : 0.0) << " " << (c & 4 ? h : 0.0) << "\n";
+  }
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (auto& a : q) {
+    f << "f " << a[0] + 1 << " " << a[1] + 1 << " " << a[2] + 1 << "\n";
+    f << "f " << a[0] + 1 << " " << a[2] + 1 << " " << a[3] + 1 << "\n";
+  }
+  return p;
+}
+
+struct Carved {
+  PrepareResult model;
+  CarveResult result;
+};
+
+Carved carveFile(const fs::path& p, double cell) {
+  PrepareOptions po;
+  po.lattice.cell_mm = cell;
+  Carved c;
+  c.model = prepare(p.string(), po);
+  CarveOptions co;
+  c.result = carve(c.model, co);
+  return c;
+}
+
+// The checks every carve output gets.
+void checkPrintableAndStanding(const Carved& c, const std::string& what) {
+  const CarveResult& r = c.result;
+  EXPECT_TRUE(isSupportFree(r.structure)) << what;
+  // Input does not stand; the result does, measured on the mesh that is written.
+  const ContactRegion cr = contactRegion(c.model.outer);
+  EXPECT_LT(signedMargin(cr.hull, c.model.body.centreOfMass().head<2>()), 0) << what;
+  const Moments measured = meshMoments(r.mesh);
+  EXPECT_GT(signedMargin(cr.hull, measured.centreOfMass().head<2>()), 0) << what;
+  // The written mesh is closed and 2-manifold, also after the float32 rounding of STL.
+  const fs::path stl = work() / (what + ".stl");
+  writeMesh(stl.string(), r.mesh);
+  const MeshReadResult back = readMesh(stl.string());
+  EXPECT_TRUE(back.topology.closed()) << what << ": " << back.topology.boundary_edges << " boundary, "
+                                      << back.topology.nonmanifold_edges << " non-manifold edges";
+  EXPECT_TRUE(back.topology.oriented()) << what;
+  EXPECT_EQ(back.topology.voidShells(), r.voids.shells) << what;
+  // Predicted vs measured centre of mass (bound: docs/results.md).
+  EXPECT_LT((measured.centreOfMass() - r.predicted.centreOfMass()).norm(), 0.05) << what;
+  // Dithering is never worse than the naive assignment.
+  EXPECT_LE(r.dithered.distance_mm, r.naive.distance_mm + 1e-9) << what;
+  // The independent slicer-style checker agrees: no islands or overhangs over voids, stands.
+  VerifyOptions vo;
+  vo.stand = true;
+  const VerifyReport vr = verifyMesh(back.mesh, vo);
+  EXPECT_TRUE(vr.passed()) << what << ":\n" << vr.summary();
+}
+
+TEST(Carve, LeaningBlockStandsAfterCarving) {
+  const Carved c = carveFile(writeLean("lean", 24, 50), 2.0);
+  ASSERT_GT(c.model.lattice.grid->size(), 500u);
+  EXPECT_TRUE(c.result.goal_reached);
+  EXPECT_GT(c.result.margin_mm, 0);
+  EXPECT_LT(c.result.idealized.distance_mm, c.result.input.distance_mm);
+  ASSERT_FALSE(c.result.iterations.empty());
+  checkPrintableAndStanding(c, "lean");
+}
+
+TEST(Carve, SameInputSameOutputBytes) {
+  const fs::path p = writeLean("lean_det", 24, 50);
+  const Carved a = carveFile(p, 3.0), b = carveFile(p, 3.0);
+  EXPECT_EQ(a.result.mesh.vertices, b.result.mesh.vertices);
+  EXPECT_EQ(a.result.mesh.triangles, b.result.mesh.triangles);
+  EXPECT_EQ(carveReportJson(a.model, {}, a.result, "x", false), carveReportJson(b.model, {}, b.result, "x", false));
+}
+
+// CLI: exit 3 with a clear message for a model that cannot stand, best result still written;
+// bad options fail before any work.
+int runCli(const std::string& args, std::string* err) {
+  const fs::path e = work() / "stderr.txt";
+  const std::string cmd = std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >/dev/null 2>" + e.string();
+  const int st = std::system(cmd.c_str());
+  std::ifstream f(e);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  *err = ss.str();
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+TEST(CarveCli, UnbalanceableModelExitsThreeAndWritesBest) {
+  const fs::path p = writeLean("toofar", 90, 40);
+  const fs::path out = work() / "toofar_out";
+  fs::remove_all(out);
+  std::string err;
+  EXPECT_EQ(runCli("carve " + p.string() + " --goal stand --cell 3 -o " + out.string(), &err), 3) << err;
+  EXPECT_NE(err.find("cannot be balanced by carving alone"), std::string::npos) << err;
+  EXPECT_NE(err.find("margin"), std::string::npos) << err;
+  EXPECT_TRUE(fs::exists(out / "toofar.stl"));
+  EXPECT_TRUE(fs::exists(out / "toofar.vdb"));
+  EXPECT_TRUE(fs::exists(out / "toofar.json"));
+}
+
+TEST(CarveCli, BadOptionsFailBeforeWork) {
+  const fs::path p = writeLean("opts", 24, 50);
+  const fs::path out = work() / "opts_out";
+  for (const std::string bad : {"--cell -1", "--alpha 0", "--alpha 61", "--shell 15", "--tmin -1",
+                                "--goal fly", "--target 1", "--format ply"}) {
+    fs::remove_all(out);
+    std::string err;
+    EXPECT_EQ(runCli("carve " + p.string() + " " + bad + " -o " + out.string(), &err), 2) << bad;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << bad << ": " << err;
+    EXPECT_FALSE(fs::exists(out / "opts.stl")) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace sfcarve
