@@ -13,6 +13,7 @@ function(sfcarve_test name)
     endif()
   endforeach()
   add_executable(${name}_test ${name}_test.cc)
+  add_dependencies(${name}_test sfcarve)  # tests that run the CLI need it built
   target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main sfcarve_warnings)
   target_compile_definitions(${name}_test PRIVATE
     SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -20,7 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path work() {
-  const fs::path d = fs::temp_directory_path() / "sfcarve_carve_test";
+  // One directory per test: ctest runs the tests of this file in parallel processes.
+  const fs::path d = fs::temp_directory_path() / "sfcarve_carve_test" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
   fs::create_directories(d);
   return d;
 }
@@ -85,7 +87,7 @@ void checkPrintableAndStanding(const Carved& c, const std::string& what) {
 }
 
 TEST(Carve, LeaningBlockStandsAfterCarving) {
-  const Carved c = carveFile(writeLean("lean", 24, 50), 2.0);
+  const Carved c = carveFile(writeLean("lean", 22, 50), 2.0);
   ASSERT_GT(c.model.lattice.grid->size(), 500u);
   EXPECT_TRUE(c.result.goal_reached);
   EXPECT_GT(c.result.margin_mm, 0);
@@ -93,6 +95,24 @@ TEST(Carve, LeaningBlockStandsAfterCarving) {
   ASSERT_FALSE(c.result.iterations.empty());
   checkPrintableAndStanding(c, "lean");
 }
+
+// Every shipped sample that cannot stand solid stands after carving (default options).
+class CarveSample : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(CarveSample, StandsAfterCarving) {
+  const fs::path p = fs::path(SFCARVE_SOURCE_DIR) / "vdb_samples" / (GetParam() + ".obj");
+  ASSERT_TRUE(fs::exists(p)) << p;
+  const Carved c = carveFile(p, 0.0);
+  EXPECT_TRUE(c.result.goal_reached) << GetParam();
+  EXPECT_GT(c.model.lattice.grid->size(), 10000u) << "default cell size should give tens of thousands of cells";
+  checkPrintableAndStanding(c, GetParam());
+  // Output size stays practical for slicers.
+  ASSERT_GT(c.result.voids.carved_cells, 0u);
+  EXPECT_LE(double(c.result.voids.triangles) / double(c.result.voids.carved_cells), 24.0) << GetParam();
+  EXPECT_LE(c.result.voids.max_deviation_samples, 0.5) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, CarveSample, ::testing::Values("tower", "spheres"));
 
 TEST(Carve, SameInputSameOutputBytes) {
   const fs::path p = writeLean("lean_det", 24, 50);

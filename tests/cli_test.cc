@@ -19,14 +19,21 @@ namespace fs = std::filesystem;
 
 const std::string kCli = SFCARVE_BINARY_DIR "/bin/sfcarve";
 
+fs::path work() {
+  // One directory per test: ctest runs the tests of this file in parallel processes.
+  const fs::path d = fs::temp_directory_path() / "sfcarve_cli_work" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::create_directories(d);
+  return d;
+}
+
 struct CliRun {
   int code = -1;
   std::string out, err;
 };
 
 CliRun run(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / "sfcarve_cli_test";
-  fs::create_directories(dir);
+  const fs::path dir = work();
   const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
   const std::string cmd = kCli + " " + args + " >" + o + " 2>" + e;
   const int st = std::system(cmd.c_str());
@@ -43,11 +50,6 @@ CliRun run(const std::string& args) {
   return r;
 }
 
-fs::path work() {
-  const fs::path d = fs::temp_directory_path() / "sfcarve_cli_work";
-  fs::create_directories(d);
-  return d;
-}
 
 void writeObj(const fs::path& p, const TriMesh& m) {
   std::ofstream f(p);

@@ -51,6 +51,19 @@ std::shared_ptr<CellGrid> randomGrid(std::mt19937* rng, int n, int shape) {
   return makeGrid(cells);
 }
 
+// Lattice-approximated ball (cells whose centre is inside radius r), no holes.
+std::shared_ptr<CellGrid> ballGrid(double r) {
+  std::vector<Ijk> cells;
+  const int m = int(r) + 1;
+  for (int i = -m; i < m; ++i)
+    for (int j = -m; j < m; ++j)
+      for (int k = -m; k < m; ++k) {
+        const double x = i + 0.5, y = j + 0.5, z = k + 0.5;
+        if (x * x + y * y + z * z < r * r) cells.push_back(Ijk(i, j, k));
+      }
+  return makeGrid(cells);
+}
+
 // Random tau: iid (kind 0) with ~45% seeds, ~20% non-seed ghosts, rest solid-ish; or a smooth
 // pattern (kind 1) crossing all three ranges.
 std::vector<double> randomTau(std::mt19937* rng, const CellGrid& g, int kind) {
@@ -176,24 +189,35 @@ TEST(Dither, RandomGhostPatternsEndSupportFree) {
   EXPECT_GT(cavities, 10);
 }
 
+// All-zero tau: the DFS tries to merge everything. On a ball that would hang the staircase of
+// non-carvable cells above the ball (their lower faces are boundary faces), so some openings
+// must be refused; the result is support-free on both shapes.
 TEST(Dither, AllZeroTauIsCarvedSupportFree) {
-  const auto grid = boxGrid(7);
-  const std::vector<double> tau(grid->size(), 0.0);
-  const DitherResult r = dither(grid, tau, opts());
-  checkResult(*grid, tau, r);
-  EXPECT_EQ(r.num_seeds >= 1, true);
-  EXPECT_GT(r.num_opened_faces, 0);
-}
-
-TEST(Dither, SolidAndUniformStructures) {
-  const auto grid = boxGrid(5);
-  for (const double t : {0.5, 0.3, kTauMin, 0.7 * kTauMin}) {
-    const std::vector<double> tau(grid->size(), t);
+  for (const auto& grid : {boxGrid(7), ballGrid(4.6)}) {
+    const std::vector<double> tau(grid->size(), 0.0);
+    EXPECT_EQ(isSupportFree(Structure::uniform(grid, 0.0)), grid->size() == 343u);
     const DitherResult r = dither(grid, tau, opts());
     checkResult(*grid, tau, r);
-    EXPECT_EQ(r.num_opened_faces, 0);  // no cell below tau_min / 2: no seeds
-    EXPECT_EQ(r.num_seeds, 0);
-    EXPECT_TRUE(isSupportFree(Structure::uniform(grid, t)));
+    EXPECT_GE(r.num_seeds, 1);
+    EXPECT_GT(r.num_opened_faces, 0);
+    if (grid->size() != 343u) {
+      EXPECT_GT(r.num_refused, 0);
+    }
+  }
+}
+
+// Every face stays present (no cell below tau_min / 2): nothing opened, support-free, on a box
+// and on a ball.
+TEST(Dither, SolidAndUniformStructures) {
+  for (const auto& grid : {boxGrid(5), ballGrid(4.6)}) {
+    for (const double t : {0.5, 0.3, kTauMin, 0.7 * kTauMin}) {
+      const std::vector<double> tau(grid->size(), t);
+      const DitherResult r = dither(grid, tau, opts());
+      checkResult(*grid, tau, r);
+      EXPECT_EQ(r.num_opened_faces, 0);  // no cell below tau_min / 2: no seeds
+      EXPECT_EQ(r.num_seeds, 0);
+      EXPECT_TRUE(isSupportFree(Structure::uniform(grid, t)));
+    }
   }
 }
 
@@ -279,9 +303,12 @@ TEST(Dither, WallThatWouldHangFromAVertexIsRefused) {
   EXPECT_EQ(r.cavity[size_t(id(*grid, 1, 2, 2))], -1);
 }
 
-// A refusal that depends on grounding: with W outside the grid (shell) the L is grounded and
-// the three ghosts merge.
-TEST(Dither, LShapedNotchNextToTheShellIsAccepted) {
+// The same L as above, but the notch W = (2,1,2) is not carvable (shell). METHOD section 6
+// called the edge ((2,1,2), e1) grounded and merged all three ghosts; W's material overhangs the
+// L cavity exactly as a carvable W does, so the trace is that of the carvable case: seed X,
+// X|Y accepted (straight merge; W's lower faces keep holder X|Z), Y has no ghost neighbour
+// (its +e2 neighbour is W), X|Z refused (W|Z and W|Y would hang on the edge), Z seeds alone.
+TEST(Dither, LShapedNotchUnderAShellCellIsRefusedToo) {
   std::vector<Ijk> cells;
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j)
@@ -292,9 +319,54 @@ TEST(Dither, LShapedNotchNextToTheShellIsAccepted) {
   for (const Ijk& c : {Ijk(1, 1, 1), Ijk(2, 1, 1), Ijk(1, 1, 2)}) tau[size_t(grid->find(c))] = 0.0;
   const DitherResult r = dither(grid, tau, opts());
   checkResult(*grid, tau, r);
-  EXPECT_EQ(r.num_refused, 0);
-  EXPECT_EQ(r.num_opened_faces, 2);
+  EXPECT_EQ(r.num_seeds, 2);
+  EXPECT_EQ(r.num_refused, 1);
+  ASSERT_EQ(r.num_opened_faces, 1);
+  EXPECT_TRUE(hasFace(r, 0, Ijk(2, 1, 1)));
   EXPECT_EQ(r.num_cavities, 1);
+}
+
+// The shell tip of support_test's ShellTipOverACavityHangs: v = (2,2,2) not carvable, the seven
+// other cells of the block [1,2]^3 are ghosts at tau 0, the rest of the 4^3 block is at 0.3.
+// Merging all seven would leave the three lower faces of C(v) hanging, so dithering must refuse
+// at least one opening, and must end support-free. The tip behaves like a carvable cell with
+// walls: with C(v) carvable at tau 0.3 the DFS takes exactly the same decisions.
+TEST(Dither, OpeningUnderAShellTipIsRefused) {
+  const Ijk v(2, 2, 2);
+  std::vector<Ijk> block;
+  for (int i = 1; i <= 2; ++i)
+    for (int j = 1; j <= 2; ++j)
+      for (int k = 1; k <= 2; ++k)
+        if (Ijk(i, j, k) != v) block.push_back(Ijk(i, j, k));
+  std::vector<DitherResult> results;
+  for (const bool v_carvable : {false, true}) {
+    std::vector<Ijk> cells;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        for (int k = 0; k < 4; ++k)
+          if (v_carvable || Ijk(i, j, k) != v) cells.push_back(Ijk(i, j, k));
+    const auto grid = makeGrid(cells);
+    std::vector<double> tau(grid->size(), 0.3);
+    for (const Ijk& c : block) tau[size_t(grid->find(c))] = 0.0;
+    results.push_back(dither(grid, tau, opts()));
+    const DitherResult& r = results.back();
+    SCOPED_TRACE(v_carvable ? "C(v) carvable" : "C(v) not carvable");
+    checkResult(*grid, tau, r);
+    EXPECT_GE(r.num_refused, 1);
+    EXPECT_LT(r.num_opened_faces, 9);  // not the whole 7-cell cavity
+    // Each lower edge of each lower face of C(v) keeps a present holder.
+    for (int a = 0; a < 3; ++a)
+      for (int t = 0; t < 2; ++t) {
+        const int b = (a + 1 + t) % 3, c = 3 - a - b;
+        Ijk h1 = v, h2 = v;
+        h1[c] -= 1;  // F_a(v - e_c)
+        h2[a] -= 1;  // F_c(v - e_a)
+        EXPECT_TRUE(!hasFace(r, a, h1) || !hasFace(r, c, h2)) << "face " << a << " edge " << b;
+      }
+  }
+  EXPECT_EQ(results[0].opened_faces, results[1].opened_faces);
+  EXPECT_EQ(results[0].num_refused, results[1].num_refused);
+  EXPECT_EQ(results[0].num_seeds, results[1].num_seeds);
 }
 
 // Cavity memory: cavities of iteration 1 whose cells all stay <= tau_min / 2 are kept with all

@@ -10,6 +10,8 @@
 #include <random>
 #include <vector>
 
+#include "sfcarve/error.h"
+
 namespace sfcarve {
 namespace {
 
@@ -35,7 +37,8 @@ std::shared_ptr<CellGrid> boxGrid(int n, const Ijk& lo = Ijk::Zero(),
 }
 
 // Random blob: each cell of an n^3 box kept with probability p; box starts at a negative corner
-// so that box_lo != 0 is exercised.
+// so that box_lo != 0 is exercised. Its boundary is irregular (holes and bumps), so boundary
+// faces (one carvable side) occur in every orientation.
 std::shared_ptr<CellGrid> randomGrid(std::mt19937* rng, int n, double p) {
   std::bernoulli_distribution keep(p);
   std::vector<Ijk> cells;
@@ -44,6 +47,29 @@ std::shared_ptr<CellGrid> randomGrid(std::mt19937* rng, int n, double p) {
       for (int k = 0; k < n; ++k)
         if (keep(*rng)) cells.push_back(Ijk(i - 3, j + 2, k - 1));
   return makeGrid(cells);
+}
+
+// Lattice-approximated ball: cells whose centre lies inside radius r (in lattice index space),
+// each dropped with probability `hole` (non-carvable cells inside the ball).
+std::shared_ptr<CellGrid> ballGrid(std::mt19937* rng, double r, double hole) {
+  std::bernoulli_distribution drop(hole);
+  std::vector<Ijk> cells;
+  const int m = int(r) + 1;
+  for (int i = -m; i < m; ++i)
+    for (int j = -m; j < m; ++j)
+      for (int k = -m; k < m; ++k) {
+        const double x = i + 0.5, y = j + 0.5, z = k + 0.5;
+        if (x * x + y * y + z * z < r * r && !(hole > 0.0 && drop(*rng)))
+          cells.push_back(Ijk(i, j, k));
+      }
+  return makeGrid(cells);
+}
+
+// Exactly one side of F_axis(v) is carvable.
+bool isBoundary(const CellGrid& g, const Face& f) {
+  Ijk below = f.v;
+  below[f.axis] -= 1;
+  return g.carvable(f.v) != g.carvable(below);
 }
 
 // Opens face F_axis(v) in s: offset 0 on both sides.
@@ -69,16 +95,122 @@ std::vector<int32_t> interiorSlots(const SupportState& st) {
   return out;
 }
 
-TEST(Support, SolidUniformAndEmptyStructuresAreSupportFree) {
+// Every face present (uniform tau > 0, solid): every face is supported by induction on i+j+k
+// (its holders are present, lower, and supported; the induction bottoms out at shell faces), on
+// any cell set: box, ball, irregular blob, ball with non-carvable holes.
+TEST(Support, UniformAndSolidStructuresAreSupportFree) {
   std::mt19937 rng(7);
-  for (const auto& grid : {boxGrid(5), randomGrid(&rng, 9, 0.7), randomGrid(&rng, 7, 0.95)}) {
-    for (const double tau : {0.5, 0.2, 0.01, 0.0}) {
+  for (const auto& grid : {boxGrid(5), ballGrid(&rng, 5.3, 0.0), ballGrid(&rng, 6.1, 0.1),
+                           randomGrid(&rng, 9, 0.7), randomGrid(&rng, 7, 0.95)}) {
+    for (const double tau : {0.5, 0.2, 0.01}) {
       const Structure s = Structure::uniform(grid, tau);
       std::vector<Face> bad{Face{}};
       EXPECT_TRUE(isSupportFree(s, &bad)) << "tau " << tau;
       EXPECT_TRUE(bad.empty());
       const SupportState st(s);
       EXPECT_TRUE(st.allSupported()) << "tau " << tau;
+    }
+  }
+}
+
+// tau = 0 everywhere: every interior face is absent, the carvable set is one cavity.
+// Box [0,5)^3: the cavity is a rhombohedron. Its floor faces F_a(v), v_a = 0, have holders
+// F_c(v - e_a), F_b(v - e_a) with no carvable side (shell): supported. A ceiling face F_a(v),
+// v_a = 5, has its edge (v, e_b) held by the coplanar ceiling F_a(v - e_c), and so on down to
+// v_c = 0, where F_a(v - e_c) has no carvable side: supported. So the box is support-free.
+// Ball: the top of the cavity is a staircase of non-carvable cells whose lowest vertex points
+// down into the void (the METHOD section 6 bug): their lower faces hang.
+TEST(Support, EmptyBoxIsSupportFreeEmptyBallIsNot) {
+  const Structure box = Structure::uniform(boxGrid(5, Ijk(-2, 1, 0)), 0.0);
+  EXPECT_TRUE(isSupportFree(box));
+  EXPECT_TRUE(SupportState(box).allSupported());
+
+  std::mt19937 rng(3);
+  const Structure ball = Structure::uniform(ballGrid(&rng, 5.3, 0.0), 0.0);
+  std::vector<Face> bad;
+  EXPECT_FALSE(isSupportFree(ball, &bad));
+  ASSERT_FALSE(bad.empty());
+  for (const Face& f : bad) EXPECT_TRUE(isBoundary(*ball.grid, f));  // interior faces are absent
+  // At least one hanging face is the lower face of a non-carvable tip cell.
+  EXPECT_TRUE(std::any_of(bad.begin(), bad.end(),
+                          [&](const Face& f) { return !ball.grid->carvable(f.v); }));
+  EXPECT_EQ(SupportState(ball).unsupportedFaces(), bad);
+}
+
+// THE BUG OF METHOD section 6. v = (2,2,2) is not carvable (4^3 block minus v). The seven
+// other cells of the 2x2x2 block [1,2]^3 are carvable: the three lower neighbours C(v - e_a) and
+// the cells below them. The lower faces of C(v) are F_a(v), between C(v - e_a) and C(v); the
+// lower edge (v, e_b) of F_a(v) is held only by F_a(v - e_c) (between C(v - e_a - e_c) and
+// C(v - e_c)) or F_c(v - e_a) (between C(v - e_a - e_c) and C(v - e_a)) -- all inside the block.
+//   (a) walls present (no opening): every holder present -> support-free.
+//   (b) one straight merge, F_1(1,2,2) between C(v - e0 - e1) and C(v - e0): it is one holder of
+//       edges (v, e2) of F_0(v) and (v, e0) of F_1(v) -- whose other holders F_0(v - e1) and
+//       F_1(v - e2) stay -> support-free.
+//   (c) all nine faces between the seven cells opened (one cavity): every holder of every lower
+//       edge of C(v) is open, C(v) is a tip hanging over the void: exactly F_0(v), F_1(v),
+//       F_2(v) are unsupported (every other face bordering the cavity has a holder outside it).
+//       METHOD's rule accepted this ("grounded" because C(v) is not carvable).
+// The same sets come out when C(v) is a carvable cell with material (tau 0.2).
+TEST(Support, ShellTipOverACavityHangs) {
+  const Ijk v(2, 2, 2);
+  std::vector<Ijk> block;
+  for (int i = 1; i <= 2; ++i)
+    for (int j = 1; j <= 2; ++j)
+      for (int k = 1; k <= 2; ++k)
+        if (Ijk(i, j, k) != v) block.push_back(Ijk(i, j, k));
+  ASSERT_EQ(block.size(), 7u);
+  for (const bool v_carvable : {false, true}) {
+    SCOPED_TRACE(v_carvable ? "C(v) carvable" : "C(v) not carvable");
+    const auto grid = v_carvable ? boxGrid(4) : boxGrid(4, Ijk::Zero(), {v});
+    ASSERT_EQ(grid->carvable(v), v_carvable);
+    Structure s = Structure::uniform(grid, 0.2);
+    EXPECT_TRUE(isSupportFree(s));  // (a)
+    openFace(&s, 1, Ijk(1, 2, 2));
+    EXPECT_TRUE(isSupportFree(s));  // (b)
+    EXPECT_TRUE(SupportState(s).allSupported());
+
+    std::vector<Face> nine;
+    for (const Ijk& c : block)
+      for (int a = 0; a < 3; ++a) {
+        Ijk below = c;
+        below[a] -= 1;
+        if (std::find(block.begin(), block.end(), below) != block.end()) nine.push_back({a, c});
+      }
+    ASSERT_EQ(nine.size(), 9u);
+    for (const Face& f : nine) openFace(&s, f.axis, f.v);
+    std::vector<Face> bad;
+    EXPECT_FALSE(isSupportFree(s, &bad));  // (c)
+    ASSERT_EQ(bad.size(), 3u);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_TRUE(contains(bad, a, v));
+      EXPECT_EQ(isBoundary(*grid, Face{a, v}), !v_carvable);
+    }
+    EXPECT_EQ(SupportState(s).unsupportedFaces(), bad);
+
+    // Incrementally: from walls present, opening the nine faces at once is refused; opening
+    // them one by one, some step is refused, and the state stays support-free throughout.
+    SupportState inc(Structure::uniform(grid, 0.2));
+    std::vector<int32_t> slots;
+    for (const Face& f : nine) slots.push_back(inc.slot(f));
+    EXPECT_FALSE(inc.tryOpen(slots));
+    for (const int32_t sl : slots) EXPECT_TRUE(inc.present(sl));
+    int refused = 0;
+    for (const int32_t sl : slots) refused += !inc.tryOpen({sl});
+    EXPECT_GT(refused, 0);
+    EXPECT_TRUE(inc.allSupported());
+    Structure out = Structure::uniform(grid, 0.2);
+    inc.applyOpenings(&out);
+    EXPECT_TRUE(isSupportFree(out));
+    if (!v_carvable) {  // the tip's faces are tracked as boundary faces
+      for (int a = 0; a < 3; ++a) {
+        const int32_t sl = inc.trackedSlot(Face{a, v});
+        ASSERT_GE(sl, 0);
+        EXPECT_EQ(inc.slot(Face{a, v}), -1);
+        EXPECT_FALSE(inc.interior(sl));
+        EXPECT_TRUE(inc.present(sl) && inc.supported(sl));
+        EXPECT_EQ(inc.face(sl), (Face{a, v}));
+      }
+      EXPECT_THROW(inc.tryOpen({inc.trackedSlot(Face{0, v})}), Error);
     }
   }
 }
@@ -106,14 +238,25 @@ TEST(Support, LShapedNotchHangsOnAnEdge) {
   EXPECT_EQ(st.unsupportedFaces(), bad);
 }
 
-// Same L, but W is not carvable (shell): E is grounded, the walls of W are shell faces.
-TEST(Support, LShapedNotchNextToShellIsGrounded) {
+// Same L, but W is not carvable (shell). METHOD section 6 called E grounded and the walls of
+// W shell faces, so it accepted this; but W's material overhangs the L cavity along E exactly
+// as a carvable W would: W|Z = F_0(2,1,2) and W|Y = F_2(2,1,2) are now boundary faces whose
+// lower edge E is held only by F_0(2,1,1) or F_2(1,1,2), both open -> the same two faces hang.
+// (W's third lower face F_1(2,1,2) keeps its holders F_1(2,1,1) and F_1(1,1,2).)
+TEST(Support, LShapedNotchUnderAShellCellHangsToo) {
   const auto grid = boxGrid(4, Ijk::Zero(), {Ijk(2, 1, 2)});
   Structure s = Structure::uniform(grid, 0.2);
   openFace(&s, 0, Ijk(2, 1, 1));
-  openFace(&s, 2, Ijk(1, 1, 2));
   EXPECT_TRUE(isSupportFree(s));
-  EXPECT_TRUE(SupportState(s).allSupported());
+  openFace(&s, 2, Ijk(1, 1, 2));
+  std::vector<Face> bad;
+  EXPECT_FALSE(isSupportFree(s, &bad));
+  ASSERT_EQ(bad.size(), 2u);
+  EXPECT_TRUE(contains(bad, 0, Ijk(2, 1, 2)));
+  EXPECT_TRUE(contains(bad, 2, Ijk(2, 1, 2)));
+  const SupportState st(s);
+  EXPECT_EQ(st.numUnsupported(), 2);
+  EXPECT_EQ(st.unsupportedFaces(), bad);
 }
 
 // A wall hanging from its lowest vertex. G = F_0(p), p = (2,2,2), between (1,2,2) and W = p.
@@ -150,24 +293,32 @@ TEST(Support, WallHangingFromAVertexIsUnsupported) {
 }
 
 // Opening the face F_2(1,1,2) after F_0(2,1,1) leaves the upper walls of W = (2,1,2) with the
-// ungrounded lower edge ((2,1,2), e1) (see the L test): refused, state unchanged. With W
-// outside the grid the edge is grounded and the same opening is accepted.
-TEST(Support, OpeningThatLeavesAnUngroundedLowerEdgeIsRefused) {
+// unheld lower edge ((2,1,2), e1) (see the L tests): refused, state unchanged -- whether W is
+// carvable or not (a shell W overhangs the same way). Opening F_0(2,1,1) alone, and then the
+// disjoint straight merge F_2(1,2,2) ((1,2,1)|(1,2,2); each face it holds keeps its other
+// holder), is accepted. (F_1(1,2,1) instead would make another L, X, X+e0, X+e1 with notch
+// (2,2,1).)
+TEST(Support, OpeningThatLeavesAnUnheldLowerEdgeIsRefused) {
   for (const bool w_carvable : {true, false}) {
     const auto grid =
         w_carvable ? boxGrid(4) : boxGrid(4, Ijk::Zero(), std::vector<Ijk>{Ijk(2, 1, 2)});
     SupportState st(Structure::uniform(grid, 0.1));
     const int32_t f1 = st.slot(Face{0, Ijk(2, 1, 1)});
     const int32_t f2 = st.slot(Face{2, Ijk(1, 1, 2)});
+    const int32_t f3 = st.slot(Face{2, Ijk(1, 2, 2)});
     ASSERT_GE(f1, 0);
     ASSERT_GE(f2, 0);
+    ASSERT_GE(f3, 0);
     EXPECT_TRUE(st.tryOpen({f1}));
-    EXPECT_EQ(st.tryOpen({f2}), !w_carvable);
-    EXPECT_EQ(st.present(f2), w_carvable);
+    EXPECT_FALSE(st.tryOpen({f2}));
+    EXPECT_TRUE(st.present(f2));
+    EXPECT_TRUE(st.tryOpen({f3}));
     EXPECT_TRUE(st.allSupported());
     Structure out = Structure::uniform(grid, 0.1);
     st.applyOpenings(&out);
     EXPECT_TRUE(isSupportFree(out));
+    openFace(&out, 2, Ijk(1, 1, 2));
+    EXPECT_FALSE(isSupportFree(out));
   }
 }
 
@@ -185,10 +336,10 @@ TEST(Support, ShellFacesArePresentEvenWithZeroOffsets) {
 // incremental state's constructor and the full checker must give the same unsupported set.
 // Then random open/close/undo sequences must keep agreeing.
 TEST(Support, IncrementalAgreesWithFullCheckerOnRandomEdits) {
-  int64_t seen_unsupported = 0;
-  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
+  int64_t seen_unsupported = 0, seen_boundary = 0;
+  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
     std::mt19937 rng(seed);
-    const auto grid = randomGrid(&rng, 8, 0.8);
+    const auto grid = seed % 2 ? randomGrid(&rng, 8, 0.8) : ballGrid(&rng, 4.7, 0.1);
     Structure s = Structure::uniform(grid, 0.2);
     std::bernoulli_distribution zero(0.3);
     for (auto& o : s.off)
@@ -222,6 +373,7 @@ TEST(Support, IncrementalAgreesWithFullCheckerOnRandomEdits) {
       const bool ok = isSupportFree(materialize(), &full);
       ASSERT_EQ(st.unsupportedFaces(), full) << "seed " << seed << " step " << step;
       ASSERT_EQ(st.allSupported(), ok);
+      for (const Face& f : full) seen_boundary += isBoundary(*grid, f);
       if (step % 5 == 0) {  // undo and compare again, then redo
         st.undo();
         isSupportFree(materialize(), &full);
@@ -231,15 +383,16 @@ TEST(Support, IncrementalAgreesWithFullCheckerOnRandomEdits) {
     }
   }
   EXPECT_GT(seen_unsupported, 0);  // the random structures did exercise unsupported faces
+  EXPECT_GT(seen_boundary, 0);     // ... including boundary faces (one carvable side)
 }
 
 // From a solid state, random small openings through tryOpen: an opening is kept exactly when
 // the full checker says the opened structure is support-free.
 TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
-  int accepted = 0, refused = 0;
-  for (const unsigned seed : {11u, 12u, 13u}) {
+  int accepted = 0, refused = 0, refused_boundary = 0;
+  for (const unsigned seed : {11u, 12u, 13u, 14u}) {
     std::mt19937 rng(seed);
-    const auto grid = randomGrid(&rng, 8, 0.85);
+    const auto grid = seed % 2 ? randomGrid(&rng, 8, 0.85) : ballGrid(&rng, 4.7, 0.05);
     SupportState st(Structure::uniform(grid, 0.1));
     const std::vector<int32_t> slots = interiorSlots(st);
     std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
@@ -256,14 +409,20 @@ TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
         const Face f = st.face(sl);
         openFace(&trial, f.axis, f.v);
       }
-      const bool expect = isSupportFree(trial);
+      std::vector<Face> bad;
+      const bool expect = isSupportFree(trial, &bad);
       ASSERT_EQ(st.tryOpen(edit), expect) << "seed " << seed << " step " << step;
       (expect ? accepted : refused)++;
+      // Refusals caused by a boundary face alone (METHOD section 6 would have accepted them).
+      refused_boundary += !bad.empty() && std::all_of(bad.begin(), bad.end(), [&](const Face& f) {
+                            return isBoundary(*grid, f);
+                          });
       ASSERT_TRUE(st.allSupported());
     }
   }
   EXPECT_GT(accepted, 50);
   EXPECT_GT(refused, 50);
+  EXPECT_GT(refused_boundary, 0);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "sfcarve/body.h"
+#include "sfcarve/dither.h"
 #include "sfcarve/error.h"
 #include "sfcarve/topology.h"
 
@@ -308,6 +309,30 @@ Structure randomBlock(int n, unsigned seed, double open_prob) {
   return s;
 }
 
+// A realistic structure: a random tau field on an nx x ny x nz block dithered at tau_min
+// (merged cavities with steps and internal walls of 2 tau_min). `ghost_frac` of the cells get
+// tau < tau_min / 2 (dither seeds), some more a tau in the ghost range.
+Structure ditheredBlock(int nx, int ny, int nz, unsigned seed, double tau_min,
+                        double ghost_frac) {
+  auto g = makeGrid(block(nx, ny, nz));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::vector<double> tau(g->size());
+  for (double& t : tau) {
+    const double r = u01(rng);
+    if (r < ghost_frac) {
+      t = 0.5 * tau_min * u01(rng);
+    } else if (r < ghost_frac + 0.1) {
+      t = tau_min * (0.5 + 0.5 * u01(rng));
+    } else {
+      t = tau_min + (0.45 - tau_min) * u01(rng);
+    }
+  }
+  DitherOptions o;
+  o.tau_min = tau_min;
+  return dither(g, tau, o).structure;
+}
+
 TEST(Voids, RandomBlockIsClosedAndCompact) {
   for (unsigned seed : {1u, 2u}) {
     const Structure s = randomBlock(6, seed, seed == 1 ? 0.0 : 0.15);
@@ -374,6 +399,22 @@ TEST(Voids, SnappingRestoresCornersAtAnyAdaptivity) {
     const Checked plain = run(s, o);
     EXPECT_TRUE(plain.r.closed);
     EXPECT_LT(plain.volume, 0.9 * exact) << ad;  // volumeToMesh alone cuts the corners
+  }
+}
+
+TEST(Voids, DitheredDiag) {
+  for (int n : {4, 8}) {
+    for (double gf : {0.3, 0.6}) {
+      const Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
+      VoidMeshOptions o;
+      o.samples_per_cell = n;
+      const Checked c = run(s, o);
+      std::printf("N %d gf %.1f: cells %zu cavities %zu colours %zu tris %zu (%.1f/cell) "
+                  "fallbacks %zu dev %.3f closed %d\n",
+                  n, gf, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.triangles,
+                  double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
+                  c.r.max_deviation_samples, int(c.r.closed));
+    }
   }
 }
 
