@@ -21,6 +21,10 @@
 // cannot create a floating wall and the output is support-free by construction (and verified
 // by the tests with the independent checker isSupportFree()).
 //
+// Support at the carvable boundary follows the correction in support.h (docs/method-notes.md):
+// openings that would leave a non-carvable cell hanging over the cavity (a tip or an edge) are
+// refused like any other.
+//
 // Cavity memory (METHOD.md section 7): a cavity of `previous` is kept (its opened faces are
 // opened again before the DFS and its cells are put in A, so they are not dithered again) unless
 // one of its cells now has tau > tau_min / 2. New cells may still merge into a kept cavity

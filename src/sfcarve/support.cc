@@ -58,16 +58,14 @@ bool isSupportFree(const Structure& s, std::vector<Face>* unsupported) {
     const int a = f.axis;
     const Ijk& v = f.v;
     const bool present = s.faceMaterial(a, v) > 0.0;
+    // Every face here has at least one carvable side, so (support.h, correction of METHOD
+    // section 6) no edge is grounded by a non-carvable cell: each lower edge needs a holder.
     bool supported = true;
     for (int t = 0; t < 2 && supported; ++t) {
       // Lower edge (v, e_b); cc is the remaining axis.
       const int b = (a + 1 + t) % 3;
       const int cc = 3 - a - b;
       const Ijk ea = unit(a), ec = unit(cc);
-      // The four cells around edge (v, e_b): v + x e_a + y e_c, x, y in {-1, 0}.
-      const bool grounded = !g.carvable(v) || !g.carvable(Ijk(v - ea)) ||
-                            !g.carvable(Ijk(v - ec)) || !g.carvable(Ijk(v - ea - ec));
-      if (grounded) continue;
       supported = okOf(Face{a, Ijk(v - ec)}) || okOf(Face{cc, Ijk(v - ea)});
     }
     ok[n] = present && supported;
@@ -90,8 +88,6 @@ SupportState::SupportState(const Structure& s) {
   const size_t n = g.size();
   if (s.off.size() != n) throwError(ErrorCode::kInternal, "SupportState: offsets/grid mismatch");
   nbr_.resize(n);
-  level_.resize(n);
-  int min_level = 0, max_level = 0;
   for (size_t c = 0; c < n; ++c) {
     const Ijk& p = g.cells[c];
     for (int a = 0; a < 3; ++a) {
@@ -101,30 +97,81 @@ SupportState::SupportState(const Structure& s) {
       q[a] += 2;
       nbr_[c][2 * a + 1] = g.find(q);
     }
-    level_[c] = p.sum();
-    if (c == 0 || level_[c] < min_level) min_level = level_[c];
-    if (c == 0 || level_[c] > max_level) max_level = level_[c];
   }
-  present_.assign(3 * n, 0);
-  supported_.assign(3 * n, 1);
-  queued_.assign(3 * n, 0);
-  for (size_t c = 0; c < n; ++c)
-    for (int a = 0; a < 3; ++a)
-      if (nbr_[c][2 * a] >= 0) present_[3 * c + a] = s.faceMaterial(a, g.cells[c]) > 0.0;
-
-  // Cells by level (counting sort), then one pass.
-  std::vector<int32_t> count(size_t(max_level - min_level) + 2, 0);
-  for (size_t c = 0; c < n; ++c) ++count[size_t(level_[c] - min_level) + 1];
-  for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
-  std::vector<int32_t> order(n);
-  for (size_t c = 0; c < n; ++c) order[size_t(count[size_t(level_[c] - min_level)]++)] = int32_t(c);
-  for (const int32_t c : order) {
+  const size_t ns = 6 * n;
+  kind_.assign(ns, kUnused);
+  level_.assign(ns, 0);
+  present_.assign(ns, 0);
+  supported_.assign(ns, 1);
+  queued_.assign(ns, 0);
+  holders_.assign(ns, {-1, -1, -1, -1});
+  dependents_.assign(ns, {-1, -1, -1, -1});
+  for (size_t c = 0; c < n; ++c) {
     for (int a = 0; a < 3; ++a) {
-      const int32_t sl = 3 * c + a;
-      if (nbr_[size_t(c)][2 * a] < 0) continue;
-      supported_[size_t(sl)] = evalSupported(sl);
-      if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
+      const size_t lo = 3 * c + size_t(a), hi = 3 * n + 3 * c + size_t(a);
+      const int lvl = g.cells[c].sum();
+      level_[lo] = lvl;      // F_a(cell c)
+      level_[hi] = lvl + 1;  // F_a(cell c + e_a)
+      if (nbr_[c][2 * a] >= 0) {
+        kind_[lo] = kInterior;
+        present_[lo] = s.faceMaterial(a, g.cells[c]) > 0.0;
+      } else {
+        kind_[lo] = kBoundary;
+        present_[lo] = 1;
+      }
+      if (nbr_[c][2 * a + 1] < 0) {
+        kind_[hi] = kBoundary;
+        present_[hi] = 1;
+      }
     }
+  }
+  // Holder and dependent tables, by lattice arithmetic on canonical slots.
+  const auto slotAt = [&](int a, const Ijk& v) -> int32_t {
+    const int32_t up = g.find(v);
+    if (up >= 0) return 3 * up + a;
+    Ijk below = v;
+    below[a] -= 1;
+    const int32_t dn = g.find(below);
+    return dn >= 0 ? int32_t(3 * n) + 3 * dn + a : -1;
+  };
+  const auto unit = [](int axis) {
+    Ijk e = Ijk::Zero();
+    e[axis] = 1;
+    return e;
+  };
+  for (size_t sl = 0; sl < ns; ++sl) {
+    if (kind_[sl] == kUnused) continue;
+    const Face f = face(int32_t(sl));
+    const int a = f.axis;
+    for (int t = 0; t < 2; ++t) {
+      const int b = (a + 1 + t) % 3, cc = 3 - a - b;  // edge (v, e_b)
+      holders_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v - unit(cc)));
+      holders_[sl][size_t(2 * t + 1)] = slotAt(cc, Ijk(f.v - unit(a)));
+      // F_a(v) holds F_a(v + e_y) and F_y(v + e_y), y != a (here y = b).
+      dependents_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v + unit(b)));
+      dependents_[sl][size_t(2 * t + 1)] = slotAt(b, Ijk(f.v + unit(b)));
+    }
+  }
+
+  // Slots by level (counting sort), then one pass.
+  int min_level = 0, max_level = 0;
+  bool first = true;
+  for (size_t sl = 0; sl < ns; ++sl) {
+    if (kind_[sl] == kUnused) continue;
+    if (first || level_[sl] < min_level) min_level = level_[sl];
+    if (first || level_[sl] > max_level) max_level = level_[sl];
+    first = false;
+  }
+  std::vector<int32_t> count(size_t(max_level - min_level) + 2, 0);
+  for (size_t sl = 0; sl < ns; ++sl)
+    if (kind_[sl] != kUnused) ++count[size_t(level_[sl] - min_level) + 1];
+  for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
+  std::vector<int32_t> order(size_t(count.back()));
+  for (size_t sl = 0; sl < ns; ++sl)
+    if (kind_[sl] != kUnused) order[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
+  for (const int32_t sl : order) {
+    supported_[size_t(sl)] = evalSupported(sl);
+    if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
   }
 }
 
@@ -135,8 +182,23 @@ int32_t SupportState::slot(const Face& f) const {
   return 3 * id + f.axis;
 }
 
+int32_t SupportState::trackedSlot(const Face& f) const {
+  if (f.axis < 0 || f.axis > 2) return -1;
+  const int32_t up = grid_->find(f.v);
+  if (up >= 0) return 3 * up + f.axis;
+  Ijk below = f.v;
+  below[f.axis] -= 1;
+  const int32_t dn = grid_->find(below);
+  return dn >= 0 ? int32_t(3 * grid_->size()) + 3 * dn + f.axis : -1;
+}
+
 Face SupportState::face(int32_t sl) const {
-  return Face{int(sl % 3), grid_->cells[size_t(sl / 3)]};
+  const int32_t n3 = int32_t(3 * grid_->size());
+  if (sl < n3) return Face{int(sl % 3), grid_->cells[size_t(sl / 3)]};
+  const int a = int((sl - n3) % 3);
+  Face f{a, grid_->cells[size_t((sl - n3) / 3)]};
+  f.v[a] += 1;
+  return f;
 }
 
 int32_t SupportState::slotBetween(int32_t c0, int32_t c1) const {
@@ -148,38 +210,19 @@ int32_t SupportState::slotBetween(int32_t c0, int32_t c1) const {
 }
 
 bool SupportState::evalSupported(int32_t sl) const {
-  const int32_t c = sl / 3;
-  const int a = int(sl % 3);
-  const int32_t below = nbr_[size_t(c)][2 * a];  // C(v - e_a), carvable for interior faces
-  for (int t = 0; t < 2; ++t) {
-    const int b = (a + 1 + t) % 3;
-    const int cc = 3 - a - b;  // edge (v, e_b); holders F_a(v - e_cc) and F_cc(v - e_a)
-    const int32_t vm = nbr_[size_t(c)][2 * cc];
-    if (vm < 0) continue;  // grounded
-    const int32_t bm = nbr_[size_t(below)][2 * cc];
-    if (bm < 0) continue;  // grounded
-    const size_t h1 = size_t(3 * vm + a), h2 = size_t(3 * below + cc);
-    if (!((present_[h1] && supported_[h1]) || (present_[h2] && supported_[h2]))) return false;
-  }
-  return true;
+  const auto& h = holders_[size_t(sl)];
+  const auto ok = [this](int32_t x) {
+    return x < 0 || (present_[size_t(x)] && supported_[size_t(x)]);
+  };
+  return (ok(h[0]) || ok(h[1])) && (ok(h[2]) || ok(h[3]));
 }
 
 void SupportState::pushDependents(int32_t sl) {
-  // F_x(w) holds F_x(w + e_y) and F_y(w + e_y) for y != x.
-  const int32_t w = sl / 3;
-  const int x = int(sl % 3);
-  const auto push = [this](int32_t s2, int32_t level) {
-    if (queued_[size_t(s2)] == stamp_) return;
+  for (const int32_t s2 : dependents_[size_t(sl)]) {
+    if (s2 < 0 || queued_[size_t(s2)] == stamp_) continue;
     queued_[size_t(s2)] = stamp_;
-    heap_.emplace_back(level, s2);
+    heap_.emplace_back(level_[size_t(s2)], s2);
     std::push_heap(heap_.begin(), heap_.end(), std::greater<>());
-  };
-  for (int y = 0; y < 3; ++y) {
-    if (y == x) continue;
-    const int32_t u = nbr_[size_t(w)][2 * y + 1];
-    if (u < 0) continue;
-    if (nbr_[size_t(u)][2 * x] >= 0) push(3 * u + x, level_[size_t(u)]);
-    push(3 * u + y, level_[size_t(u)]);
   }
 }
 
@@ -208,17 +251,15 @@ bool SupportState::propagate(bool stop_on_new_unsupported) {
   return true;
 }
 
-static void checkSlots(const std::vector<int32_t>& slots, const std::vector<uint8_t>& present,
-                       const std::vector<std::array<int32_t, 6>>& nbr) {
+void SupportState::checkInterior(const std::vector<int32_t>& slots) const {
   for (const int32_t sl : slots) {
-    if (sl < 0 || size_t(sl) >= present.size() || nbr[size_t(sl / 3)][2 * (sl % 3)] < 0)
+    if (sl < 0 || size_t(sl) >= kind_.size() || kind_[size_t(sl)] != kInterior)
       throwError(ErrorCode::kInternal,
                  "SupportState: slot " + std::to_string(sl) + " is not an interior face");
   }
 }
 
-bool SupportState::setPresent(const std::vector<int32_t>& slots, bool value) {
-  checkSlots(slots, present_, nbr_);
+void SupportState::beginRecord() {
   log_.clear();
   log_unsupported_ = num_unsupported_;
   if (++stamp_ == 0) {
@@ -226,6 +267,11 @@ bool SupportState::setPresent(const std::vector<int32_t>& slots, bool value) {
     stamp_ = 1;
   }
   heap_.clear();
+}
+
+bool SupportState::setPresent(const std::vector<int32_t>& slots, bool value) {
+  checkInterior(slots);
+  beginRecord();
   for (const int32_t sl : slots) {
     const size_t u = size_t(sl);
     if (bool(present_[u]) == value) continue;
@@ -239,14 +285,8 @@ bool SupportState::setPresent(const std::vector<int32_t>& slots, bool value) {
 }
 
 bool SupportState::tryOpen(const std::vector<int32_t>& slots) {
-  checkSlots(slots, present_, nbr_);
-  log_.clear();
-  log_unsupported_ = num_unsupported_;
-  if (++stamp_ == 0) {
-    std::fill(queued_.begin(), queued_.end(), 0);
-    stamp_ = 1;
-  }
-  heap_.clear();
+  checkInterior(slots);
+  beginRecord();
   for (const int32_t sl : slots) {
     const size_t u = size_t(sl);
     if (!present_[u]) continue;
@@ -280,11 +320,11 @@ std::vector<Face> SupportState::unsupportedFaces() const {
 void SupportState::applyOpenings(Structure* s) const {
   if (!s || s->grid.get() != grid_ || s->off.size() != grid_->size())
     throwError(ErrorCode::kInternal, "SupportState::applyOpenings: structure of another grid");
-  for (size_t sl = 0; sl < present_.size(); ++sl) {
+  for (size_t sl = 0; sl < 3 * grid_->size(); ++sl) {
+    if (kind_[sl] != kInterior || present_[sl]) continue;
     const size_t c = sl / 3;
     const int a = int(sl % 3);
     const int32_t below = nbr_[c][2 * a];
-    if (below < 0 || present_[sl]) continue;
     s->off[c][2 * a] = 0.0;
     s->off[size_t(below)][2 * a + 1] = 0.0;
   }

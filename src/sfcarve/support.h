@@ -1,20 +1,38 @@
-// The exact support rule of METHOD.md section 6, on a Structure (structure.h).
+// The exact support rule of METHOD.md section 6, on a Structure (structure.h), with one
+// deliberate correction at the boundary of the carvable region (below).
 //
 // All indices are LATTICE index space (cell (i,j,k) is the unit cube [i,i+1]x[j,j+1]x[k,k+1]).
 // Build direction: every lattice basis vector points upward, so a face's lowest vertex is its
 // lattice-space minimum corner, and the height order of faces follows i+j+k of that vertex.
 //
-// The rule (restated):
+// CORRECTION OF METHOD.md SECTION 6 (see docs/method-notes.md, "Support rule at the carvable
+// boundary"). METHOD says "an edge is grounded when any of the four cells around it is not a
+// carvable cell" and "everything not carvable (the shell) counts as supported". That is unsound:
+// a NON-carvable cell C(v) (solid shell-region material) whose three lower neighbours C(v - e_a)
+// are carvable and opened into one cavity with the cells below them is a downward-pointing tip
+// over a void; every edge of its lower faces F_a(v) was "grounded" because C(v) is not carvable,
+// so METHOD accepted it, yet a slicer sees an island appearing in mid-air. It happens along the
+// whole top of a carved model (the staircase of non-carvable cells above the carvable region).
+// What we do instead:
+//   - Faces with NO carvable side are the shell: present and supported (unchanged).
+//   - Faces with EXACTLY ONE carvable side ("boundary faces") are present (unchanged) but are
+//     evaluated like interior faces: each lower edge must be held by a present, supported face.
+//   - There is no "grounded edge" clause any more: support comes only through holder faces and
+//     bottoms out at shell faces. At a floor (C(v - e_a) not carvable) both edges of F_a(v) have
+//     a holder that is a face of C(v - e_a) itself (F_c(v - e_a), F_b(v - e_a)), which is always
+//     present, so a floor face can only fail if a face below it already fails. Every structure
+//     with all faces present (uniform tau > 0, solid) is support-free by induction on i+j+k.
+//
+// The rule (as implemented):
 //   F_a(v): face of plane u_a = v_a with lowest vertex v; it spans e_b and e_c (b, c the other
 //     two axes) and separates cells C(v - e_a) and C(v). Its lower edges are (v, e_b), (v, e_c).
 //   Present: Structure::faceMaterial(a, v) > 0, or either side is not a carvable cell.
-//   Grounded edge: any of the four cells around it is not carvable.
 //   Lower edge (v, e_b) of F_a(v) is held from below by F_a(v - e_c) or F_c(v - e_a);
 //   lower edge (v, e_c) by F_a(v - e_b) or F_b(v - e_a).
-//   Supported face: each lower edge is grounded or held by a present, supported face.
-//   Faces touching no carvable cell are the shell: present and supported.
+//   Shell faces (no carvable side): present and supported.
+//   Other faces: supported when each lower edge is held by a present, supported face.
 //   Support-free: every present face is supported. A face can therefore neither have a free
-//   lower edge nor hang from its lowest vertex alone.
+//   lower edge (a 49 deg overhang) nor hang from its lowest vertex alone.
 //
 // Two implementations that do not share code:
 //   isSupportFree(): the independent full checker (one pass in increasing i+j+k). Ground truth.
@@ -49,12 +67,17 @@ bool faceLess(const Face& a, const Face& b);
 // Cost O(F log F) for F faces; meant for tests and final verification, not per trial.
 bool isSupportFree(const Structure& s, std::vector<Face>* unsupported = nullptr);
 
-// Incremental support state over the "interior" faces of a grid: faces with carvable cells on
-// both sides (all other faces are present and have grounded lower edges, hence always
-// supported). Holds, per interior face, whether it is present and whether it is supported
-// (supported is kept exact for absent faces too, so closing a face again is also exact).
+// Incremental support state over the faces of a grid that touch a carvable cell: "interior"
+// faces (carvable cells on both sides; presence can change) and "boundary" faces (exactly one
+// carvable side; always present, but their support is tracked since opening an interior face
+// below can unsupport them). Shell faces are not stored (always present and supported). Holds,
+// per tracked face, whether it is present and whether it is supported (supported is kept exact
+// for absent faces too, so closing a face again is also exact).
 //
-// Slots: interior face F_a(v) has slot 3 * id(v) + a, where id is the CellGrid id of C(v).
+// Slots (n = grid size): face F_a(v) with C(v) carvable has slot 3 * id(C(v)) + a (interior
+// when C(v - e_a) is carvable too, else a boundary "floor"); face F_a(v) with only C(v - e_a)
+// carvable has slot 3 * n + 3 * id(C(v - e_a)) + a (a boundary "ceiling"). Other slots in
+// [0, 6n) are unused.
 class SupportState {
  public:
   // Presence from s (faceMaterial > 0); support by one full pass. s.grid must stay alive.
@@ -63,6 +86,10 @@ class SupportState {
   const CellGrid& grid() const { return *grid_; }
   // Slot of an interior face, or -1 when either side is not carvable.
   int32_t slot(const Face& f) const;
+  // Slot of an interior or boundary face, or -1 for a shell face.
+  int32_t trackedSlot(const Face& f) const;
+  // True for interior slots (the only ones setPresent()/tryOpen() accept).
+  bool interior(int32_t slot) const { return kind_[size_t(slot)] == kInterior; }
   Face face(int32_t slot) const;
   // Slot of the face between face-adjacent carvable cells `c0` and `c1` (ids), or -1.
   int32_t slotBetween(int32_t c0, int32_t c1) const;
@@ -72,7 +99,7 @@ class SupportState {
 
   bool present(int32_t slot) const { return present_[size_t(slot)] != 0; }
   bool supported(int32_t slot) const { return supported_[size_t(slot)] != 0; }
-  // Number of interior faces that are present and not supported.
+  // Number of tracked (interior or boundary) faces that are present and not supported.
   int64_t numUnsupported() const { return num_unsupported_; }
   bool allSupported() const { return num_unsupported_ == 0; }
   // Present, unsupported faces, sorted by faceLess.
@@ -97,23 +124,32 @@ class SupportState {
   // on both sides; present faces are left as they are. For tests and dithering output.
   void applyOpenings(Structure* s) const;
 
-  // Work counter: faces re-evaluated by setPresent/tryOpen since construction.
+  // Work counter: faces (interior or boundary) re-evaluated by setPresent/tryOpen since construction.
   int64_t evaluations() const { return evaluations_; }
 
  private:
+  enum : uint8_t { kUnused = 0, kInterior = 1, kBoundary = 2 };
   bool evalSupported(int32_t slot) const;
   // Propagates from the seeded worklist; stops early when `stop_on_new_unsupported` and a
   // face that is present turns unsupported. Returns false if stopped early.
   bool propagate(bool stop_on_new_unsupported);
   void pushDependents(int32_t slot);
   void setSupported(int32_t slot, bool value);
+  void checkInterior(const std::vector<int32_t>& slots) const;
+  void beginRecord();
 
   const CellGrid* grid_ = nullptr;
   std::shared_ptr<const CellGrid> grid_keep_;
   std::vector<std::array<int32_t, 6>> nbr_;  // per cell: ids of c-e0, c+e0, c-e1, ... or -1
-  std::vector<int32_t> level_;               // per cell: i+j+k
-  std::vector<uint8_t> present_;             // per slot (0 for non-interior slots)
-  std::vector<uint8_t> supported_;           // per slot (1 for non-interior slots)
+  std::vector<uint8_t> kind_;                 // per slot
+  std::vector<int32_t> level_;                // per slot: i+j+k of the face's lowest vertex
+  // Per slot: holders of lower edge (v, e_b) [0, 1] and (v, e_c) [2, 3], b = a+1, c = a+2
+  // (mod 3); -1 = a shell face (always present and supported).
+  std::vector<std::array<int32_t, 4>> holders_;
+  // Per slot: tracked faces this face holds (F_a(v + e_y), F_y(v + e_y), y != a), or -1.
+  std::vector<std::array<int32_t, 4>> dependents_;
+  std::vector<uint8_t> present_;    // per slot (1 for boundary, 0 for unused slots)
+  std::vector<uint8_t> supported_;  // per slot (1 for unused slots)
   int64_t num_unsupported_ = 0;
   int64_t evaluations_ = 0;
 
