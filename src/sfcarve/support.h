@@ -141,8 +141,8 @@ class SupportState {
   const CellGrid* grid_ = nullptr;
   std::shared_ptr<const CellGrid> grid_keep_;
   std::vector<std::array<int32_t, 6>> nbr_;  // per cell: ids of c-e0, c+e0, c-e1, ... or -1
-  std::vector<uint8_t> kind_;                 // per slot
-  std::vector<int32_t> level_;                // per slot: i+j+k of the face's lowest vertex
+  std::vector<uint8_t> kind_;                // per slot
+  std::vector<int32_t> level_;               // per slot: i+j+k of the face's lowest vertex
   // Per slot: holders of lower edge (v, e_b) [0, 1] and (v, e_c) [2, 3], b = a+1, c = a+2
   // (mod 3); -1 = a shell face (always present and supported).
   std::vector<std::array<int32_t, 4>> holders_;
