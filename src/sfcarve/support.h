@@ -124,7 +124,8 @@ class SupportState {
   // on both sides; present faces are left as they are. For tests and dithering output.
   void applyOpenings(Structure* s) const;
 
-  // Work counter: faces (interior or boundary) re-evaluated by setPresent/tryOpen since construction.
+  // Work counter: faces (interior or boundary) re-evaluated by setPresent/tryOpen since
+  // construction.
   int64_t evaluations() const { return evaluations_; }
 
  private:
