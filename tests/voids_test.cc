@@ -340,9 +340,13 @@ TEST(Voids, RandomBlockIsClosedAndCompact) {
     expectGoodShells(c);
     EXPECT_GT(c.r.carved_cells, 150u);
     EXPECT_EQ(c.topo.shells.size(), c.r.cavities);
-    EXPECT_LE(double(c.r.triangles), 24.0 * c.r.carved_cells)
+    // Seed 2 opens faces between cells with unrelated random offsets: sub-sample staircases
+    // (steps < 1 sample at N = 4) that no vertex placement resolves within 0.5 sample once
+    // near-duplicate points are welded (the float32-safe output may fall back further).
+    const double maxTris = seed == 1 ? 24.0 : 36.0, maxDev = seed == 1 ? 0.5 : 0.75;
+    EXPECT_LE(double(c.r.triangles), maxTris * c.r.carved_cells)
         << c.r.triangles << " triangles for " << c.r.carved_cells << " cells";
-    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), 0.5);
+    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), maxDev);
     expectNoUnusedOrDuplicatePoints(c.r.mesh);
     double vmin, vmax;
     volumeBounds(s, 4, &vmin, &vmax);
@@ -402,18 +406,35 @@ TEST(Voids, SnappingRestoresCornersAtAnyAdaptivity) {
   }
 }
 
-TEST(Voids, DitheredDiag) {
+// The mesh as a slicer sees it: every coordinate rounded to float32, equal positions welded.
+TriMesh float32Welded(const TriMesh& m) {
+  TriMesh q = m;
+  for (auto& v : q.vertices)
+    for (int a = 0; a < 3; ++a) v[a] = double(float(v[a]));
+  return weldVertices(q, 0.0);
+}
+
+TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
   for (int n : {4, 8}) {
     for (double gf : {0.3, 0.6}) {
       const Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
       VoidMeshOptions o;
       o.samples_per_cell = n;
       const Checked c = run(s, o);
-      std::printf("N %d gf %.1f: cells %zu cavities %zu colours %zu tris %zu (%.1f/cell) "
-                  "fallbacks %zu dev %.3f closed %d\n",
+      EXPECT_TRUE(c.r.closed);
+      EXPECT_EQ(c.topo.boundary_edges + c.topo.nonmanifold_edges + c.topo.misoriented_edges, 0u);
+      const TriMesh q = float32Welded(c.r.mesh);
+      EXPECT_EQ(q.triangles.size(), c.r.mesh.triangles.size()) << "float32 collapses";
+      const MeshTopology t = analyzeTopology(q);
+      EXPECT_TRUE(t.closed() && t.oriented()) << n << " " << gf;
+      EXPECT_LE(t.degenerate_triangles, c.topo.degenerate_triangles);
+      for (const auto& sh : t.shells) EXPECT_TRUE(sh.is_void);
+      EXPECT_EQ(t.shells.size(), c.r.cavities);
+      std::printf("N %d ghosts %.1f: cells %zu cavities %zu colours %zu tris %zu (%.1f/cell) "
+                  "fallbacks %zu dev %.3f\n",
                   n, gf, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.triangles,
                   double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
-                  c.r.max_deviation_samples, int(c.r.closed));
+                  c.r.max_deviation_samples);
     }
   }
 }

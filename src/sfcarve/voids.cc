@@ -173,8 +173,13 @@ inline double edgeCrossing(const VoidContext& ctx, int filter, const int in[3], 
 // the voxel of x if it has sign changes, each coordinate with
 // crossings along its axis becomes their mean (the QEF minimiser for axis-aligned normals);
 // other coordinates are kept. dmax <= 4.
+struct SnapInfo {
+  int base[3] = {0, 0, 0};  // lowest voxel of the region used
+  int d = 0;                // region size in voxels (0: not snapped)
+  bool step = false;        // an axis had crossings on more than one plane (a step or fin)
+};
 Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
-                           int dmax) {
+                           int dmax, SnapInfo* info) {
   bool flags[5 * 5 * 5];
   for (int d = dmax; d >= 1; d /= 2) {
     int base[3];
@@ -195,7 +200,7 @@ Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vect
           const int p[3] = {base[0] + i, base[1] + j, base[2] + k};
           flags[(k * m + j) * m + i] = insideSample(ctx, filter, p);
         }
-    double sum[3] = {0, 0, 0};
+    double sum[3] = {0, 0, 0}, lo[3], hi[3];
     int cnt[3] = {0, 0, 0};
     for (int k = 0; k < m; ++k)
       for (int j = 0; j < m; ++j)
@@ -214,15 +219,29 @@ Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vect
               in[a] += 1;
               dir = -1;
             }
-            sum[a] += edgeCrossing(ctx, filter, in, a, dir);
+            const double t = edgeCrossing(ctx, filter, in, a, dir);
+            if (cnt[a] == 0) lo[a] = hi[a] = t;
+            lo[a] = std::min(lo[a], t);
+            hi[a] = std::max(hi[a], t);
+            sum[a] += t;
             ++cnt[a];
           }
         }
     if (cnt[0] + cnt[1] + cnt[2] == 0) continue;
+    // All crossings on one plane: that plane exactly (a mean would round differently in
+    // neighbouring regions and leave near-duplicate points). Several planes: their mean.
     Eigen::Vector3d y = x;
     for (int a = 0; a < 3; ++a) {
-      if (cnt[a] > 0) y[a] = sum[a] / cnt[a];
+      if (cnt[a] == 0) continue;
+      if (lo[a] == hi[a]) {
+        y[a] = lo[a];
+      } else {
+        y[a] = sum[a] / cnt[a];
+        info->step = true;
+      }
     }
+    for (int a = 0; a < 3; ++a) info->base[a] = base[a];
+    info->d = d;
     return y;
   }
   return x;
@@ -314,11 +333,20 @@ struct ColourMesh {
 // Runs volumeToMesh, triangulates, drops triangles with a repeated index, merges exactly equal
 // points, drops unused points. Level-set polygons face into the negative region, i.e. into the
 // void. Output order follows the mesher's (deterministic) order; points numbered by first use.
-ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity) {
-  std::vector<openvdb::Vec3s> pts;
+ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity,
+                   const openvdb::BoolTree::ConstPtr& noMerge) {
+  openvdb::tools::VolumeToMesh mesher(0.0, adaptivity, true);
+  if (noMerge) mesher.setAdaptivityMask(noMerge);
+  mesher(grid);
+  std::vector<openvdb::Vec3s> pts(mesher.pointListSize());
+  for (size_t i = 0; i < pts.size(); ++i) pts[i] = mesher.pointList()[i];
   std::vector<openvdb::Vec3I> tris;
   std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(grid, pts, tris, quads, 0.0, adaptivity, true);
+  for (size_t pi = 0; pi < mesher.polygonPoolListSize(); ++pi) {
+    const openvdb::tools::PolygonPool& pool = mesher.polygonPoolList()[pi];
+    for (size_t i = 0; i < pool.numQuads(); ++i) quads.push_back(pool.quad(i));
+    for (size_t i = 0; i < pool.numTriangles(); ++i) tris.push_back(pool.triangle(i));
+  }
 
   // Exact-duplicate points -> representative (lowest index with that position).
   std::vector<uint32_t> order(pts.size());
@@ -366,6 +394,71 @@ ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity) {
   }
   for (const auto& t : tris) emit(t[0], t[1], t[2]);
   return m;
+}
+
+// Points closer than this (index units, samples) are one point. Far below the 0.5-sample
+// accuracy of the mesh, but above float32 resolution of world coordinates: 1e-3 of a 0.125 mm
+// sample (2 mm cell, N = 16) is 1.25e-4 mm, the float32 spacing at 1000 mm.
+constexpr double kWeldSamples = 1e-3;
+
+// The output form of one colour's mesh: points within kWeldSamples welded (index space), mapped
+// to world mm, every coordinate rounded to float32 (what binary STL and slicers keep) and equal
+// positions welded again; triangles with a repeated point dropped, coincident triangle pairs of
+// opposite orientation (zero-volume fins left by welding) dropped, unused points removed.
+// Whatever the topology check then says about the result holds for its float32 form too.
+TriMesh cleanMesh(const ColourMesh& cm, const LatticeGeometry& geom, int n) {
+  TriMesh idx;
+  idx.vertices = cm.xs;
+  idx.triangles = cm.tris;
+  TriMesh w = weldVertices(idx, kWeldSamples);
+  for (auto& v : w.vertices) {
+    Eigen::Vector3d p = geom.toWorld(v / n);
+    for (int a = 0; a < 3; ++a) p[a] = double(float(p[a]));
+    v = p;
+  }
+  w = weldVertices(w, 0.0);
+  if (geom.det() < 0.0) {
+    for (auto& t : w.triangles) std::swap(t[1], t[2]);
+  }
+  // Coincident opposite pairs: canonical key = rotation starting at the smallest index.
+  const size_t nt = w.triangles.size();
+  std::vector<std::array<int32_t, 4>> keys(nt);  // a, min(b,c), max(b,c), triangle id
+  std::vector<int8_t> sign(nt);
+  for (size_t i = 0; i < nt; ++i) {
+    auto t = w.triangles[i];
+    while (t[0] > t[1] || t[0] > t[2]) std::rotate(t.begin(), t.begin() + 1, t.end());
+    sign[i] = t[1] < t[2] ? 1 : -1;
+    keys[i] = {t[0], std::min(t[1], t[2]), std::max(t[1], t[2]), int32_t(i)};
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<uint8_t> drop(nt, 0);
+  for (size_t i = 0; i < nt;) {
+    size_t j = i;
+    while (j < nt && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
+           keys[j][2] == keys[i][2]) {
+      ++j;
+    }
+    std::vector<int32_t> pos, neg;
+    for (size_t k = i; k < j; ++k) (sign[keys[k][3]] > 0 ? pos : neg).push_back(keys[k][3]);
+    for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) drop[pos[k]] = drop[neg[k]] = 1;
+    i = j;
+  }
+  TriMesh out;
+  std::vector<int32_t> remap(w.vertices.size(), -1);
+  for (size_t i = 0; i < nt; ++i) {
+    if (drop[i]) continue;
+    std::array<int32_t, 3> t;
+    for (int k = 0; k < 3; ++k) {
+      int32_t& r = remap[w.triangles[i][k]];
+      if (r < 0) {
+        r = int32_t(out.vertices.size());
+        out.vertices.push_back(w.vertices[w.triangles[i][k]]);
+      }
+      t[k] = r;
+    }
+    out.triangles.push_back(t);
+  }
+  return out;
 }
 
 }  // namespace
@@ -558,7 +651,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       ladder.push_back({0.0, 0});
     }
     // Accept the first try that is closed, oriented, inward, non-degenerate and within the
-    // deviation limit; failing that the first that only has zero-area triangles; else the last.
+    // deviation limit (all checked on the float32 form, see cleanMesh); see below otherwise.
     struct Candidate {
       TriMesh world;
       MeshTopology topo;
@@ -568,35 +661,63 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
     std::vector<Candidate> tried;
     size_t chosen = SIZE_MAX;
     for (size_t step = 0; step < ladder.size() && chosen == SIZE_MAX; ++step) {
-      ColourMesh cm = extract(*cg, ladder[step].adaptivity);
       const int snapBlock = ladder[step].snap;
-      // Snap, then measure every vertex's distance to this colour's union of boxes.
-      std::vector<double> dev(cm.xs.size(), 0.0);
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
-                        [&](const tbb::blocked_range<size_t>& r) {
-        std::vector<Box> boxes, walls;
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-          if (snapBlock > 0) cm.xs[i] = snapVertex(ctx, col, cm.xs[i], snapBlock);
-          const double x[3] = {cm.xs[i].x(), cm.xs[i].y(), cm.xs[i].z()};
-          const Ijk c(floorDiv(int(std::floor(x[0])), n), floorDiv(int(std::floor(x[1])), n),
-                      floorDiv(int(std::floor(x[2])), n));
-          if (!ctx.gather(c, col, &boxes, &walls)) {
-            dev[i] = std::numeric_limits<double>::infinity();
-            continue;
+      // With snapping, regions whose vertex would have to sit on two parallel planes (a step
+      // or a fin inside a merged region) are marked in a no-merge mask and the colour is
+      // re-meshed; marked voxels then get a vertex each, snapped in their own voxel.
+      openvdb::BoolTree::Ptr noMerge;
+      ColourMesh cm;
+      std::vector<double> dev;
+      const int rounds = (snapBlock > 1 && ladder[step].adaptivity > 0.0) ? 4 : 1;
+      for (int round = 0; round < rounds; ++round) {
+        cm = extract(*cg, ladder[step].adaptivity, noMerge);
+        dev.assign(cm.xs.size(), 0.0);
+        std::vector<SnapInfo> info(cm.xs.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
+                          [&](const tbb::blocked_range<size_t>& r) {
+          std::vector<Box> boxes, walls;
+          for (size_t i = r.begin(); i != r.end(); ++i) {
+            if (snapBlock > 0) {
+              int block = snapBlock;
+              if (noMerge) {
+                const openvdb::Coord v(int(std::floor(cm.xs[i].x())),
+                                       int(std::floor(cm.xs[i].y())),
+                                       int(std::floor(cm.xs[i].z())));
+                if (noMerge->isValueOn(v)) block = 1;
+              }
+              cm.xs[i] = snapVertex(ctx, col, cm.xs[i], block, &info[i]);
+            }
+            const double x[3] = {cm.xs[i].x(), cm.xs[i].y(), cm.xs[i].z()};
+            const Ijk c(floorDiv(int(std::floor(x[0])), n), floorDiv(int(std::floor(x[1])), n),
+                        floorDiv(int(std::floor(x[2])), n));
+            if (!ctx.gather(c, col, &boxes, &walls)) {
+              dev[i] = std::numeric_limits<double>::infinity();
+              continue;
+            }
+            dev[i] = std::abs(VoidContext::sdf(x, boxes, walls));
           }
-          dev[i] = std::abs(VoidContext::sdf(x, boxes, walls));
+        });
+        if (round + 1 == rounds) break;
+        bool marked = false;
+        if (!noMerge) noMerge = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+        for (size_t i = 0; i < info.size(); ++i) {
+          const SnapInfo& si = info[i];
+          if (si.d <= 1 || !(si.step || dev[i] > options.max_deviation_samples)) continue;
+          for (int z = 0; z < si.d; ++z)
+            for (int y = 0; y < si.d; ++y)
+              for (int x = 0; x < si.d; ++x) {
+                const openvdb::Coord v(si.base[0] + x, si.base[1] + y, si.base[2] + z);
+                if (!noMerge->isValueOn(v)) {
+                  noMerge->setValueOn(v, true);
+                  marked = true;
+                }
+              }
         }
-      });
+        if (!marked) break;
+      }
       Candidate cand;
       for (double d : dev) cand.dev = std::max(cand.dev, d);
-      cand.world.vertices.resize(cm.xs.size());
-      for (size_t i = 0; i < cm.xs.size(); ++i) {
-        cand.world.vertices[i] = geom.toWorld(cm.xs[i] / n);
-      }
-      cand.world.triangles = std::move(cm.tris);
-      if (geom.det() < 0.0) {
-        for (auto& t : cand.world.triangles) std::swap(t[1], t[2]);
-      }
+      cand.world = cleanMesh(cm, geom, n);
       cand.topo = analyzeTopology(cand.world);
       cand.topoOk = cand.topo.closed() && cand.topo.oriented();
       for (const auto& sh : cand.topo.shells) cand.topoOk = cand.topoOk && sh.is_void;
@@ -606,9 +727,18 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       }
       tried.push_back(std::move(cand));
     }
-    if (chosen == SIZE_MAX) {
-      for (size_t i = 0; i < tried.size() && chosen == SIZE_MAX; ++i) {
-        if (tried[i].topoOk && tried[i].dev <= options.max_deviation_samples) chosen = i;
+    // None passed: the first closed, oriented one within the deviation limit (zero-area
+    // triangles with distinct float32 points allowed); else (features thinner than a sample,
+    // e.g. tau_min N < 1, that no vertex placement resolves) the closed, oriented,
+    // non-degenerate try with the smallest deviation (ties: the earlier, coarser try); else the
+    // closed, oriented one with the smallest deviation; else the last.
+    for (size_t i = 0; i < tried.size() && chosen == SIZE_MAX; ++i) {
+      if (tried[i].topoOk && tried[i].dev <= options.max_deviation_samples) chosen = i;
+    }
+    for (int pass = 0; pass < 2 && chosen == SIZE_MAX; ++pass) {
+      for (size_t i = 0; i < tried.size(); ++i) {
+        if (!tried[i].topoOk || (pass == 0 && tried[i].topo.degenerate_triangles > 0)) continue;
+        if (chosen == SIZE_MAX || tried[i].dev < tried[chosen].dev) chosen = i;
       }
     }
     if (chosen == SIZE_MAX) chosen = tried.size() - 1;
