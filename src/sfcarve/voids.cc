@@ -14,6 +14,7 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <unordered_map>
 #include <vector>
 
 #include "sfcarve/error.h"
@@ -401,31 +402,63 @@ ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity,
 // sample (2 mm cell, N = 16) is 1.25e-4 mm, the float32 spacing at 1000 mm.
 constexpr double kWeldSamples = 1e-3;
 
-// The output form of one colour's mesh: points within kWeldSamples welded (index space), mapped
-// to world mm, every coordinate rounded to float32 (what binary STL and slicers keep) and equal
-// positions welded again; triangles with a repeated point dropped, coincident triangle pairs of
-// opposite orientation (zero-volume fins left by welding) dropped, unused points removed.
-// Whatever the topology check then says about the result holds for its float32 form too.
-TriMesh cleanMesh(const ColourMesh& cm, const LatticeGeometry& geom, int n) {
-  TriMesh idx;
-  idx.vertices = cm.xs;
-  idx.triangles = cm.tris;
-  TriMesh w = weldVertices(idx, kWeldSamples);
-  for (auto& v : w.vertices) {
-    Eigen::Vector3d p = geom.toWorld(v / n);
-    for (int a = 0; a < 3; ++a) p[a] = double(float(p[a]));
-    v = p;
+// Pinch separation: distance (index units) by which each point of a non-manifold edge created
+// by welding is moved back toward its unsnapped position. Far above float32 resolution (0.02 of
+// a 0.125 mm sample is 2.5e-3 mm), far below the 0.5-sample accuracy.
+constexpr double kPinchSamples = 0.02;
+
+// Points within `tol` of an earlier representative join it (deterministic: index order,
+// earliest representative). Returns the representative of every point.
+std::vector<int32_t> weldIndex(const std::vector<Eigen::Vector3d>& xs, double tol) {
+  struct Key {
+    int64_t i, j, k;
+    bool operator==(const Key& o) const { return i == o.i && j == o.j && k == o.k; }
+  };
+  struct Hash {
+    size_t operator()(const Key& q) const {
+      return size_t(q.i * 73856093) ^ size_t(q.j * 19349663) ^ size_t(q.k * 83492791);
+    }
+  };
+  std::unordered_map<Key, std::vector<int32_t>, Hash> cells;
+  cells.reserve(xs.size());
+  std::vector<int32_t> rep(xs.size());
+  const double inv = 1.0 / tol, tol2 = tol * tol;
+  for (size_t i = 0; i < xs.size(); ++i) {
+    const Key c{int64_t(std::floor(xs[i].x() * inv)), int64_t(std::floor(xs[i].y() * inv)),
+                int64_t(std::floor(xs[i].z() * inv))};
+    int32_t best = -1;
+    for (int64_t dz = -1; dz <= 1; ++dz)
+      for (int64_t dy = -1; dy <= 1; ++dy)
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const auto it = cells.find({c.i + dx, c.j + dy, c.k + dz});
+          if (it == cells.end()) continue;
+          for (int32_t r : it->second) {
+            if ((xs[r] - xs[i]).squaredNorm() <= tol2 && (best < 0 || r < best)) best = r;
+          }
+        }
+    if (best < 0) {
+      best = int32_t(i);
+      cells[c].push_back(best);
+    }
+    rep[i] = best;
   }
-  w = weldVertices(w, 0.0);
-  if (geom.det() < 0.0) {
-    for (auto& t : w.triangles) std::swap(t[1], t[2]);
+  return rep;
+}
+
+using Tris = std::vector<std::array<int32_t, 3>>;
+
+// Triangles with a repeated point dropped, then coincident pairs of opposite orientation
+// (zero-volume fins left by welding).
+Tris dropDegenerateAndCancelling(const Tris& in) {
+  Tris tris;
+  for (const auto& t : in) {
+    if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) tris.push_back(t);
   }
-  // Coincident opposite pairs: canonical key = rotation starting at the smallest index.
-  const size_t nt = w.triangles.size();
+  const size_t nt = tris.size();
   std::vector<std::array<int32_t, 4>> keys(nt);  // a, min(b,c), max(b,c), triangle id
   std::vector<int8_t> sign(nt);
   for (size_t i = 0; i < nt; ++i) {
-    auto t = w.triangles[i];
+    auto t = tris[i];
     while (t[0] > t[1] || t[0] > t[2]) std::rotate(t.begin(), t.begin() + 1, t.end());
     sign[i] = t[1] < t[2] ? 1 : -1;
     keys[i] = {t[0], std::min(t[1], t[2]), std::max(t[1], t[2]), int32_t(i)};
@@ -443,16 +476,150 @@ TriMesh cleanMesh(const ColourMesh& cm, const LatticeGeometry& geom, int n) {
     for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) drop[pos[k]] = drop[neg[k]] = 1;
     i = j;
   }
+  Tris out;
+  for (size_t i = 0; i < nt; ++i) {
+    if (!drop[i]) out.push_back(tris[i]);
+  }
+  return out;
+}
+
+inline uint64_t edgeKey(int32_t a, int32_t b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); }
+
+// Endpoints of edges used by more than two triangles.
+std::vector<uint8_t> nonManifoldPoints(const Tris& tris, size_t np) {
+  std::unordered_map<uint64_t, int> count;
+  count.reserve(3 * tris.size());
+  for (const auto& t : tris)
+    for (int e = 0; e < 3; ++e) {
+      const int32_t a = t[e], b = t[(e + 1) % 3];
+      ++count[edgeKey(std::min(a, b), std::max(a, b))];
+    }
+  std::vector<uint8_t> bad(np, 0);
+  for (const auto& [k, c] : count) {
+    if (c <= 2) continue;
+    bad[k >> 32] = 1;
+    bad[k & 0xffffffffu] = 1;
+  }
+  return bad;
+}
+
+// Same criterion as topology.cc (relative to the longest edge), slightly stricter margin.
+bool collinear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, bc = c - b;
+  const double l2 = std::max({ab.squaredNorm(), ac.squaredNorm(), bc.squaredNorm()});
+  return ab.cross(ac).norm() <= 1e-9 * l2;
+}
+
+// Zero-area triangles (a, b, c) with c strictly inside edge ab are removed by splitting the
+// neighbour (b, a, d) across ab at c into (b, c, d) and (c, a, d): the surface and its
+// orientation are unchanged, the cap disappears. Skipped when the new edge cd exists already.
+void repairCaps(const std::vector<Eigen::Vector3d>& xs, Tris* tris) {
+  for (int pass = 0; pass < 4; ++pass) {
+    std::unordered_map<uint64_t, int32_t> owner;  // directed edge -> triangle
+    owner.reserve(3 * tris->size());
+    for (size_t f = 0; f < tris->size(); ++f)
+      for (int e = 0; e < 3; ++e) owner[edgeKey((*tris)[f][e], (*tris)[f][(e + 1) % 3])] = int32_t(f);
+    std::vector<uint8_t> dead(tris->size(), 0), touched(tris->size(), 0);
+    Tris added;
+    bool changed = false;
+    for (size_t f = 0; f < tris->size(); ++f) {
+      if (touched[f]) continue;
+      const auto t = (*tris)[f];
+      if (!collinear(xs[t[0]], xs[t[1]], xs[t[2]])) continue;
+      // The longest edge (a, b); c is between a and b.
+      int best = 0;
+      double l = -1.0;
+      for (int e = 0; e < 3; ++e) {
+        const double d = (xs[t[(e + 1) % 3]] - xs[t[e]]).squaredNorm();
+        if (d > l) {
+          l = d;
+          best = e;
+        }
+      }
+      const int32_t a = t[best], b = t[(best + 1) % 3], c = t[(best + 2) % 3];
+      const auto it = owner.find(edgeKey(b, a));
+      if (it == owner.end() || touched[it->second]) continue;
+      const int32_t g = it->second;
+      const auto& u = (*tris)[g];
+      int32_t d = -1;
+      for (int k = 0; k < 3; ++k) {
+        if (u[k] != a && u[k] != b) d = u[k];
+      }
+      if (d < 0 || d == c || owner.count(edgeKey(c, d)) || owner.count(edgeKey(d, c))) continue;
+      if (collinear(xs[b], xs[c], xs[d]) || collinear(xs[c], xs[a], xs[d])) continue;
+      dead[f] = dead[g] = 1;
+      touched[f] = touched[g] = 1;
+      added.push_back({b, c, d});
+      added.push_back({c, a, d});
+      changed = true;
+    }
+    if (!changed) return;
+    Tris next;
+    for (size_t f = 0; f < tris->size(); ++f) {
+      if (!dead[f]) next.push_back((*tris)[f]);
+    }
+    next.insert(next.end(), added.begin(), added.end());
+    *tris = std::move(next);
+  }
+}
+
+// The output form of one colour's mesh. Points within kWeldSamples are welded (index space);
+// where that welding joins the two sides of a pinch (a non-manifold edge: two parts of the void
+// touching along a box edge, which volumeToMesh kept apart by a sample and snapping put on the
+// same line) the points of that edge are moved kPinchSamples back toward their unsnapped
+// positions and welded again. Triangles with a repeated point and cancelling pairs are dropped,
+// collinear caps repaired, the points mapped to world mm, every coordinate rounded to float32
+// (what binary STL and slicers keep) and equal positions welded again. Whatever the topology
+// check then says about the result holds for its float32 form too.
+TriMesh cleanMesh(const ColourMesh& cm, const std::vector<Eigen::Vector3d>& unsnapped,
+                  const LatticeGeometry& geom, int n, double* moved_samples) {
+  *moved_samples = 0.0;
+  std::vector<Eigen::Vector3d> xs = cm.xs;
+  std::vector<int32_t> rep;
+  Tris tris;
+  for (int iter = 0; iter < 4; ++iter) {
+    rep = weldIndex(xs, kWeldSamples);
+    tris.clear();
+    for (const auto& t : cm.tris) tris.push_back({rep[t[0]], rep[t[1]], rep[t[2]]});
+    tris = dropDegenerateAndCancelling(tris);
+    if (iter == 3) break;
+    const std::vector<uint8_t> bad = nonManifoldPoints(tris, xs.size());
+    bool moved = false;
+    for (size_t i = 0; i < xs.size(); ++i) {
+      if (!bad[rep[i]]) continue;
+      const Eigen::Vector3d d = unsnapped[i] - xs[i];
+      const double len = d.norm();
+      if (len <= kWeldSamples) continue;
+      const double step = std::min(kPinchSamples, 0.5 * len);
+      xs[i] += step * d / len;
+      *moved_samples += step;  // bound on the distance moved (summed over iterations)
+      moved = true;
+    }
+    if (!moved) break;
+  }
+  repairCaps(xs, &tris);
+  TriMesh w;
+  w.vertices.resize(xs.size());
+  for (size_t i = 0; i < xs.size(); ++i) {
+    Eigen::Vector3d p = geom.toWorld(xs[i] / n);
+    for (int a = 0; a < 3; ++a) p[a] = double(float(p[a]));
+    w.vertices[i] = p;
+  }
+  w.triangles = std::move(tris);
+  w = weldVertices(w, 0.0);
+  w.triangles = dropDegenerateAndCancelling(w.triangles);
+  if (geom.det() < 0.0) {
+    for (auto& t : w.triangles) std::swap(t[1], t[2]);
+  }
   TriMesh out;
   std::vector<int32_t> remap(w.vertices.size(), -1);
-  for (size_t i = 0; i < nt; ++i) {
-    if (drop[i]) continue;
+  for (const auto& tri : w.triangles) {
     std::array<int32_t, 3> t;
     for (int k = 0; k < 3; ++k) {
-      int32_t& r = remap[w.triangles[i][k]];
+      int32_t& r = remap[tri[k]];
       if (r < 0) {
         r = int32_t(out.vertices.size());
-        out.vertices.push_back(w.vertices[w.triangles[i][k]]);
+        out.vertices.push_back(w.vertices[tri[k]]);
       }
       t[k] = r;
     }
@@ -667,10 +834,12 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       // re-meshed; marked voxels then get a vertex each, snapped in their own voxel.
       openvdb::BoolTree::Ptr noMerge;
       ColourMesh cm;
+      std::vector<Eigen::Vector3d> unsnapped;
       std::vector<double> dev;
       const int rounds = (snapBlock > 1 && ladder[step].adaptivity > 0.0) ? 4 : 1;
       for (int round = 0; round < rounds; ++round) {
         cm = extract(*cg, ladder[step].adaptivity, noMerge);
+        unsnapped = cm.xs;
         dev.assign(cm.xs.size(), 0.0);
         std::vector<SnapInfo> info(cm.xs.size());
         tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
@@ -717,7 +886,9 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       }
       Candidate cand;
       for (double d : dev) cand.dev = std::max(cand.dev, d);
-      cand.world = cleanMesh(cm, geom, n);
+      double pinchMove = 0.0;
+      cand.world = cleanMesh(cm, unsnapped, geom, n, &pinchMove);
+      cand.dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
       cand.topo = analyzeTopology(cand.world);
       cand.topoOk = cand.topo.closed() && cand.topo.oriented();
       for (const auto& sh : cand.topo.shells) cand.topoOk = cand.topoOk && sh.is_void;
