@@ -340,13 +340,9 @@ TEST(Voids, RandomBlockIsClosedAndCompact) {
     expectGoodShells(c);
     EXPECT_GT(c.r.carved_cells, 150u);
     EXPECT_EQ(c.topo.shells.size(), c.r.cavities);
-    // Seed 2 opens faces between cells with unrelated random offsets: sub-sample staircases
-    // (steps < 1 sample at N = 4) that no vertex placement resolves within 0.5 sample once
-    // near-duplicate points are welded (the float32-safe output may fall back further).
-    const double maxTris = seed == 1 ? 24.0 : 36.0, maxDev = seed == 1 ? 0.5 : 0.75;
-    EXPECT_LE(double(c.r.triangles), maxTris * c.r.carved_cells)
+    EXPECT_LE(double(c.r.triangles), 24.0 * c.r.carved_cells)
         << c.r.triangles << " triangles for " << c.r.carved_cells << " cells";
-    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), maxDev);
+    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 4), 0.5);
     expectNoUnusedOrDuplicatePoints(c.r.mesh);
     double vmin, vmax;
     volumeBounds(s, 4, &vmin, &vmax);

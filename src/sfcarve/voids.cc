@@ -802,20 +802,23 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
     res.fill_seconds += secondsSince(tf);
     const Clock::time_point tm = Clock::now();
 
-    // Fallback ladder of (adaptivity, snap block): the requested adaptivity with snapping in
-    // blocks of up to 2 voxels (OpenVDB merges a box corner into a 2^3 region), the same without
-    // snapping, then adaptivity 0 with per-voxel snapping, then plain adaptivity 0.
+    // Fallback ladder of (adaptivity, snap block, refine): the requested adaptivity with
+    // snapping in blocks of up to 4 voxels; the same with a no-merge mask on regions whose
+    // crossings lie on two parallel planes (steps, fins; up to 3 re-meshing rounds); the same
+    // without snapping; adaptivity 0 with per-voxel snapping; plain adaptivity 0.
     struct Try {
       double adaptivity;
       int snap;
+      bool refine;  // re-mesh with a no-merge mask where a region spans two planes
     };
     std::vector<Try> ladder;
     const int firstSnap = options.snap ? (options.adaptivity > 0.0 ? 4 : 1) : 0;
-    ladder.push_back({options.adaptivity, firstSnap});
-    if (options.snap) ladder.push_back({options.adaptivity, 0});
+    ladder.push_back({options.adaptivity, firstSnap, false});
+    if (firstSnap > 1) ladder.push_back({options.adaptivity, firstSnap, true});
+    if (options.snap) ladder.push_back({options.adaptivity, 0, false});
     if (options.adaptivity > 0.0) {
-      if (options.snap) ladder.push_back({0.0, 1});
-      ladder.push_back({0.0, 0});
+      if (options.snap) ladder.push_back({0.0, 1, false});
+      ladder.push_back({0.0, 0, false});
     }
     // Accept the first try that is closed, oriented, inward, non-degenerate and within the
     // deviation limit (all checked on the float32 form, see cleanMesh); see below otherwise.
@@ -836,7 +839,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       ColourMesh cm;
       std::vector<Eigen::Vector3d> unsnapped;
       std::vector<double> dev;
-      const int rounds = (snapBlock > 1 && ladder[step].adaptivity > 0.0) ? 4 : 1;
+      const int rounds = ladder[step].refine ? 4 : 1;
       for (int round = 0; round < rounds; ++round) {
         cm = extract(*cg, ladder[step].adaptivity, noMerge);
         unsnapped = cm.xs;
