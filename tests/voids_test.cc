@@ -435,6 +435,56 @@ TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
   }
 }
 
+TEST(Voids, CombFinsAreIntactAtTauMin) {
+  // Comb-shaped cavity (dither-like offsets: open faces 0, every other wall tau_min): a spine
+  // row y = 0 of 4 cells open along x, each opened to its tooth at y = 1; the teeth are NOT
+  // opened to each other, so fins of thickness 2 tau_min stand at x = 1, 2, 3 inside the one
+  // cavity (2 tau_min N = 2.03 samples at N = 8).
+  const double tau = 0.127;
+  for (int n : {8, 16}) {
+    Structure s = Structure::uniform(makeGrid(block(4, 2, 1)), tau);
+    for (int i = 0; i < 4; ++i) {
+      if (i < 3) openFace(&s, Ijk(i, 0, 0), 0);
+      openFace(&s, Ijk(i, 0, 0), 1);
+    }
+    VoidMeshOptions o;
+    o.samples_per_cell = n;
+    const Checked c = run(s, o);
+    expectGoodShells(c);
+    EXPECT_EQ(c.r.cavities, 1u);
+    ASSERT_EQ(c.topo.shells.size(), 1u);
+    EXPECT_LE(maxVertexDeviation(s, c.r.mesh, n), 0.5);
+    const double half = 0.5 / n;  // half a sample, lattice units
+    // Fin faces at x = f -+ tau for y in [1 + tau, 2 - tau]: vertices on both faces of every
+    // fin (within half a sample of the planes; every vertex is within half a sample of some box
+    // face, checked above) and no vertex inside a fin (a hole or a ragged fin would put some
+    // there).
+    for (int f = 1; f <= 3; ++f) {
+      int onLeft = 0, onRight = 0;
+      for (const auto& p : c.r.mesh.vertices) {
+        const Eigen::Vector3d u = s.grid->geom.toLattice(p);
+        if (u.y() < 1.0 + tau + half || u.y() > 2.0 - tau - half) continue;
+        const double dx = u.x() - f;
+        EXPECT_FALSE(std::abs(dx) < tau - half) << "vertex inside fin " << f << ": "
+                                                << u.transpose();
+        if (std::abs(std::abs(dx) - tau) <= half) (dx < 0 ? onLeft : onRight) += 1;
+      }
+      EXPECT_GT(onLeft, 0) << f;
+      EXPECT_GT(onRight, 0) << f;
+    }
+    double vmin, vmax;
+    volumeBounds(s, n, &vmin, &vmax);
+    EXPECT_GT(c.volume, vmin);
+    EXPECT_LT(c.volume, vmax);
+    // Float32 form closed too.
+    const MeshTopology t = analyzeTopology(float32Welded(c.r.mesh));
+    EXPECT_TRUE(t.closed() && t.oriented());
+    std::printf("comb N %d: tris %zu (%.1f/cell) fallbacks %zu dev %.3f vol %.4f pred %.4f\n", n,
+                c.r.triangles, double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
+                c.r.max_deviation_samples, c.volume, c.r.predicted.v);
+  }
+}
+
 TEST(Voids, EmptyAndInvalid) {
   Structure s = Structure::uniform(makeGrid(block(2, 1, 1)), 0.5);
   const auto r = meshVoids(s);

@@ -173,7 +173,7 @@ inline double edgeCrossing(const VoidContext& ctx, int filter, const int in[3], 
 // samples differ in sign (a region volumeToMesh may have merged into this vertex), or else in
 // the voxel of x if it has sign changes, each coordinate with
 // crossings along its axis becomes their mean (the QEF minimiser for axis-aligned normals);
-// other coordinates are kept. dmax <= 4.
+// other coordinates are kept. dmax <= 8 (the leaf size, the largest region OpenVDB merges).
 struct SnapInfo {
   int base[3] = {0, 0, 0};  // lowest voxel of the region used
   int d = 0;                // region size in voxels (0: not snapped)
@@ -181,7 +181,7 @@ struct SnapInfo {
 };
 Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
                            int dmax, SnapInfo* info) {
-  bool flags[5 * 5 * 5];
+  bool flags[9 * 9 * 9];
   for (int d = dmax; d >= 1; d /= 2) {
     int base[3];
     for (int a = 0; a < 3; ++a) base[a] = floorDiv(int(std::floor(x[a])), d) * d;
@@ -812,7 +812,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       bool refine;  // re-mesh with a no-merge mask where a region spans two planes
     };
     std::vector<Try> ladder;
-    const int firstSnap = options.snap ? (options.adaptivity > 0.0 ? 4 : 1) : 0;
+    const int firstSnap = options.snap ? (options.adaptivity > 0.0 ? 8 : 1) : 0;
     ladder.push_back({options.adaptivity, firstSnap, false});
     if (firstSnap > 1) ladder.push_back({options.adaptivity, firstSnap, true});
     if (options.snap) ladder.push_back({options.adaptivity, 0, false});
