@@ -300,6 +300,11 @@ openvdb::FloatGrid::Ptr fillGrid(const VoidContext& ctx, int filter) {
               vlo[a] = std::max(o[a], n * c[a]);
               vhi[a] = std::min(o[a] + 7, n * c[a] + n - 1);
             }
+            // The cell's own box (when in this colour): a sample deeper than the band inside it
+            // is deeper than the band inside the union (the complement lies outside the box).
+            const int32_t cid = ctx.grid->find(c);
+            const bool own = cid >= 0 && ctx.hollow[cid] &&
+                             (filter < 0 || ctx.colour[cid] == filter);
             double x[3];
             for (int vx = vlo[0]; vx <= vhi[0]; ++vx) {
               x[0] = vx;
@@ -307,6 +312,17 @@ openvdb::FloatGrid::Ptr fillGrid(const VoidContext& ctx, int filter) {
                 x[1] = vy;
                 for (int vz = vlo[2]; vz <= vhi[2]; ++vz) {
                   x[2] = vz;
+                  if (own) {
+                    const Box& b = ctx.box[cid];
+                    double depth = std::numeric_limits<double>::infinity();
+                    for (int a = 0; a < 3; ++a) {
+                      depth = std::min(depth, std::min(x[a] - b.lo[a], b.hi[a] - x[a]));
+                    }
+                    if (depth >= ctx.band) {
+                      leaf->setValueOff(LeafT::coordToOffset(Coord(vx, vy, vz)), -bg);
+                      continue;
+                    }
+                  }
                   const double d = VoidContext::sdf(x, boxes, walls);
                   if (d >= ctx.band) continue;  // background
                   const openvdb::Index off = LeafT::coordToOffset(Coord(vx, vy, vz));

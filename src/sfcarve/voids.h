@@ -24,18 +24,28 @@
 //   * The fill is parallel over 8^3 leaf nodes (TBB); each leaf is written by one task only, so
 //     the grids are identical for any thread count.
 //   * Each colour mesh: quads split along the 0-2 diagonal, triangles with a repeated vertex
-//     dropped, exactly duplicated and unused points removed, index-space points mapped to world
-//     (double precision), reversed to face INTO the void. Colours are concatenated in order. A
-//     colour's mesh is accepted when it is closed, 2-manifold, consistently oriented, every
-//     shell faces inward, it has no zero-area triangle and no vertex is farther than
-//     max_deviation_samples from the union of its boxes. Otherwise the colour is re-meshed down
-//     a ladder: (adaptivity, snap), (adaptivity, no snap), (0, per-voxel snap), (0, no snap);
-//     if no try passes, the first try passing all but the zero-area test is used, else the last.
+//     dropped, snapped (below), then the output form: points within 1e-3 sample welded; where
+//     that joins the two sides of a pinch (a non-manifold edge: two parts of a cavity touching
+//     along a box edge) those points move 0.02 sample back toward their unsnapped positions;
+//     triangles with a repeated point and coincident opposite pairs dropped; collinear caps
+//     repaired (the neighbour across the long edge is split at the middle point); points mapped
+//     to world (double), every coordinate rounded to float32 and equal positions welded, so
+//     the mesh is its own float32 form (binary STL, slicers); reversed to face INTO the void.
+//     Colours are concatenated in order. A colour's mesh is accepted when (in that float32
+//     form) it is closed, 2-manifold (edges), consistently oriented, every shell faces inward,
+//     it has no zero-area triangle and no vertex is farther than max_deviation_samples from
+//     the union of its boxes. Otherwise it is re-meshed down a ladder: (adaptivity, snap);
+//     (adaptivity, snap, with a no-merge mask on the regions whose crossings lie on two
+//     parallel planes: steps and fins, up to 3 rounds); (adaptivity, no snap); (0, per-voxel
+//     snap); (0, no snap). If no try passes: the first closed, oriented one within the
+//     deviation limit; else (features thinner than a sample, e.g. tau_min N < 1) the closed,
+//     oriented, non-degenerate one with the smallest deviation; else the last.
 //   * Sharp features (snap): volumeToMesh places a vertex at the mean of the edge crossings of
-//     its voxel (or merged region), cutting box corners by up to 2/3 sample (a 2.4-sample box
-//     loses ~60% of its volume at adaptivity 1). Each vertex is moved to the dual-contouring
-//     QEF point of the exact axis-aligned planes crossing its region (per axis: the mean of the
-//     exact crossings along that axis), which restores exact corners, edges and face planes.
+//     its voxel (or merged region, up to 8^3), cutting box corners by up to 2/3 sample (a
+//     2.4-sample box loses ~60% of its volume at adaptivity 1). Each vertex is moved to the
+//     dual-contouring QEF point of the exact axis-aligned planes crossing its region (per axis:
+//     the exact plane when all crossings along that axis agree, else their mean), which
+//     restores exact corners, edges and face planes.
 #pragma once
 #include <openvdb/openvdb.h>
 
@@ -82,7 +92,7 @@ struct VoidMeshResult {
   size_t colours = 0;        // separate SDF grids / volumeToMesh calls
   size_t shells = 0;         // edge-connected components of `mesh`
   size_t triangles = 0;      // mesh.triangles.size()
-  size_t fallbacks = 0;      // colours meshed by a fallback try (see above)
+  size_t fallbacks = 0;      // colours meshed by a later try of the ladder (see above)
   size_t degenerate_triangles = 0;  // zero-area triangles (closed mesh, collinear points)
   bool closed = false;       // mesh closed, 2-manifold and consistently oriented
   double max_deviation_samples = 0.0;  // largest vertex distance to the box surfaces, index units
