@@ -129,6 +129,24 @@ TEST(Cli, VoxelizeBadInputs) {
   expectBadInput("voxelize " + (d / "ball.obj").string() + " --shell 30 -o " + out.string(), out, "shell");
 }
 
+TEST(Cli, OpenOrFlippedMeshWorksThroughTheLevelSetWithAWarning) {
+  const fs::path d = work();
+  TriMesh holed = testing::makeIcosphere(10, 3);
+  holed.triangles.pop_back();  // a hole
+  writeObj(d / "holed.obj", holed);
+  TriMesh flipped = testing::makeIcosphere(10, 3);
+  for (size_t t = 0; t < flipped.triangles.size(); t += 7) std::swap(flipped.triangles[t][1], flipped.triangles[t][2]);
+  writeObj(d / "flipped.obj", flipped);
+  for (const char* name : {"holed", "flipped"}) {
+    const fs::path out = d / (std::string(name) + ".vdb");
+    const CliRun r = run("voxelize " + (d / (std::string(name) + ".obj")).string() + " --cell 1.5 -o " + out.string());
+    EXPECT_EQ(r.code, 0) << name << ": " << r.err;
+    EXPECT_NE(r.err.find("warning"), std::string::npos) << name << ": " << r.err;
+    EXPECT_NE(r.err.find("rebuilt from the level set"), std::string::npos) << name << ": " << r.err;
+    EXPECT_TRUE(fs::exists(out)) << name;
+  }
+}
+
 TEST(Cli, VoxelizeWritesShellAndCellsThatVdbPrintLists) {
   const fs::path d = work();
   writeObj(d / "ball.obj", testing::makeIcosphere(10, 3));

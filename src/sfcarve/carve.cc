@@ -69,7 +69,11 @@ size_t countChanged(const Structure& a, const Structure& b) {
 }  // namespace
 
 int autoSamplesPerCell(double tau_min) {
-  return std::clamp(int(std::ceil(1.0 / tau_min - 1e-9)), 4, 16);
+  // The thinnest wall between two voids (2 tau_min) gets at least 1.5 samples. Powers of two
+  // line up with volumeToMesh's adaptive merge blocks (2, 4, 8 voxels).
+  for (int n : {4, 8})
+    if (2.0 * tau_min * n >= 1.5) return n;
+  return 16;
 }
 
 bool CarveOptions::IsValid(std::string* error) const {

@@ -32,8 +32,8 @@
 
 namespace sfcarve {
 
-// Samples per cell edge that give the thinnest wall between two voids (2 tau_min) two samples:
-// max(4, ceil(1/tau_min)), at most 16.
+// Samples per cell edge for the thinnest wall between two voids (2 tau_min):
+// the smallest of 4, 8, 16 that gives it 1.5 samples.
 int autoSamplesPerCell(double tau_min);
 inline VoidMeshOptions autoVoidOptions() {
   VoidMeshOptions v;

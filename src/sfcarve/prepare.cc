@@ -59,8 +59,16 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
                                      : autoCellSize(r.body.v, o.lattice.alpha_deg, o.target_cells);
   const LatticeGeometry g = LatticeGeometry::make(r.cell_mm, o.lattice.alpha_deg);
   ShellOptions so = o.shell;
-  Eigen::Vector3d lo, hi;
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   r.outer.bounds(&lo, &hi);
+  // Cheap check before the level set is built: a shell of half the smallest extent leaves
+  // nothing inside (the exact test on the eroded level set follows in buildShell).
+  if (2 * o.shell.shell_mm >= (hi - lo).minCoeff()) {
+    std::ostringstream m;
+    m << "the shell (" << o.shell.shell_mm << " mm) is thicker than the model (smallest extent "
+      << (hi - lo).minCoeff() << " mm): nothing is left to carve";
+    throwError(ErrorCode::kBadOptions, m.str());
+  }
   if (so.voxel_mm <= 0) so.voxel_mm = autoVoxelSize(hi - lo, r.cell_mm);
   so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
   r.shell = buildShell(r.outer, mesh_ok, so);

@@ -5,6 +5,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <chrono>
+#include <map>
 #include <cmath>
 #include <sstream>
 
@@ -90,6 +91,41 @@ void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
 
 }  // namespace
 
+TriMesh fillHoles(const TriMesh& mesh) {
+  // Boundary edges (used once, a->b) chain into loops; each loop is closed by a fan around its
+  // centroid whose triangles use every boundary edge in the opposite direction (b->a).
+  std::map<std::pair<int32_t, int32_t>, int> use;
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t a = t[k], b = t[(k + 1) % 3];
+      auto rev = use.find({b, a});
+      if (rev != use.end() && rev->second > 0) --rev->second;
+      else ++use[{a, b}];
+    }
+  std::map<int32_t, int32_t> next;  // boundary edge a->b, keyed by b (the fan walks b->a)
+  for (const auto& [e, n] : use)
+    if (n > 0) next[e.second] = e.first;
+  TriMesh out = mesh;
+  while (!next.empty()) {
+    std::vector<int32_t> loop;
+    int32_t v = next.begin()->first;
+    while (next.count(v)) {
+      loop.push_back(v);
+      const int32_t w = next[v];
+      next.erase(v);
+      v = w;
+    }
+    if (loop.size() < 3) continue;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int32_t q : loop) c += mesh.vertices[size_t(q)];
+    out.vertices.push_back(c / double(loop.size()));
+    const int32_t ci = int32_t(out.vertices.size() - 1);
+    for (size_t k = 0; k < loop.size(); ++k)
+      out.triangles.push_back({loop[k], loop[(k + 1) % loop.size()], ci});
+  }
+  return out;
+}
+
 ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
@@ -104,10 +140,18 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   std::vector<openvdb::Vec3s> pts;
   std::vector<openvdb::Vec3I> tris;
   std::vector<openvdb::Vec4I> quads;
-  pts.reserve(mesh.vertices.size());
-  for (const auto& v : mesh.vertices)
+  // A mesh with holes gets its boundary loops filled first: the sign of meshToVolume's flood
+  // fill would leak through them. Orientation does not matter to meshToVolume.
+  TriMesh closed;
+  const TriMesh* src = &mesh;
+  if (!mesh_ok && !analyzeTopology(mesh).closed()) {
+    closed = fillHoles(mesh);
+    src = &closed;
+  }
+  pts.reserve(src->vertices.size());
+  for (const auto& v : src->vertices)
     pts.push_back(xform->worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z())));
-  for (const auto& t : mesh.triangles) tris.emplace_back(t[0], t[1], t[2]);
+  for (const auto& t : src->triangles) tris.emplace_back(t[0], t[1], t[2]);
   const float ex = 3.0f;
   const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);

@@ -42,6 +42,10 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& op
 // From an existing level set (e.g. a .vdb input): the outer surface is its zero isosurface.
 ShellResult buildShellFromLevelSet(const openvdb::FloatGrid& level_set, const ShellOptions& options);
 
+// Closes every boundary loop of an indexed mesh with a fan around the loop's centroid
+// (orientation opposite to the loop's triangles). The result feeds meshToVolume only.
+TriMesh fillHoles(const TriMesh& mesh);
+
 // Zero isosurface of a level set as a closed, outward-oriented triangle mesh (world mm).
 TriMesh levelSetToMesh(const openvdb::FloatGrid& grid, double adaptivity = 0.0);
 
