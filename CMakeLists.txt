@@ -28,6 +28,9 @@ find_package(nlohmann_json REQUIRED)
 add_library(sfcarve_warnings INTERFACE)
 target_compile_options(sfcarve_warnings INTERFACE -Wall -Wextra -Werror)
 
+# The sanitizer build: -O1 without debug info keeps OpenVDB-heavy translation units quick to
+# compile and the tests quick enough to run (scripts/test.sh uses CMAKE_BUILD_TYPE=Sanitize).
+set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g0" CACHE STRING "" FORCE)
 if(SFCARVE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
