@@ -124,6 +124,8 @@ TEST(Carve, SameInputSameOutputBytes) {
   EXPECT_EQ(a.result.mesh.vertices, b.result.mesh.vertices);
   EXPECT_EQ(a.result.mesh.triangles, b.result.mesh.triangles);
   EXPECT_EQ(carveReportJson(a.model, {}, a.result, "x", false), carveReportJson(b.model, {}, b.result, "x", false));
+  const VerifyReport vr = verifyMesh(a.result.mesh, VerifyOptions{});
+  EXPECT_TRUE(vr.passed()) << vr.summary();
 }
 
 // CLI: exit 3 with a clear message for a model that cannot stand, best result still written;
@@ -147,7 +149,12 @@ TEST(CarveCli, UnbalanceableModelExitsThreeAndWritesBest) {
   EXPECT_EQ(runCli("carve " + p.string() + " --goal stand --cell 3 -o " + out.string(), &err), 3) << err;
   EXPECT_NE(err.find("cannot be balanced by carving alone"), std::string::npos) << err;
   EXPECT_NE(err.find("margin"), std::string::npos) << err;
-  EXPECT_TRUE(fs::exists(out / "toofar.stl"));
+  ASSERT_TRUE(fs::exists(out / "toofar.stl"));
+  // The best result is still printable (it just does not stand).
+  const MeshReadResult best = readMesh((out / "toofar.stl").string());
+  EXPECT_TRUE(best.topology.closed() && best.topology.oriented());
+  const VerifyReport vr = verifyMesh(best.mesh, VerifyOptions{});
+  EXPECT_TRUE(vr.passed()) << vr.summary();
   EXPECT_TRUE(fs::exists(out / "toofar.vdb"));
   EXPECT_TRUE(fs::exists(out / "toofar.json"));
 }
