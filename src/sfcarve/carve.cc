@@ -7,7 +7,6 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
@@ -15,7 +14,6 @@
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/solve.h"
 #include "sfcarve/support.h"
-#include "sfcarve/topology.h"
 #include "sfcarve/vdb_io.h"
 
 namespace sfcarve {
@@ -174,18 +172,19 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       DitherOptions nopt = dopt;
       nopt.naive = true;
       DitherResult nr = dither(grid, dtau, nopt);
-      snapSmallVoids(&nr.structure, tau_min, min_width);
+      const size_t naive_snapped = snapSmallVoids(&nr.structure, tau_min, min_width);
       r.naive = evaluate(nr.structure);
       if (r.naive.energy < best_energy) {
         best_energy = r.naive.energy;
         best = nr.structure;
         best_fig = r.naive;
+        r.snapped_small_voids = naive_snapped;
         r.used_naive = true;
       }
     }
     say("iteration " + std::to_string(it) + ": dithering");
     DitherResult dr = dither(grid, dtau, dopt, have_prev ? &prev : nullptr);
-    r.snapped_small_voids = snapSmallVoids(&dr.structure, tau_min, min_width);
+    const size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
     rec.dither_seconds = dr.seconds;
     r.dither_seconds += dr.seconds;
     rec.dithered = evaluate(dr.structure);
@@ -199,6 +198,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       best_energy = rec.dithered.energy;
       best = dr.structure;
       best_fig = rec.dithered;
+      r.snapped_small_voids = snapped;
       r.used_naive = false;
     }
     r.iterations.push_back(rec);

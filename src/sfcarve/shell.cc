@@ -1,13 +1,11 @@
 #include "sfcarve/shell.h"
 
-#include <openvdb/tools/LevelSetUtil.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <chrono>
 #include <map>
 #include <cmath>
-#include <sstream>
 
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
@@ -169,21 +167,6 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   }
   finishShell(r, o, in * r.voxel_mm);
   r.seconds = seconds(t0);
-  return r;
-}
-
-ShellResult buildShellFromLevelSet(const openvdb::FloatGrid& ls, const ShellOptions& o) {
-  // Rebuild through the mesh: gives the outer surface for exact integrals and a band deep
-  // enough for the lattice, at the requested voxel size.
-  TriMesh outer = levelSetToMesh(ls, 0.0);
-  if (outer.empty()) throwError(ErrorCode::kBadInput, "the level set has no zero crossing (empty surface)");
-  const auto topo = analyzeTopology(outer);
-  ShellOptions oo = o;
-  if (oo.voxel_mm <= 0) oo.voxel_mm = ls.voxelSize()[0];
-  ShellResult r = buildShell(outer, true, oo);
-  if (!topo.closed())
-    r.warnings.push_back("the level set's zero surface is not closed (it touches the grid's active region boundary)");
-  r.outer_rebuilt = true;
   return r;
 }
 

@@ -39,9 +39,6 @@ double autoVoxelSize(const Eigen::Vector3d& bbox_size_mm, double cell_mm);
 // Throws Error(kBadOptions) when the shell is thicker than the model (empty interior).
 ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& options);
 
-// From an existing level set (e.g. a .vdb input): the outer surface is its zero isosurface.
-ShellResult buildShellFromLevelSet(const openvdb::FloatGrid& level_set, const ShellOptions& options);
-
 // Closes every boundary loop of an indexed mesh with a fan around the loop's centroid
 // (orientation opposite to the loop's triangles). The result feeds meshToVolume only.
 TriMesh fillHoles(const TriMesh& mesh);
