@@ -84,6 +84,7 @@ bool CarveOptions::IsValid(std::string* error) const {
   if (max_iterations < 1) return fail("--max-iter must be >= 1");
   if (!(tau_start > 0 && tau_start < 0.5)) return fail("tau_start must be in (0, 0.5)");
   if (solver_iterations < 1) return fail("solver iterations must be >= 1");
+  if (refine_max_passes < 1) return fail("refine_max_passes must be >= 1");
   if (num_threads < 1) return fail("threads must be >= 1");
   if (!(min_void_samples >= 0)) return fail("min_void_samples must be >= 0");
   if (target && !(std::isfinite(target->x()) && std::isfinite(target->y())))
@@ -184,9 +185,23 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     }
     say("iteration " + std::to_string(it) + ": dithering");
     DitherResult dr = dither(grid, dtau, dopt, have_prev ? &prev : nullptr);
-    const size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
+    size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
     rec.dither_seconds = dr.seconds;
     r.dither_seconds += dr.seconds;
+    rec.unrefined = evaluate(dr.structure);
+    if (opt.refine) {
+      say("iteration " + std::to_string(it) + ": refining");
+      RefineOptions ro;
+      ro.tau_min = tau_min;
+      ro.min_void_width = min_width;
+      ro.max_passes = opt.refine_max_passes;
+      rec.refine = refine(model.body, spec, &dr, ro);  // also recomputes dr.cavity
+      rec.refined = true;
+      rec.refine_seconds = rec.refine.seconds;
+      r.refine_seconds += rec.refine.seconds;
+      // Refined boxes are kept meshable by refine itself; this only rounds what it left alone.
+      snapped += snapSmallVoids(&dr.structure, tau_min, min_width);
+    }
     rec.dithered = evaluate(dr.structure);
     rec.ghosts = dr.num_ghosts;
     rec.cavities = dr.num_cavities;
@@ -263,6 +278,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
   j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
                   {"contact_eps_mm", opt.contact_eps_mm}, {"max_iterations", opt.max_iterations},
+                  {"refine", opt.refine},
                   {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
   J contact;
   contact["ground_z_mm"] = r.contact.ground_z;
@@ -286,6 +302,24 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
     e["refused_openings"] = it.refused;
     e["changed_cells"] = it.changed_cells;
     e["solver_iterations"] = it.solver_iterations;
+    if (it.refined) {
+      J rf;
+      rf["unrefined"] = stageJson(it.unrefined);
+      rf["energy_before"] = it.refine.energy_before;
+      rf["energy_after"] = it.refine.energy_after;
+      rf["passes"] = it.refine.passes;
+      rf["moves_tried"] = it.refine.moves_tried;
+      rf["moves_accepted"] = it.refine.moves_accepted;
+      J acc, ref;
+      for (int k = 0; k < kNumRefineMoves; ++k) {
+        acc[refineMoveName(RefineMove(k))] = it.refine.accepted[size_t(k)];
+        ref[refineMoveName(RefineMove(k))] = it.refine.refused_support[size_t(k)];
+      }
+      rf["accepted"] = acc;
+      rf["refused_support"] = ref;
+      if (timings) rf["seconds"] = it.refine.seconds;
+      e["refine"] = rf;
+    }
     if (timings) {
       e["solve_seconds"] = it.solve_seconds;
       e["dither_seconds"] = it.dither_seconds;
@@ -324,7 +358,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   if (timings)
     j["seconds"] = {{"read", model.read_seconds}, {"shell", model.shell.seconds},
                     {"lattice", model.lattice.seconds}, {"solve", r.solve_seconds},
-                    {"dither", r.dither_seconds}, {"voids_fill", r.voids.fill_seconds},
+                    {"dither", r.dither_seconds}, {"refine", r.refine_seconds}, {"voids_fill", r.voids.fill_seconds},
                     {"voids_mesh", r.voids.mesh_seconds}, {"carve_total", r.total_seconds}};
   J warn = J::array();
   for (const auto& w : model.warnings) warn.push_back(w);

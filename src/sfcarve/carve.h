@@ -16,6 +16,13 @@
 //   Voids too small to mesh (box narrower than min_void_samples samples on some axis) are made
 //   solid before the energy of a dithered structure is evaluated, so every reported figure is
 //   that of the structure that is meshed.
+//   refine (refine.h, on by default): after dithering and snapping, a deterministic local search
+//   opens/closes faces, solidifies/hollows cells and thins walls while the exact energy
+//   decreases and the support rule holds; it keeps every box it touches at least min_void_samples
+//   wide (then snapping runs again and is a no-op on refined cells). The cavity bookkeeping for
+//   the next iteration is recomputed from the refined structure. So the "dithered" figure of
+//   table 2 is that of the dithered + refined structure (IterationRecord::unrefined keeps the
+//   figure before refining).
 #pragma once
 #include <algorithm>
 #include <functional>
@@ -27,6 +34,7 @@
 #include "sfcarve/dither.h"
 #include "sfcarve/objectives.h"
 #include "sfcarve/prepare.h"
+#include "sfcarve/refine.h"
 #include "sfcarve/structure.h"
 #include "sfcarve/voids.h"
 
@@ -53,6 +61,8 @@ struct CarveOptions {
   double w_spin = 1.0, w_com = 1.0, w_axis = 1.0;  // spin weights (objectives.h)
   double min_void_samples = 2.0;          // voids narrower than this many samples are rounded
   VoidMeshOptions voids = autoVoidOptions();  // samples_per_cell 0 = autoSamplesPerCell()
+  bool refine = true;                     // post-dither refinement (refine.h); --no-refine
+  int refine_max_passes = 30;             // RefineOptions::max_passes
   bool IsValid(std::string* error) const;
 };
 
@@ -68,11 +78,14 @@ struct IterationRecord {
   int iteration = 0;
   size_t free_cells = 0;
   StageFigure continuous;  // after the solve (idealized for iteration 1)
-  StageFigure dithered;    // after dithering (+ small-void snapping)
+  StageFigure dithered;    // after dithering (+ small-void snapping) and refining
+  StageFigure unrefined;   // after dithering (+ small-void snapping), before refining
+  bool refined = false;    // refine ran (CarveOptions::refine)
+  RefineResult refine;     // moves tried/accepted per kind, energies, seconds
   int64_t ghosts = 0, cavities = 0, opened_faces = 0, refused = 0;
   size_t changed_cells = 0;  // cells whose offsets differ from the previous dithered result
   int solver_iterations = 0;
-  double solve_seconds = 0.0, dither_seconds = 0.0;
+  double solve_seconds = 0.0, dither_seconds = 0.0, refine_seconds = 0.0;
 };
 
 struct CarveResult {
@@ -97,6 +110,7 @@ struct CarveResult {
   double void_volume_mm3 = 0.0;     // predicted
   double mass_saved = 0.0;          // void volume / body volume
   double solve_seconds = 0.0, dither_seconds = 0.0, mesh_seconds = 0.0, total_seconds = 0.0;
+  double refine_seconds = 0.0;  // all refine() calls
 };
 
 using ProgressCallback = std::function<void(const std::string& message)>;

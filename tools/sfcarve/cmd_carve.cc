@@ -28,6 +28,7 @@ int runCarve(int argc, char** argv) {
   ModelFlags f;
   CarveOptions co;
   std::string in, outdir, goal = "stand", format = "stl", target;
+  bool no_refine = false;
   po::options_description main(
       "usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
       "Carves support-free voids so the printed model stands (or spins). Writes\n"
@@ -43,6 +44,7 @@ int runCarve(int argc, char** argv) {
       ("contact-eps", po::value(&co.contact_eps_mm)->default_value(0.1), "height above the lowest point that counts as ground contact, mm")
       ("tmin", po::value(&co.t_min_mm)->default_value(0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
+      ("no-refine", po::bool_switch(&no_refine), "skip the post-dither refinement (local search on the exact energy)")
       ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: two samples across the thinnest wall, 4..16)")
       ("adaptivity", po::value(&co.voids.adaptivity)->default_value(1.0), "volumeToMesh adaptivity of the voids, [0, 1]");
   po::options_description all;
@@ -58,6 +60,7 @@ int runCarve(int argc, char** argv) {
   else if (goal == "spin") co.goal = Goal::kSpin;
   else throw Error(ErrorCode::kBadOptions, "--goal must be stand or spin (got '" + goal + "')");
   if (!target.empty()) co.target = parseXY(target);
+  co.refine = !no_refine;
   parseMeshFormat(format);
   checkModelFlags(f, vm);
   co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -86,6 +89,15 @@ int runCarve(int argc, char** argv) {
   std::printf("cells          %zu (cell %.4g mm, alpha %.4g deg)\n", model.lattice.grid->size(), model.cell_mm,
               model.lattice.grid->geom.alpha_deg);
   std::printf("iterations     %zu\n", r.iterations.size());
+  if (co.refine && !r.iterations.empty()) {
+    int64_t acc[kNumRefineMoves] = {};
+    for (const auto& it : r.iterations)
+      for (int k = 0; k < kNumRefineMoves; ++k) acc[k] += it.refine.accepted[size_t(k)];
+    std::printf("refine         %.3f s;", r.refine_seconds);
+    for (int k = 0; k < kNumRefineMoves; ++k)
+      std::printf(" %s %lld", refineMoveName(RefineMove(k)), static_cast<long long>(acc[k]));
+    std::printf(" (accepted moves, all iterations)\n");
+  }
   std::printf("distance (mm)  input %.3f | idealized %.3f | naive %.3f | dithered %.3f%s\n", r.input.distance_mm,
               r.idealized.distance_mm, r.naive.distance_mm, r.dithered.distance_mm,
               r.used_naive ? " (naive was better: used)" : "");

@@ -1,0 +1,411 @@
+#include "sfcarve/refine.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "sfcarve/error.h"
+#include "sfcarve/integrals.h"
+#include "sfcarve/support.h"
+
+namespace sfcarve {
+
+const char* refineMoveName(RefineMove m) {
+  switch (m) {
+    case RefineMove::kOpenFace: return "open_face";
+    case RefineMove::kCloseFace: return "close_face";
+    case RefineMove::kSolidify: return "solidify";
+    case RefineMove::kHollow: return "hollow";
+    case RefineMove::kThinWall: return "thin_wall";
+  }
+  return "unknown";
+}
+
+bool RefineOptions::IsValid(std::string* error) const {
+  auto fail = [&](const char* m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(tau_min > 0.0 && tau_min <= 0.5)) return fail("refine: tau_min must be in (0, 0.5]");
+  if (!(min_void_width >= 0.0) || !std::isfinite(min_void_width))
+    return fail("refine: min_void_width must be >= 0 lattice units");
+  if (max_passes < 1) return fail("refine: max_passes must be >= 1");
+  return true;
+}
+
+namespace {
+
+constexpr double kRelTol = 1e-13;  // a move must gain more than this fraction of the energy
+constexpr int kMaxCandidates = 14;  // per cell: 3 open + 3 close + solidify + hollow + 6 thin
+
+struct Move {
+  double energy;  // energy after the move (scored)
+  int32_t cell;
+  uint8_t kind;  // RefineMove
+  uint8_t arg;   // axis (open/close) or side 0..5 (thin)
+};
+
+// The offsets a move writes (up to the cell and its six neighbours) and its presence change.
+struct Change {
+  int n = 0;
+  std::array<int32_t, 7> cell{};
+  std::array<FaceOffsets, 7> off{};
+  int32_t open_slot = -1;
+  int nclose = 0;
+  std::array<int32_t, 6> close_slots{};
+};
+
+class Refiner {
+ public:
+  Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s, const RefineOptions& o)
+      : s_(*s), g_(*s->grid), st_(*s), opt_(o) {
+    spec_ = spec;
+    ref_ = spec.goal == Goal::kSpin ? spec.spin_point
+                                    : (body.v > 0 ? body.centreOfMass() : Eigen::Vector3d::Zero());
+    spec_.target -= ref_.head<2>();
+    spec_.spin_point -= ref_;
+    body_ref_ = shiftMoments(body, Eigen::Vector3d::Zero(), ref_);
+    tau_min_ = o.tau_min;
+    w_req_ = std::min(o.min_void_width, 1.0 - 2.0 * o.tau_min) - 1e-12;
+    box_.resize(g_.size());
+    for (size_t c = 0; c < g_.size(); ++c) box_[c] = boxOf(int32_t(c), s_.off[c]);
+  }
+
+  bool supportFree() const { return st_.allSupported(); }
+  int64_t evaluations() const { return st_.evaluations(); }
+
+  // One pass; returns the number of accepted moves.
+  int64_t pass(RefineResult* r) {
+    recomputeTotal();
+    const size_t n = g_.size();
+    std::vector<Move> cand(n * kMaxCandidates);
+    std::vector<uint8_t> count(n, 0);
+    const double e0 = energy_;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256), [&](const tbb::blocked_range<size_t>& rg) {
+      Change ch;
+      for (size_t c = rg.begin(); c != rg.end(); ++c) {
+        uint8_t k = 0;
+        for (int kind = 0; kind < kNumRefineMoves; ++kind) {
+          if (!opt_.moves[size_t(kind)]) continue;
+          const int nargs = kind == int(RefineMove::kOpenFace) || kind == int(RefineMove::kCloseFace)
+                                ? 3
+                                : kind == int(RefineMove::kThinWall) ? 6 : 1;
+          for (int a = 0; a < nargs; ++a) {
+            const Move m{0.0, int32_t(c), uint8_t(kind), uint8_t(a)};
+            if (!build(m, &ch)) continue;
+            const double e = energyAfter(ch);
+            if (e < e0 - kRelTol * std::abs(e0)) cand[c * kMaxCandidates + k++] = Move{e, m.cell, m.kind, m.arg};
+          }
+        }
+        count[c] = k;
+      }
+    });
+    heap_.clear();
+    for (size_t c = 0; c < n; ++c)
+      for (uint8_t k = 0; k < count[c]; ++k) heap_.push_back(cand[c * kMaxCandidates + k]);
+    std::make_heap(heap_.begin(), heap_.end(), worse);
+    int64_t accepted = 0;
+    Change ch;
+    while (!heap_.empty()) {
+      std::pop_heap(heap_.begin(), heap_.end(), worse);
+      const Move m = heap_.back();
+      heap_.pop_back();
+      if (!build(m, &ch)) continue;  // no longer applicable
+      const size_t kind = m.kind;
+      ++r->tried[kind];
+      const double e = energyAfter(ch);
+      if (!(e < energy_ - kRelTol * std::abs(energy_))) continue;
+      if (ch.open_slot >= 0 && !st_.tryOpen({ch.open_slot})) {
+        ++r->refused_support[kind];
+        continue;
+      }
+      if (ch.nclose > 0) {
+        std::vector<int32_t> sl(ch.close_slots.begin(), ch.close_slots.begin() + ch.nclose);
+        if (!st_.setPresent(sl, true)) {
+          st_.undo();
+          ++r->refused_support[kind];
+          continue;
+        }
+      }
+      commit(ch);
+      energy_ = e;
+      ++r->accepted[kind];
+      ++accepted;
+      pushFollowUps(ch);
+    }
+    return accepted;
+  }
+
+ private:
+  Moments boxOf(int32_t c, const FaceOffsets& o) const {
+    return hollowBoxMoments(g_.geom, g_.cells[size_t(c)], o, ref_);
+  }
+  // Heap order: the move with the lowest scored energy first; ties by cell, kind, arg.
+  static bool worse(const Move& a, const Move& b) {
+    if (a.energy != b.energy) return a.energy > b.energy;
+    if (a.cell != b.cell) return a.cell > b.cell;
+    if (a.kind != b.kind) return a.kind > b.kind;
+    return a.arg > b.arg;
+  }
+  void pushIfImproving(const Move& m) {
+    if (!opt_.moves[m.kind]) return;
+    Change ch;
+    if (!build(m, &ch)) return;
+    const double e = energyAfter(ch);
+    if (!(e < energy_ - kRelTol * std::abs(energy_))) return;
+    heap_.push_back(Move{e, m.cell, m.kind, m.arg});
+    std::push_heap(heap_.begin(), heap_.end(), worse);
+  }
+  // Moves that an accepted change can make applicable within the same pass: opening the faces
+  // of every changed cell (a hollowed cell can now be opened) and opening the holders of an
+  // opened face (a wall that only held the opened face is free now).
+  void pushFollowUps(const Change& ch) {
+    const uint8_t open = uint8_t(RefineMove::kOpenFace);
+    for (int i = 0; i < ch.n; ++i) {
+      const int32_t c = ch.cell[size_t(i)];
+      const auto& nb = st_.neighbors(c);
+      for (int a = 0; a < 3; ++a) {
+        pushIfImproving(Move{0.0, c, open, uint8_t(a)});
+        if (nb[size_t(2 * a + 1)] >= 0) pushIfImproving(Move{0.0, nb[size_t(2 * a + 1)], open, uint8_t(a)});
+      }
+    }
+    if (ch.open_slot >= 0) {
+      // Holders of the lower edges of F_a(v): F_a(v - e_x) and F_x(v - e_a), x != a.
+      const Face f = st_.face(ch.open_slot);
+      for (int x = 0; x < 3; ++x) {
+        if (x == f.axis) continue;
+        Ijk p = f.v, q = f.v;
+        p[x] -= 1;
+        q[f.axis] -= 1;
+        for (const Face& h : {Face{f.axis, p}, Face{x, q}}) {
+          const int32_t sl = st_.slot(h);
+          if (sl >= 0) pushIfImproving(Move{0.0, sl / 3, open, uint8_t(sl % 3)});
+        }
+      }
+    }
+  }
+  static bool hollow(const FaceOffsets& o) {
+    return o[0] + o[1] < 1.0 && o[2] + o[3] < 1.0 && o[4] + o[5] < 1.0;
+  }
+  bool widthOk(const FaceOffsets& o) const {
+    if (!hollow(o)) return true;
+    for (int a = 0; a < 3; ++a)
+      if (1.0 - o[2 * a] - o[2 * a + 1] < w_req_) return false;
+    return true;
+  }
+  double energyOf(const Moments& m) const {
+    if (!(m.v > 0.0)) return std::numeric_limits<double>::infinity();
+    if (spec_.goal == Goal::kStand) {
+      const Eigen::Vector2d d = m.p.head<2>() / m.v - spec_.target;
+      return 0.5 * d.squaredNorm();
+    }
+    return energy(m, spec_);
+  }
+  void recomputeTotal() {
+    Moments voids;
+    for (const Moments& b : box_) voids += b;
+    total_ = body_ref_ - voids;
+    energy_ = energyOf(total_);
+  }
+  double energyAfter(const Change& ch) const {
+    Moments m = total_;
+    for (int i = 0; i < ch.n; ++i) {
+      m += box_[size_t(ch.cell[size_t(i)])];
+      m -= boxOf(ch.cell[size_t(i)], ch.off[size_t(i)]);
+    }
+    return energyOf(m);
+  }
+  void commit(const Change& ch) {
+    for (int i = 0; i < ch.n; ++i) {
+      const size_t c = size_t(ch.cell[size_t(i)]);
+      const Moments nb = boxOf(int32_t(c), ch.off[size_t(i)]);
+      total_ += box_[c];
+      total_ -= nb;
+      box_[c] = nb;
+      s_.off[c] = ch.off[size_t(i)];
+    }
+  }
+  void add(Change* ch, int32_t c, const FaceOffsets& o) const {
+    ch->cell[size_t(ch->n)] = c;
+    ch->off[size_t(ch->n)] = o;
+    ++ch->n;
+  }
+
+  // Fills *ch for move m at the current state; false when the move does not apply.
+  bool build(const Move& m, Change* ch) const {
+    *ch = Change{};
+    const int32_t c = m.cell;
+    const FaceOffsets& o = s_.off[size_t(c)];
+    const auto& nb = st_.neighbors(c);
+    switch (RefineMove(m.kind)) {
+      case RefineMove::kOpenFace: {
+        const int a = m.arg;
+        const int32_t d = nb[size_t(2 * a)];
+        if (d < 0) return false;
+        const int32_t sl = 3 * c + a;
+        if (!st_.present(sl) || !hollow(o) || !hollow(s_.off[size_t(d)])) return false;
+        FaceOffsets oc = o, od = s_.off[size_t(d)];
+        oc[size_t(2 * a)] = 0.0;
+        od[size_t(2 * a + 1)] = 0.0;
+        if (!widthOk(oc) || !widthOk(od)) return false;
+        add(ch, c, oc);
+        add(ch, d, od);
+        ch->open_slot = sl;
+        return true;
+      }
+      case RefineMove::kCloseFace: {
+        const int a = m.arg;
+        const int32_t d = nb[size_t(2 * a)];
+        if (d < 0) return false;
+        const int32_t sl = 3 * c + a;
+        if (st_.present(sl)) return false;
+        FaceOffsets oc = o, od = s_.off[size_t(d)];
+        oc[size_t(2 * a)] = tau_min_;
+        od[size_t(2 * a + 1)] = tau_min_;
+        if (!widthOk(oc) || !widthOk(od)) return false;
+        add(ch, c, oc);
+        add(ch, d, od);
+        ch->close_slots[size_t(ch->nclose++)] = sl;
+        return true;
+      }
+      case RefineMove::kSolidify: {
+        if (!hollow(o)) return false;
+        FaceOffsets oc;
+        oc.fill(0.5);
+        add(ch, c, oc);
+        for (int k = 0; k < 6; ++k) {
+          const int32_t d = nb[size_t(k)];
+          if (d < 0) continue;
+          const int a = k / 2;
+          const int32_t sl = (k & 1) ? 3 * d + a : 3 * c + a;
+          if (st_.present(sl)) continue;
+          FaceOffsets od = s_.off[size_t(d)];
+          od[size_t(k ^ 1)] = tau_min_;
+          if (!widthOk(od)) return false;
+          add(ch, d, od);
+          ch->close_slots[size_t(ch->nclose++)] = sl;
+        }
+        return true;
+      }
+      case RefineMove::kHollow: {
+        if (hollow(o)) return false;
+        FaceOffsets oc;
+        oc.fill(tau_min_);
+        if (!widthOk(oc) || !hollow(oc)) return false;
+        add(ch, c, oc);
+        return true;
+      }
+      case RefineMove::kThinWall: {
+        const int k = m.arg;
+        if (!hollow(o) || !(o[size_t(k)] > tau_min_ * (1.0 + 1e-12))) return false;
+        FaceOffsets oc = o;
+        oc[size_t(k)] = tau_min_;
+        if (!widthOk(oc)) return false;
+        add(ch, c, oc);
+        return true;
+      }
+    }
+    return false;
+  }
+
+  Structure& s_;
+  const CellGrid& g_;
+  SupportState st_;
+  RefineOptions opt_;
+  ObjectiveSpec spec_;  // target / spin point relative to ref_
+  Eigen::Vector3d ref_ = Eigen::Vector3d::Zero();
+  Moments body_ref_;
+  double tau_min_ = 0.0, w_req_ = 0.0;
+  std::vector<Moments> box_;  // per cell: void box about ref_
+  std::vector<Move> heap_;    // candidate moves of the current pass (heap by `worse`)
+  Moments total_;             // carved object about ref_
+  double energy_ = 0.0;
+};
+
+}  // namespace
+
+RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+                    const RefineOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, why);
+  if (!spec.IsValid(&why)) throwError(ErrorCode::kBadOptions, "refine: " + why);
+  if (!s || !s->grid || s->off.size() != s->grid->size())
+    throwError(ErrorCode::kBadInput, "refine: structure without grid or of another grid");
+  RefineResult r;
+  r.energy_before = energy(body, *s, spec);
+  const Structure original = *s;
+  {
+    Refiner rf(body, spec, s, options);
+    if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
+    while (r.passes < options.max_passes) {
+      ++r.passes;
+      if (rf.pass(&r) == 0) break;
+    }
+    r.face_evaluations = rf.evaluations();
+  }
+  for (int k = 0; k < kNumRefineMoves; ++k) {
+    r.moves_tried += r.tried[size_t(k)];
+    r.moves_accepted += r.accepted[size_t(k)];
+  }
+  r.energy_after = energy(body, *s, spec);
+  if (r.energy_after > r.energy_before) {  // rounding only; keep the promise
+    *s = original;
+    r.energy_after = r.energy_before;
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+void relabelCavities(DitherResult* d) {
+  const Structure& s = d->structure;
+  const CellGrid& g = *s.grid;
+  const size_t n = g.size();
+  std::vector<int32_t> parent(n);
+  for (size_t c = 0; c < n; ++c) parent[c] = int32_t(c);
+  const auto find = [&](int32_t x) {
+    while (parent[size_t(x)] != x) {
+      parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
+      x = parent[size_t(x)];
+    }
+    return x;
+  };
+  std::vector<uint8_t> linked(n, 0);
+  d->opened_faces.clear();
+  for (size_t c = 0; c < n; ++c) {
+    for (int a = 0; a < 3; ++a) {
+      Ijk below = g.cells[c];
+      below[a] -= 1;
+      const int32_t b = g.find(below);
+      if (b < 0 || !(s.off[size_t(b)][size_t(2 * a + 1)] + s.off[c][size_t(2 * a)] <= 0.0)) continue;
+      d->opened_faces.push_back(Face{a, g.cells[c]});
+      linked[c] = linked[size_t(b)] = 1;
+      const int32_t ra = find(int32_t(c)), rb = find(b);
+      if (ra != rb) parent[size_t(std::max(ra, rb))] = std::min(ra, rb);  // root = lowest id
+    }
+  }
+  std::sort(d->opened_faces.begin(), d->opened_faces.end(), faceLess);
+  d->num_opened_faces = int64_t(d->opened_faces.size());
+  d->cavity.assign(n, -1);
+  d->num_cavities = 0;
+  for (size_t c = 0; c < n; ++c) {
+    if (!linked[c]) continue;
+    const int32_t root = find(int32_t(c));
+    d->cavity[c] = root == int32_t(c) ? int32_t(d->num_cavities++) : d->cavity[size_t(root)];
+  }
+}
+
+RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
+                    const RefineOptions& options) {
+  if (!d) throwError(ErrorCode::kBadInput, "refine: no dithering result");
+  RefineResult r = refine(body, spec, &d->structure, options);
+  relabelCavities(d);
+  return r;
+}
+
+}  // namespace sfcarve

@@ -1,0 +1,94 @@
+// Post-dither refinement (paper roadmap, "better dithering"): a deterministic, strictly
+// energy-decreasing local search on a printable, support-free Structure (structure.h).
+//
+// Dithering (dither.h) does not look at the objective: it opens every ghost face it can in a
+// fixed DFS order (refusing a whole set of faces when any one would leave a wall floating),
+// sets every other ghost wall to tau_min and keeps the continuous tau elsewhere. Starting from
+// that, refine() applies single moves, each evaluated EXACTLY with the closed-form box moments
+// (integrals.h) and the objective (objectives.h, Ceres convention energy = 0.5 |r|^2):
+//
+//   kOpenFace   open the present face between two hollow neighbour cells (both offsets -> 0).
+//   kCloseFace  close an opened face (both offsets -> tau_min).
+//   kSolidify   make a hollow cell solid (all offsets 1/2); its opened faces close, and the
+//               neighbour across each of them gets offset tau_min there.
+//   kHollow     hollow a solid cell with tau_min walls (support is unaffected: every face keeps
+//               material > 0).
+//   kThinWall   set one offset of a present face of a hollow cell that is > tau_min to tau_min.
+//
+// A move is accepted only if the energy decreases (by more than a relative 1e-13, so the search
+// terminates) and, when it changes face presence, the support rule (support.h) still holds:
+// checked incrementally with SupportState (tryOpen for openings; setPresent + allSupported +
+// undo for closings), never by re-checking the whole structure. Every pass scores every
+// candidate move of every cell at the current state (in parallel with TBB; the scores do not
+// depend on the thread count), sorts the improving ones by exact gain (ties by cell id and move
+// kind) and applies them in that order, re-evaluating each against the current state. Passes
+// repeat until one accepts nothing, or max_passes.
+//
+// Printability of the output: every offset is 0 only on an opened face (both sides 0), else
+// >= tau_min; every hollow box a move creates or changes is at least
+// min(min_void_width, 1 - 2 tau_min) wide on every axis (boxes it does not touch are left as
+// they are). Spaces: offsets and widths in LATTICE units; moments and energies as objectives.h.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sfcarve/dither.h"
+#include "sfcarve/moments.h"
+#include "sfcarve/objectives.h"
+#include "sfcarve/structure.h"
+
+namespace sfcarve {
+
+enum class RefineMove : int { kOpenFace = 0, kCloseFace, kSolidify, kHollow, kThinWall };
+constexpr int kNumRefineMoves = 5;
+// "open_face", "close_face", "solidify", "hollow", "thin_wall".
+const char* refineMoveName(RefineMove m);
+
+struct RefineOptions {
+  // Minimum printable own-wall parameter, LATTICE units, (0, 1/2] (the dithering tau_min).
+  double tau_min = 0.0509174;
+  // Hollow boxes created or changed by a move are at least min(min_void_width, 1 - 2 tau_min)
+  // wide on every axis (LATTICE units, >= 0): the meshing limit (carve.h min_void_samples / N).
+  double min_void_width = 0.0;
+  int max_passes = 30;  // >= 1
+  // Move kinds that may be used (indexed by RefineMove).
+  std::array<bool, kNumRefineMoves> moves = {true, true, true, true, true};
+
+  bool IsValid(std::string* error) const;
+};
+
+struct RefineResult {
+  int passes = 0;
+  std::array<int64_t, kNumRefineMoves> tried{};     // per kind: moves re-evaluated for applying
+  std::array<int64_t, kNumRefineMoves> accepted{};  // per kind
+  std::array<int64_t, kNumRefineMoves> refused_support{};  // per kind: improving but refused
+  int64_t moves_tried = 0, moves_accepted = 0;  // sums over kinds
+  double energy_before = 0.0;  // energy(body, input structure, spec), 0.5 |r|^2
+  double energy_after = 0.0;   // energy(body, output structure, spec) <= energy_before
+  int64_t face_evaluations = 0;  // incremental support re-checks (SupportState work counter)
+  double seconds = 0.0;          // wall time of refine()
+};
+
+// Refines *s in place (same grid). body: WORLD moments of the solid body (outer mesh); the
+// carved object is body - voidMoments(*s). Requires *s to be support-free (else throws Error
+// kBadInput); the output is support-free and its energy is never higher (if rounding made the
+// exactly recomputed energy higher, *s is restored and energy_after = energy_before).
+// Throws Error kBadOptions for invalid options or spec. Deterministic for any thread count.
+RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+                    const RefineOptions& options);
+
+// Same on a dithering result: refines d->structure and then recomputes d->opened_faces,
+// d->num_opened_faces, d->cavity and d->num_cavities from the refined structure (an opened face
+// = an interior face with material 0), so the result can be passed as `previous` to the next
+// dither(). Other counters of *d (ghosts, seeds, refusals, ...) describe the dithering only.
+RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
+                    const RefineOptions& options);
+
+// Recomputes d->opened_faces / num_opened_faces / cavity / num_cavities from d->structure (as
+// dither() defines them: a cavity is a connected component of >= 2 cells joined by opened
+// faces, ids in order of their lowest cell id).
+void relabelCavities(DitherResult* d);
+
+}  // namespace sfcarve
