@@ -1,0 +1,355 @@
+// Tests of the post-dither refinement. Support is judged by the independent full checker
+// isSupportFree(); energies by objectives.h on the whole structure (not refine's incremental
+// sums); the hand-built cases derive the expected move from geometry, not from refine.
+#include "sfcarve/refine.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "sfcarve/dither.h"
+#include "sfcarve/error.h"
+#include "sfcarve/integrals.h"
+#include "sfcarve/support.h"
+
+namespace sfcarve {
+namespace {
+
+constexpr double kTauMin = 0.1;
+
+std::shared_ptr<CellGrid> makeGrid(std::vector<Ijk> cells) {
+  auto g = std::make_shared<CellGrid>();
+  g->geom = LatticeGeometry::make(1.0, 30.0);
+  g->cells = std::move(cells);
+  g->rebuildLookup();
+  return g;
+}
+
+// Random blob (shape 0) or a ball with random non-carvable holes (shape 1).
+std::shared_ptr<CellGrid> randomGrid(std::mt19937* rng, int n, int shape) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Ijk> cells;
+  const double r = 0.5 * n;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const double x = i + 0.5 - r, y = j + 0.5 - r, z = k + 0.5 - r;
+        const bool keep =
+            shape == 0 ? u(*rng) < 0.85 : (x * x + y * y + z * z < r * r && u(*rng) < 0.97);
+        if (keep) cells.push_back(Ijk(i - 3, j + 2, k - 1));
+      }
+  return makeGrid(cells);
+}
+
+// Smooth tau field crossing seeds (< tau_min/2), non-seed ghosts and printable cells.
+std::vector<double> randomTau(std::mt19937* rng, const CellGrid& g) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double p0 = 6 * u(*rng), p1 = 6 * u(*rng), noise = 0.3 * u(*rng);
+  std::vector<double> tau(g.size());
+  for (size_t c = 0; c < g.size(); ++c) {
+    const Ijk& p = g.cells[c];
+    const double s = std::sin(0.6 * p.x() + p0) * std::cos(0.45 * p.y() + p1) +
+                     0.5 * std::sin(0.8 * p.z() + 0.3 * p.x()) + noise * (u(*rng) - 0.5);
+    tau[c] = std::clamp(kTauMin * (0.7 + 1.8 * s), 0.0, 0.5);
+  }
+  return tau;
+}
+
+// Body = the union of the carvable cells plus a solid slab of extra mass (so the centre of
+// mass is off the cells' centroid), world moments.
+Moments bodyOf(const CellGrid& g, const Eigen::Vector3d& extra_lo = Eigen::Vector3d::Zero(),
+               const Eigen::Vector3d& extra_hi = Eigen::Vector3d::Zero()) {
+  Moments m;
+  for (const Ijk& c : g.cells)
+    m += boxMoments(g.geom, c.cast<double>(), c.cast<double>() + Eigen::Vector3d::Ones());
+  if ((extra_hi - extra_lo).minCoeff() > 0) m += boxMoments(g.geom, extra_lo, extra_hi);
+  return m;
+}
+
+RefineOptions opts() {
+  RefineOptions o;
+  o.tau_min = kTauMin;
+  return o;
+}
+
+ObjectiveSpec standAt(const Eigen::Vector2d& target) {
+  ObjectiveSpec s;
+  s.goal = Goal::kStand;
+  s.target = target;
+  return s;
+}
+
+// Printable walls: every offset in [0, 1/2], 0 only on an opened face (both sides 0), else
+// >= tau_min.
+void expectPrintable(const Structure& s, double tau_min) {
+  const CellGrid& g = *s.grid;
+  for (size_t c = 0; c < g.size(); ++c) {
+    if (!s.hasVoid(c)) continue;
+    for (int k = 0; k < 6; ++k) {
+      const double o = s.off[c][size_t(k)];
+      EXPECT_LE(o, 0.5);
+      if (o >= tau_min - 1e-12) continue;
+      EXPECT_EQ(o, 0.0) << "cell " << c << " side " << k << ": wall thinner than tau_min";
+      Ijk other = g.cells[c];
+      other[k / 2] += (k & 1) ? 1 : -1;
+      const int32_t d = g.find(other);
+      ASSERT_GE(d, 0) << "cell " << c << " side " << k << ": void opened onto the shell";
+      EXPECT_EQ(s.off[size_t(d)][size_t(k ^ 1)], 0.0) << "half-open face, cell " << c;
+    }
+  }
+}
+
+// Cavity labels consistent with the structure: an opened face joins two cells of one cavity,
+// a cell is in a cavity iff it has an opened face.
+void expectCavitiesConsistent(const DitherResult& d) {
+  const CellGrid& g = *d.structure.grid;
+  std::vector<int> opened(g.size(), 0);
+  int64_t faces = 0;
+  for (size_t c = 0; c < g.size(); ++c) {
+    for (int a = 0; a < 3; ++a) {
+      Ijk below = g.cells[c];
+      below[a] -= 1;
+      const int32_t b = g.find(below);
+      if (b < 0 || d.structure.faceMaterial(a, g.cells[c]) > 0) continue;
+      ++faces;
+      ++opened[c];
+      ++opened[size_t(b)];
+      EXPECT_EQ(d.cavity[c], d.cavity[size_t(b)]);
+      EXPECT_TRUE(std::find(d.opened_faces.begin(), d.opened_faces.end(),
+                            Face{a, g.cells[c]}) != d.opened_faces.end());
+    }
+  }
+  EXPECT_EQ(int64_t(d.opened_faces.size()), faces);
+  EXPECT_EQ(d.num_opened_faces, faces);
+  int32_t max_id = -1;
+  for (size_t c = 0; c < g.size(); ++c) {
+    EXPECT_EQ(d.cavity[c] >= 0, opened[c] > 0) << "cell " << c;
+    max_id = std::max(max_id, d.cavity[c]);
+  }
+  EXPECT_EQ(d.num_cavities, int64_t(max_id) + 1);
+}
+
+TEST(Refine, OptionsValidation) {
+  RefineOptions o;
+  std::string err;
+  EXPECT_TRUE(o.IsValid(&err));
+  o.tau_min = 0.0;
+  EXPECT_FALSE(o.IsValid(&err));
+  EXPECT_FALSE(err.empty());
+  o = RefineOptions();
+  o.min_void_width = -1.0;
+  EXPECT_FALSE(o.IsValid(&err));
+  o = RefineOptions();
+  o.max_passes = 0;
+  EXPECT_FALSE(o.IsValid(&err));
+  const auto g = makeGrid({Ijk(0, 0, 0)});
+  Structure s = Structure::uniform(g, 0.3);
+  EXPECT_THROW(refine(bodyOf(*g), standAt({0, 0}), &s, o), Error);
+}
+
+TEST(Refine, InputThatIsNotSupportFreeThrows) {
+  // Three hollow cells around a shell cell, both lower faces of the notch opened: the shell
+  // tip above hangs (see the support-refused test below for the geometry).
+  const auto g = makeGrid({Ijk(0, 0, 0), Ijk(0, 1, 0), Ijk(1, 0, 0)});
+  DitherResult d;
+  d.structure = Structure::uniform(g, kTauMin);
+  const int32_t c00 = g->find(Ijk(0, 0, 0)), c01 = g->find(Ijk(0, 1, 0)), c10 = g->find(Ijk(1, 0, 0));
+  d.structure.off[size_t(c00)][3] = d.structure.off[size_t(c01)][2] = 0.0;  // F_1((0,1,0))
+  d.structure.off[size_t(c00)][1] = d.structure.off[size_t(c10)][0] = 0.0;  // F_0((1,0,0))
+  ASSERT_FALSE(isSupportFree(d.structure));
+  try {
+    refine(bodyOf(*g), standAt({0, 0}), &d, opts());
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadInput);
+  }
+}
+
+// A column of three cells along u3 (cell 0 solid, cells 1 and 2 hollow with tau_min walls).
+// The face between cells 1 and 2 lies at u3 = 2, above the body's centre of mass (u3 = 1.5 for
+// the cells; the extra slab is centred on the column too). Putting the target on the far side
+// of the centre of mass from that face makes opening it reduce the energy (removing mass on
+// the side away from the target moves the com towards it); the opened column is a lattice box,
+// which is support-free.
+TEST(Refine, ProfitableOpeningIsTaken) {
+  const auto g = makeGrid({Ijk(0, 0, 0), Ijk(0, 0, 1), Ijk(0, 0, 2)});
+  const Moments body = bodyOf(*g);
+  Structure s = Structure::uniform(g, kTauMin);
+  s.setUniform(size_t(g->find(Ijk(0, 0, 0))), 0.5);
+  ASSERT_TRUE(isSupportFree(s));
+  const Eigen::Vector3d face_centre = g->geom.toWorld(Eigen::Vector3d(0.5, 0.5, 2.0));
+  const Eigen::Vector3d com = (body - voidMoments(s)).centreOfMass();
+  const Eigen::Vector2d target = com.head<2>() + 5.0 * (com - face_centre).head<2>();
+  // Check the premise independently: opening that face lowers the energy.
+  Structure opened = s;
+  opened.off[size_t(g->find(Ijk(0, 0, 1)))][5] = 0.0;
+  opened.off[size_t(g->find(Ijk(0, 0, 2)))][4] = 0.0;
+  ASSERT_TRUE(isSupportFree(opened));
+  ASSERT_LT(energy(body, opened, standAt(target)), energy(body, s, standAt(target)));
+
+  RefineOptions o = opts();
+  o.moves = {true, false, false, false, false};  // openings only
+  const double before = energy(body, s, standAt(target));
+  const RefineResult r = refine(body, standAt(target), &s, o);
+  EXPECT_EQ(r.accepted[size_t(RefineMove::kOpenFace)], 1);
+  EXPECT_EQ(s.faceMaterial(2, Ijk(0, 0, 2)), 0.0);
+  EXPECT_TRUE(isSupportFree(s));
+  EXPECT_NEAR(r.energy_before, before, 1e-12 * before);
+  EXPECT_NEAR(r.energy_after, energy(body, s, standAt(target)), 1e-12 * before);
+  EXPECT_LT(r.energy_after, before);
+}
+
+// Same column, target on the side of cell 2 (top): adding mass there (solidify cell 2) and
+// removing it at the far end (hollow the solid cell 0) both move the com towards the target.
+TEST(Refine, SolidifyNearSideHollowFarSide) {
+  const auto g = makeGrid({Ijk(0, 0, 0), Ijk(0, 0, 1), Ijk(0, 0, 2)});
+  const Moments body = bodyOf(*g);
+  Structure s = Structure::uniform(g, kTauMin);
+  const size_t c0 = size_t(g->find(Ijk(0, 0, 0))), c2 = size_t(g->find(Ijk(0, 0, 2)));
+  s.setUniform(c0, 0.5);
+  const Eigen::Vector3d top = cellCentre(g->geom, Ijk(0, 0, 2));
+  const Eigen::Vector3d bottom = cellCentre(g->geom, Ijk(0, 0, 0));
+  const Eigen::Vector2d target = top.head<2>() + 3.0 * (top - bottom).head<2>();
+  RefineOptions o = opts();
+  o.moves = {false, false, true, true, false};  // solidify and hollow only
+  const RefineResult r = refine(body, standAt(target), &s, o);
+  EXPECT_FALSE(s.hasVoid(c2));
+  EXPECT_TRUE(s.hasVoid(c0));
+  for (double v : s.off[c0]) EXPECT_EQ(v, kTauMin);
+  EXPECT_GE(r.accepted[size_t(RefineMove::kSolidify)], 1);
+  EXPECT_GE(r.accepted[size_t(RefineMove::kHollow)], 1);
+  EXPECT_TRUE(isSupportFree(s));
+}
+
+// The L-shaped notch under a shell cell (support.h): cells (0,0,0), (0,1,0), (1,0,0) carvable,
+// (1,1,0) not. With F_1((0,1,0)) opened, opening F_0((1,0,0)) too would leave the lower edge
+// (v, e_2), v = (1,1,0), of the boundary face F_0(v) without a holder (its holders
+// F_0(v - e_1) = F_0((1,0,0)) and F_1(v - e_0) = F_1((0,1,0)) would both be open): the shell
+// cell above would hang. The target makes that opening profitable; refine must refuse it.
+TEST(Refine, OpeningThatBreaksSupportIsRefused) {
+  const auto g = makeGrid({Ijk(0, 0, 0), Ijk(0, 1, 0), Ijk(1, 0, 0)});
+  const Moments body = bodyOf(*g);
+  Structure s = Structure::uniform(g, kTauMin);
+  const size_t c00 = size_t(g->find(Ijk(0, 0, 0))), c01 = size_t(g->find(Ijk(0, 1, 0))),
+               c10 = size_t(g->find(Ijk(1, 0, 0)));
+  s.off[c00][3] = s.off[c01][2] = 0.0;  // F_1((0,1,0)) open
+  ASSERT_TRUE(isSupportFree(s));
+  Structure both = s;
+  both.off[c00][1] = both.off[c10][0] = 0.0;  // F_0((1,0,0)) too
+  ASSERT_FALSE(isSupportFree(both));
+  const Eigen::Vector3d face_centre = g->geom.toWorld(Eigen::Vector3d(1.0, 0.5, 0.5));
+  const Eigen::Vector3d com = (body - voidMoments(s)).centreOfMass();
+  const Eigen::Vector2d target = com.head<2>() + 5.0 * (com - face_centre).head<2>();
+  ASSERT_LT(energy(body, both, standAt(target)), energy(body, s, standAt(target)));
+
+  RefineOptions o = opts();
+  o.moves = {true, false, false, false, false};
+  const RefineResult r = refine(body, standAt(target), &s, o);
+  EXPECT_GT(s.faceMaterial(0, Ijk(1, 0, 0)), 0.0);
+  EXPECT_EQ(s.faceMaterial(1, Ijk(0, 1, 0)), 0.0);
+  EXPECT_GE(r.refused_support[size_t(RefineMove::kOpenFace)], 1);
+  EXPECT_EQ(r.accepted[size_t(RefineMove::kOpenFace)], 0);
+  EXPECT_TRUE(isSupportFree(s));
+  EXPECT_LE(r.energy_after, r.energy_before);
+}
+
+// Dithered random structures, stand and spin goals: refine ends support-free (independent
+// checker), printable, never raises the energy, keeps the cavity bookkeeping consistent (and
+// usable as the memory of the next dithering), respects the minimum void width, and is the
+// same at 1 and 2 threads.
+TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
+  int64_t accepted = 0, refused = 0, improved = 0, runs = 0;
+  std::array<int64_t, kNumRefineMoves> per_kind{};
+  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const auto grid = randomGrid(&rng, 9 + int(seed % 4), int(seed % 2));
+    const auto tau = randomTau(&rng, *grid);
+    DitherOptions dopt;
+    dopt.tau_min = kTauMin;
+    const DitherResult dithered = dither(grid, tau, dopt);
+    ASSERT_TRUE(isSupportFree(dithered.structure));
+    const Eigen::Vector3d lo(-3, 2, 8), hi(3, 6 + 4 * u(rng), 10);  // extra mass on top
+    const Moments body = bodyOf(*grid, lo, hi);
+    const Eigen::Vector3d com = body.centreOfMass();
+    for (const int goal : {0, 1}) {
+      SCOPED_TRACE(testing::Message() << "seed " << seed << " goal " << goal);
+      ObjectiveSpec spec;
+      if (goal == 0) {
+        spec = standAt(com.head<2>() + Eigen::Vector2d(4 * u(rng), 4 * u(rng)));
+      } else {
+        spec.goal = Goal::kSpin;
+        spec.spin_point = com + Eigen::Vector3d(u(rng), u(rng), -5.0);
+      }
+      RefineOptions o = opts();
+      o.min_void_width = 0.9;  // capped at 1 - 2 tau_min: every touched box is >= 0.8 wide
+      DitherResult d = dithered;
+      const double before = energy(body, d.structure, spec);
+      RefineResult r;
+      {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+        r = refine(body, spec, &d, o);
+      }
+      DitherResult d2 = dithered;
+      {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+        refine(body, spec, &d2, o);
+      }
+      EXPECT_EQ(d.structure.off, d2.structure.off) << "thread count changed the result";
+      std::vector<Face> bad;
+      EXPECT_TRUE(isSupportFree(d.structure, &bad)) << bad.size() << " unsupported faces";
+      const double after = energy(body, d.structure, spec);
+      EXPECT_LE(after, before);
+      EXPECT_NEAR(r.energy_before, before, 1e-9 * std::max(1.0, before));
+      EXPECT_NEAR(r.energy_after, after, 1e-9 * std::max(1.0, before));
+      expectPrintable(d.structure, kTauMin);
+      expectCavitiesConsistent(d);
+      for (size_t c = 0; c < grid->size(); ++c) {
+        if (d.structure.off[c] == dithered.structure.off[c] || !d.structure.hasVoid(c)) continue;
+        const auto& off = d.structure.off[c];
+        for (int a = 0; a < 3; ++a)
+          EXPECT_GE(1.0 - off[size_t(2 * a)] - off[size_t(2 * a + 1)], 1.0 - 2 * kTauMin - 1e-9);
+      }
+      // Usable as the cavity memory of the next dithering.
+      const DitherResult next = dither(grid, tau, dopt, &d);
+      EXPECT_TRUE(isSupportFree(next.structure));
+      accepted += r.moves_accepted;
+      for (int k = 0; k < kNumRefineMoves; ++k) {
+        refused += r.refused_support[size_t(k)];
+        per_kind[size_t(k)] += r.accepted[size_t(k)];
+      }
+      improved += after < before;
+      ++runs;
+    }
+  }
+  // The cases exercised the search: most runs improved, some moves were refused by support,
+  // and openings, closings/solidifications and hollowings all occurred.
+  EXPECT_GE(improved, runs - 2);
+  EXPECT_GT(accepted, 100);
+  EXPECT_GT(refused, 10);
+  EXPECT_GT(per_kind[size_t(RefineMove::kOpenFace)], 0);
+  EXPECT_GT(per_kind[size_t(RefineMove::kHollow)], 0);
+  EXPECT_GT(per_kind[size_t(RefineMove::kSolidify)] + per_kind[size_t(RefineMove::kCloseFace)], 0);
+}
+
+// A structure already at zero energy is left alone: two solid cells with the target under
+// their centre of mass; every single move (hollowing one cell) moves the com off the target.
+TEST(Refine, NothingToDoLeavesStructureUnchanged) {
+  const auto g = makeGrid({Ijk(0, 0, 0), Ijk(1, 0, 0)});
+  const Moments body = bodyOf(*g);
+  const Structure s0 = Structure::uniform(g, 0.5);
+  Structure s = s0;
+  const Eigen::Vector2d target = body.centreOfMass().head<2>();
+  const RefineResult r = refine(body, standAt(target), &s, opts());
+  EXPECT_EQ(s.off, s0.off);
+  EXPECT_EQ(r.moves_accepted, 0);
+  EXPECT_EQ(r.energy_after, r.energy_before);
+}
+
+}  // namespace
+}  // namespace sfcarve
