@@ -72,6 +72,7 @@ class Refiner {
     body_ref_ = shiftMoments(body, Eigen::Vector3d::Zero(), ref_);
     tau_min_ = o.tau_min;
     w_req_ = std::min(o.min_void_width, 1.0 - 2.0 * o.tau_min) - 1e-12;
+    refused_.assign(3 * g_.size(), 0);
     box_.resize(g_.size());
     for (size_t c = 0; c < g_.size(); ++c) box_[c] = boxOf(int32_t(c), s_.off[c]);
   }
@@ -122,6 +123,7 @@ class Refiner {
       if (!(e < energy_ - kRelTol * std::abs(energy_))) continue;
       if (ch.open_slot >= 0 && !st_.tryOpen({ch.open_slot})) {
         ++r->refused_support[kind];
+        refused_[size_t(ch.open_slot)] = 1;
         continue;
       }
       if (ch.nclose > 0) {
@@ -131,6 +133,8 @@ class Refiner {
           ++r->refused_support[kind];
           continue;
         }
+        // Closing adds support anywhere above: every refused opening may be possible again.
+        std::fill(refused_.begin(), refused_.end(), 0);
       }
       commit(ch);
       energy_ = e;
@@ -184,7 +188,9 @@ class Refiner {
         q[f.axis] -= 1;
         for (const Face& h : {Face{f.axis, p}, Face{x, q}}) {
           const int32_t sl = st_.slot(h);
-          if (sl >= 0) pushIfImproving(Move{0.0, sl / 3, open, uint8_t(sl % 3)});
+          if (sl < 0) continue;
+          refused_[size_t(sl)] = 0;  // the face it held (maybe the reason) is gone
+          pushIfImproving(Move{0.0, sl / 3, open, uint8_t(sl % 3)});
         }
       }
     }
@@ -248,7 +254,8 @@ class Refiner {
         const int32_t d = nb[size_t(2 * a)];
         if (d < 0) return false;
         const int32_t sl = 3 * c + a;
-        if (!st_.present(sl) || !hollow(o) || !hollow(s_.off[size_t(d)])) return false;
+        if (refused_[size_t(sl)] || !st_.present(sl) || !hollow(o) || !hollow(s_.off[size_t(d)]))
+          return false;
         FaceOffsets oc = o, od = s_.off[size_t(d)];
         oc[size_t(2 * a)] = 0.0;
         od[size_t(2 * a + 1)] = 0.0;
@@ -323,6 +330,10 @@ class Refiner {
   double tau_min_ = 0.0, w_req_ = 0.0;
   std::vector<Moments> box_;  // per cell: void box about ref_
   std::vector<Move> heap_;    // candidate moves of the current pass (heap by `worse`)
+  // Per interior slot: its opening was refused by the support rule and nothing that could
+  // change that verdict has happened since (a face it holds opened, or any face closed).
+  // Presence alone decides support, so skipping these is exact, not a heuristic.
+  std::vector<uint8_t> refused_;
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
 };
