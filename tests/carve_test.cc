@@ -108,15 +108,13 @@ TEST_P(CarveSample, StandsAfterCarving) {
   checkPrintableAndStanding(c, GetParam());
   ASSERT_GT(c.result.voids.carved_cells, 0u);
   EXPECT_LE(c.result.voids.max_deviation_samples, 0.5) << GetParam();
-  // Output size stays practical for slicers: at most 24 void triangles per carved cell. Met on
-  // the tower; NOT yet on spheres (about 69 per cell, docs/results.md), so it is only asserted
-  // where it holds.
-  if (GetParam() == "tower") {
-    EXPECT_LE(double(c.result.voids.triangles) / double(c.result.voids.carved_cells), 24.0);
-  }
+  // Output size stays practical for slicers: at most 24 void triangles per carved cell.
+  EXPECT_LE(double(c.result.voids.triangles) / double(c.result.voids.carved_cells), 24.0)
+      << GetParam();
 }
 
-INSTANTIATE_TEST_SUITE_P(Samples, CarveSample, ::testing::Values("tower", "spheres"));
+// The ellipsoid is the spin sample, but it does not stand solid either (margin -2.38 mm).
+INSTANTIATE_TEST_SUITE_P(Samples, CarveSample, ::testing::Values("tower", "spheres", "ellipsoid"));
 
 TEST(Carve, SameInputSameOutputBytes) {
   const fs::path p = writeLean("lean_det", 24, 50);

@@ -137,15 +137,21 @@ TEST(Voids, TransformMapsIndexToLattice) {
   const auto g = makeGrid({Ijk(0, 0, 0)});
   for (int n : {2, 4, 7}) {
     const auto t = shearedTransform(g->geom, n);
+    // Grid index v is the sample at index-space x = v + 1/2, lattice u = x / N: no sample
+    // lies on a cell boundary.
     for (int a = 0; a < 3; ++a) {
-      openvdb::Vec3d x(0, 0, 0);
-      x[a] = n;
+      openvdb::Vec3d x(-0.5, -0.5, -0.5);
+      x[a] = n - 0.5;
       const openvdb::Vec3d p = t->indexToWorld(x);
       const Eigen::Vector3d want = g->geom.origin + g->geom.A.col(a);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
     }
+    const openvdb::Vec3d p0 = t->indexToWorld(openvdb::Vec3d(0, 0, 0));
+    const Eigen::Vector3d want0 = g->geom.toWorld(Eigen::Vector3d::Constant(0.5 / n));
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(p0[c], want0[c], 1e-12);
     const Eigen::Vector3d u(0.3, -1.7, 2.25);
-    const openvdb::Vec3d p = t->indexToWorld(openvdb::Vec3d(u.x() * n, u.y() * n, u.z() * n));
+    const openvdb::Vec3d p = t->indexToWorld(
+        openvdb::Vec3d(u.x() * n - 0.5, u.y() * n - 0.5, u.z() * n - 0.5));
     const Eigen::Vector3d want = g->geom.toWorld(u);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
   }
@@ -158,15 +164,17 @@ TEST(Voids, GridIsLevelSetWithShearedTransform) {
   EXPECT_EQ(r.grid->getName(), "voids");
   EXPECT_EQ(r.grid->getGridClass(), openvdb::GRID_LEVEL_SET);
   EXPECT_FLOAT_EQ(r.grid->background(), 3.0f);
-  const openvdb::Vec3d p = r.grid->transform().indexToWorld(openvdb::Vec3d(0, 4, 0));
+  const openvdb::Vec3d p = r.grid->transform().indexToWorld(openvdb::Vec3d(-0.5, 3.5, -0.5));
   const Eigen::Vector3d want = s.grid->geom.origin + s.grid->geom.A.col(1);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
-  // Box [0.8, 3.2]^3 in index space: centre sample (2,2,2) is 1.2 deep, (0,2,2) is 0.8 out.
+  // Box [0.8, 3.2]^3 in index space; sample v sits at x = v + 1/2: (1,1,1) at 1.5 is 0.7 deep,
+  // (2,1,1) at (2.5, 1.5, 1.5) too, (0,1,1) is 0.3 out, (-1,1,1) 1.3, (3,3,3) 0.3 out on each axis.
   auto acc = r.grid->getConstAccessor();
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(2, 2, 2)), -1.2, 1e-5);
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(0, 2, 2)), 0.8, 1e-5);
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(-1, 2, 2)), 1.8, 1e-5);
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(4, 4, 4)), std::sqrt(3 * 0.8 * 0.8), 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(1, 1, 1)), -0.7, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(2, 1, 1)), -0.7, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(0, 1, 1)), 0.3, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(-1, 1, 1)), 1.3, 1e-5);
+  EXPECT_NEAR(acc.getValue(openvdb::Coord(3, 3, 3)), std::sqrt(3 * 0.3 * 0.3), 1e-5);
   EXPECT_FLOAT_EQ(acc.getValue(openvdb::Coord(20, 2, 2)), 3.0f);
 }
 
@@ -190,7 +198,9 @@ TEST(Voids, SingleBox) {
     EXPECT_LT(c.volume, det * std::pow(w + 1.0 / n, 3));
     EXPECT_LE(maxVertexDeviation(s, c.r.mesh, n), 0.5);
     EXPECT_LE(c.r.max_deviation_samples, 0.5);
-    EXPECT_LE(c.r.triangles, 24u);
+    // Planar simplification: a box is 6 rectangles, 2 triangles each, 8 corner points.
+    EXPECT_EQ(c.r.triangles, 12u);
+    EXPECT_EQ(c.r.mesh.vertices.size(), 8u);
     expectNoUnusedOrDuplicatePoints(c.r.mesh);
     // Centroid of the void matches the box centre (within a sample).
     const Moments m = meshMoments(c.r.mesh);
@@ -333,6 +343,20 @@ Structure ditheredBlock(int nx, int ny, int nz, unsigned seed, double tau_min,
   return dither(g, tau, o).structure;
 }
 
+// The meshing contract carve keeps (snapSmallVoids in carve.cc): a non-ghost box narrower than
+// min_width (lattice units) on some axis becomes solid; a box narrower than one sample might
+// hold no sample at all.
+void roundThinBoxes(Structure* s, double tau_min, double min_width) {
+  for (size_t c = 0; c < s->off.size(); ++c) {
+    auto& o = s->off[c];
+    if (!s->hasVoid(c)) continue;
+    bool ghost = false;
+    for (double v : o) ghost = ghost || v <= tau_min;
+    const double w = std::min({1 - o[0] - o[1], 1 - o[2] - o[3], 1 - o[4] - o[5]});
+    if (!ghost && w < min_width) o.fill(0.5);
+  }
+}
+
 TEST(Voids, RandomBlockIsClosedAndCompact) {
   for (unsigned seed : {1u, 2u}) {
     const Structure s = randomBlock(6, seed, seed == 1 ? 0.0 : 0.15);
@@ -413,7 +437,8 @@ TriMesh float32Welded(const TriMesh& m) {
 TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
   for (int n : {4, 8}) {
     for (double gf : {0.3, 0.6}) {
-      const Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
+      Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
+      roundThinBoxes(&s, 0.127, 2.0 / n);  // as carve does (min_void_samples = 2)
       VoidMeshOptions o;
       o.samples_per_cell = n;
       const Checked c = run(s, o);
@@ -432,6 +457,41 @@ TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
                   double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
                   c.r.max_deviation_samples);
     }
+  }
+}
+
+TEST(Voids, PlanarSimplificationKeepsTheSurface) {
+  // Same structure meshed with and without simplification: the simplified mesh uses a subset
+  // of the points, encloses the same volume and first moments (the surface did not move), has
+  // the same closed shells, and fewer triangles (adaptivity 1 already merges flat quads; the
+  // rest of the saving is at steps, creases and merged cavities).
+  for (int n : {4, 8}) {
+    Structure s = ditheredBlock(8, 8, 8, 11, 0.127, 0.5);
+    roundThinBoxes(&s, 0.127, 2.0 / n);
+    VoidMeshOptions o;
+    o.samples_per_cell = n;
+    o.build_grid = false;
+    VoidMeshOptions plain = o;
+    plain.simplify = false;
+    const Checked a = run(s, o), b = run(s, plain);
+    expectGoodShells(a);
+    expectGoodShells(b);
+    EXPECT_EQ(a.topo.shells.size(), b.topo.shells.size());
+    EXPECT_EQ(a.r.cavities, b.r.cavities);
+    // Both meshes are float32-rounded (mm); different triangulations of one surface then
+    // differ by rounding only: 1e-6 relative, and 1e-6 of volume x block size for moments.
+    EXPECT_NEAR(a.volume, b.volume, 1e-6 * b.volume);
+    const Moments ma = meshMoments(a.r.mesh), mb = meshMoments(b.r.mesh);
+    EXPECT_LT((ma.p - mb.p).norm(), 1e-6 * b.volume * 8 * kEdgeMm);
+    EXPECT_LT(double(a.r.triangles), 0.75 * double(b.r.triangles))
+        << a.r.triangles << " vs " << b.r.triangles;
+    std::set<std::array<double, 3>> pts;
+    for (const auto& p : b.r.mesh.vertices) pts.insert({p.x(), p.y(), p.z()});
+    for (const auto& p : a.r.mesh.vertices) EXPECT_TRUE(pts.count({p.x(), p.y(), p.z()}));
+    EXPECT_LE(maxVertexDeviation(s, a.r.mesh, n), 0.5);
+    std::printf("N %d: cells %zu triangles %zu simplified, %zu plain (%.1f vs %.1f per cell)\n", n,
+                a.r.carved_cells, a.r.triangles, b.r.triangles,
+                double(a.r.triangles) / a.r.carved_cells, double(b.r.triangles) / b.r.carved_cells);
   }
 }
 
@@ -455,22 +515,31 @@ TEST(Voids, CombFinsAreIntactAtTauMin) {
     ASSERT_EQ(c.topo.shells.size(), 1u);
     EXPECT_LE(maxVertexDeviation(s, c.r.mesh, n), 0.5);
     const double half = 0.5 / n;  // half a sample, lattice units
-    // Fin faces at x = f -+ tau for y in [1 + tau, 2 - tau]: vertices on both faces of every
-    // fin (within half a sample of the planes; every vertex is within half a sample of some box
-    // face, checked above) and no vertex inside a fin (a hole or a ragged fin would put some
-    // there).
+    // Fin faces at x = f -+ tau for y in [1, 2 - tau] (the teeth open onto the spine at y = 1),
+    // z in [tau, 1 - tau]: on both faces
+    // of every fin the triangles lying in that plane cover the face's area (lattice units; a
+    // hole or a ragged fin would not), and no vertex lies inside a fin.
     for (int f = 1; f <= 3; ++f) {
-      int onLeft = 0, onRight = 0;
+      double area[2] = {0.0, 0.0};
+      for (const auto& t : c.r.mesh.triangles) {
+        Eigen::Vector3d u[3];
+        for (int k = 0; k < 3; ++k) u[k] = s.grid->geom.toLattice(c.r.mesh.vertices[t[k]]);
+        for (int side = 0; side < 2; ++side) {
+          const double plane = side == 0 ? f - tau : f + tau;
+          bool on = true;
+          for (int k = 0; k < 3; ++k) on = on && std::abs(u[k].x() - plane) <= 1e-6;
+          if (on) area[side] += 0.5 * std::abs((u[1] - u[0]).cross(u[2] - u[0]).x());
+        }
+      }
+      const double want = (1.0 - tau) * (1.0 - 2.0 * tau);
+      EXPECT_NEAR(area[0], want, 1e-6) << "left face of fin " << f;
+      EXPECT_NEAR(area[1], want, 1e-6) << "right face of fin " << f;
       for (const auto& p : c.r.mesh.vertices) {
         const Eigen::Vector3d u = s.grid->geom.toLattice(p);
         if (u.y() < 1.0 + tau + half || u.y() > 2.0 - tau - half) continue;
-        const double dx = u.x() - f;
-        EXPECT_FALSE(std::abs(dx) < tau - half) << "vertex inside fin " << f << ": "
-                                                << u.transpose();
-        if (std::abs(std::abs(dx) - tau) <= half) (dx < 0 ? onLeft : onRight) += 1;
+        EXPECT_FALSE(std::abs(u.x() - f) < tau - half) << "vertex inside fin " << f << ": "
+                                                       << u.transpose();
       }
-      EXPECT_GT(onLeft, 0) << f;
-      EXPECT_GT(onRight, 0) << f;
     }
     double vmin, vmax;
     volumeBounds(s, n, &vmin, &vmax);

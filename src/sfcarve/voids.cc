@@ -127,45 +127,61 @@ struct VoidContext {
   }
 };
 
-// True when integer sample x lies in the interior of the union of the boxes of colour
-// `filter` (all when < 0): each of its 8 octants is covered by the box of the cell it enters.
-// Equivalent to sdf(x) < 0, the classification volumeToMesh uses at isovalue 0.
-inline bool insideSample(const VoidContext& ctx, int filter, const int x[3]) {
+// Samples: grid index v (integer) sits at index-space x = v + kShift, so no sample lies on a
+// cell boundary (a multiple of N). Parts of an opened face that the neighbour's box does not
+// cover are void surfaces ON the cell boundary; with samples on those planes the mesher could
+// not see them (a concave notch there has a single outside corner sample and dual contouring
+// puts its vertex inside the void, up to a sample off the surface).
+constexpr double kShift = 0.5;
+
+// True when sample v lies in the interior of the union of the boxes of colour `filter` (all
+// when < 0). The sample is strictly inside one cell, so that is its own cell's box.
+// Equivalent to sdf(v + kShift) < 0, the classification volumeToMesh uses at isovalue 0.
+inline bool insideSample(const VoidContext& ctx, int filter, const int v[3]) {
   const int n = ctx.n;
-  for (int o = 0; o < 8; ++o) {
-    Ijk c;
-    for (int a = 0; a < 3; ++a) c[a] = floorDiv((o >> a) & 1 ? x[a] : x[a] - 1, n);
-    const int32_t id = ctx.grid->find(c);
-    if (id < 0 || !ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) return false;
-    const Box& b = ctx.box[id];
-    for (int a = 0; a < 3; ++a) {
-      const bool up = (o >> a) & 1;
-      if (up ? !(b.lo[a] <= x[a] && x[a] < b.hi[a]) : !(b.lo[a] < x[a] && x[a] <= b.hi[a]))
-        return false;
-    }
+  Ijk c;
+  for (int a = 0; a < 3; ++a) c[a] = floorDiv(v[a], n);
+  const int32_t id = ctx.grid->find(c);
+  if (id < 0 || !ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) return false;
+  const Box& b = ctx.box[id];
+  for (int a = 0; a < 3; ++a) {
+    const double x = v[a] + kShift;
+    if (!(b.lo[a] < x && x < b.hi[a])) return false;
   }
   return true;
 }
 
-// Exact crossing coordinate (along axis a) of the union boundary on the unit edge from the
-// interior sample `in` to the exterior sample in + dir * e_a.
+// Exact crossing coordinate (index space, along axis a) of the union boundary on the unit edge
+// from the interior sample `in` to the exterior sample in + dir * e_a. The edge crosses at most
+// one cell boundary (N >= 2); the union continues across it only through an opened face (both
+// boxes reach the boundary) whose far box contains the edge's line.
 inline double edgeCrossing(const VoidContext& ctx, int filter, const int in[3], int a, int dir) {
   const int n = ctx.n;
-  const int ca = floorDiv(dir > 0 ? in[a] : in[a] - 1, n);  // cell of the open segment
-  double t = dir > 0 ? in[a] + 1.0 : in[a] - 1.0;
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  for (int q = 0; q < 4; ++q) {
-    const bool ub = q & 1, uc = q & 2;
-    Ijk cell;
-    cell[a] = ca;
-    cell[b] = floorDiv(ub ? in[b] : in[b] - 1, n);
-    cell[c] = floorDiv(uc ? in[c] : in[c] - 1, n);
-    const int32_t id = ctx.grid->find(cell);
-    if (id < 0 || !ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) return in[a];
-    const Box& bx = ctx.box[id];
-    t = dir > 0 ? std::min(t, bx.hi[a]) : std::max(t, bx.lo[a]);
+  Ijk c;
+  for (int k = 0; k < 3; ++k) c[k] = floorDiv(in[k], n);
+  const double x0 = in[a] + kShift, x1 = x0 + dir;
+  auto clampT = [&](double t) { return dir > 0 ? std::min(std::max(t, x0), x1)
+                                               : std::max(std::min(t, x0), x1); };
+  const int32_t id = ctx.grid->find(c);
+  if (id < 0) return x0;
+  const Box& b = ctx.box[id];
+  const double exitT = dir > 0 ? b.hi[a] : b.lo[a];
+  const double bnd = dir > 0 ? double(n) * (c[a] + 1) : double(n) * c[a];
+  const bool reaches = dir > 0 ? exitT >= bnd : exitT <= bnd;
+  if (!reaches || (dir > 0 ? x1 <= bnd : x1 >= bnd)) return clampT(exitT);
+  Ijk d = c;
+  d[a] += dir;
+  const int32_t nid = ctx.grid->find(d);
+  if (nid < 0 || !ctx.hollow[nid] || (filter >= 0 && ctx.colour[nid] != filter)) return clampT(bnd);
+  const Box& nb = ctx.box[nid];
+  for (int k = 0; k < 3; ++k) {
+    if (k == a) continue;
+    const double x = in[k] + kShift;
+    if (!(nb.lo[k] < x && x < nb.hi[k])) return clampT(bnd);
   }
-  return dir > 0 ? std::max(t, double(in[a])) : std::min(t, double(in[a]));
+  const bool joins = dir > 0 ? nb.lo[a] <= bnd : nb.hi[a] >= bnd;
+  if (!joins) return clampT(bnd);
+  return clampT(dir > 0 ? nb.hi[a] : nb.lo[a]);
 }
 
 // Sharp-feature placement of a mesh vertex (dual contouring with the exact, axis-aligned
@@ -184,7 +200,7 @@ Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vect
   bool flags[9 * 9 * 9];
   for (int d = dmax; d >= 1; d /= 2) {
     int base[3];
-    for (int a = 0; a < 3; ++a) base[a] = floorDiv(int(std::floor(x[a])), d) * d;
+    for (int a = 0; a < 3; ++a) base[a] = floorDiv(int(std::floor(x[a] - kShift)), d) * d;
     const int m = d + 1;
     if (d > 1) {  // a merged region's coarse cube has a sign change at its corners
       int insideCorners = 0;
@@ -263,8 +279,8 @@ openvdb::FloatGrid::Ptr fillGrid(const VoidContext& ctx, int filter) {
     if (!ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) continue;
     int lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-      lo[a] = floorDiv(int(std::ceil(ctx.box[id].lo[a] - ctx.band)), 8);
-      hi[a] = floorDiv(int(std::floor(ctx.box[id].hi[a] + ctx.band)), 8);
+      lo[a] = floorDiv(int(std::ceil(ctx.box[id].lo[a] - ctx.band - kShift)), 8);
+      hi[a] = floorDiv(int(std::floor(ctx.box[id].hi[a] + ctx.band - kShift)), 8);
     }
     for (int z = lo[2]; z <= hi[2]; ++z)
       for (int y = lo[1]; y <= hi[1]; ++y)
@@ -307,11 +323,11 @@ openvdb::FloatGrid::Ptr fillGrid(const VoidContext& ctx, int filter) {
                              (filter < 0 || ctx.colour[cid] == filter);
             double x[3];
             for (int vx = vlo[0]; vx <= vhi[0]; ++vx) {
-              x[0] = vx;
+              x[0] = vx + kShift;
               for (int vy = vlo[1]; vy <= vhi[1]; ++vy) {
-                x[1] = vy;
+                x[1] = vy + kShift;
                 for (int vz = vlo[2]; vz <= vhi[2]; ++vz) {
-                  x[2] = vz;
+                  x[2] = vz + kShift;
                   if (own) {
                     const Box& b = ctx.box[cid];
                     double depth = std::numeric_limits<double>::infinity();
@@ -398,7 +414,7 @@ ColourMesh extract(const openvdb::FloatGrid& grid, double adaptivity,
       int32_t& ni = newIndex[v[k]];
       if (ni < 0) {
         ni = int32_t(m.xs.size());
-        m.xs.emplace_back(pts[v[k]][0], pts[v[k]][1], pts[v[k]][2]);
+        m.xs.emplace_back(pts[v[k]][0] + kShift, pts[v[k]][1] + kShift, pts[v[k]][2] + kShift);
       }
       t[k] = ni;
     }
@@ -516,6 +532,34 @@ std::vector<uint8_t> nonManifoldPoints(const Tris& tris, size_t np) {
     bad[k >> 32] = 1;
     bad[k & 0xffffffffu] = 1;
   }
+  // Pinch points: a vertex whose triangles form more than one fan (two sheets of the cavity
+  // touching at a point, e.g. at the end of a pinched box edge).
+  std::vector<std::vector<int32_t>> inc(np);
+  for (size_t f = 0; f < tris.size(); ++f)
+    for (int k = 0; k < 3; ++k) inc[tris[f][k]].push_back(int32_t(f));
+  std::unordered_map<int32_t, int32_t> next;
+  for (size_t u = 0; u < np; ++u) {
+    if (bad[u] || inc[u].size() < 3) continue;
+    next.clear();
+    bool ok = true;
+    for (int32_t f : inc[u]) {
+      int k = 0;
+      while (tris[f][k] != int32_t(u)) ++k;
+      if (!next.emplace(tris[f][(k + 1) % 3], tris[f][(k + 2) % 3]).second) ok = false;
+    }
+    if (ok) {
+      int32_t v = next.begin()->first;
+      size_t steps = 0;
+      do {
+        const auto it = next.find(v);
+        if (it == next.end()) break;
+        v = it->second;
+        ++steps;
+      } while (v != next.begin()->first && steps <= next.size());
+      ok = steps == next.size() && v == next.begin()->first;
+    }
+    if (!ok) bad[u] = 1;
+  }
   return bad;
 }
 
@@ -579,6 +623,206 @@ void repairCaps(const std::vector<Eigen::Vector3d>& xs, Tris* tris) {
   }
 }
 
+// Planar simplification (index space, exact: the surface as a point set does not change).
+// The snapped mesh of a union of boxes is made of axis-aligned planar pieces, each
+// triangulated at sample resolution by volumeToMesh. A vertex u is removed by the half-edge
+// collapse u -> w when every triangle around u lies in an axis-aligned plane that also
+// contains w: inside a flat region any neighbour qualifies, on a crease between two planes
+// only the neighbours along the crease (which are collinear with u), and corners (three planes)
+// and points off the box planes (e.g. pinch separations) stay. A collapse is taken only when
+// u's triangles form one closed fan, each plane around u is faced from one side, the link
+// condition holds (u and w share exactly the two neighbours opposite edge uw, each of valence
+// > 3), and every moved triangle keeps its orientation in its plane with a sine of its
+// smallest angle above kMinSine (so float32 rounding cannot make it degenerate). Such a fan
+// from a boundary vertex tiles the same polygon, so no point of the surface moves and no
+// intersection can appear. Among valid targets the one with the best worst angle is taken.
+// Deterministic: vertices in index order, passes until nothing changes.
+constexpr double kPlaneTol = 1e-7;  // index units: "same plane" for snapped coordinates
+constexpr double kMinSine = 1e-3;
+
+// The axis whose coordinate the three points share, or -1.
+inline int planeAxis(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  for (int ax = 0; ax < 3; ++ax) {
+    if (std::abs(a[ax] - b[ax]) <= kPlaneTol && std::abs(a[ax] - c[ax]) <= kPlaneTol) return ax;
+  }
+  return -1;
+}
+
+// Twice the signed area of (a, b, c) projected along `axis` (right-handed (axis+1, axis+2)).
+inline double area2(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    int axis) {
+  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+  return (b[i] - a[i]) * (c[j] - a[j]) - (b[j] - a[j]) * (c[i] - a[i]);
+}
+
+// Sine of the smallest angle of (a, b, c) from its doubled area: min over corners of
+// 2A / (|e1| |e2|).
+inline double minSine(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                      double twiceArea) {
+  const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+  const double m = std::max({ab * ca, ab * bc, bc * ca});
+  return m > 0.0 ? std::abs(twiceArea) / m : 0.0;
+}
+
+// Returns the number of collapses.
+size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, Tris* tris) {
+  const size_t np = xs.size();
+  Tris& t = *tris;
+  std::vector<uint8_t> alive(t.size(), 1);
+  std::vector<std::vector<int32_t>> inc(np);
+  for (size_t f = 0; f < t.size(); ++f)
+    for (int k = 0; k < 3; ++k) inc[t[f][k]].push_back(int32_t(f));
+  std::vector<int8_t> axisOf(t.size()), signOf(t.size());
+  for (size_t f = 0; f < t.size(); ++f) {
+    const int ax = planeAxis(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]]);
+    axisOf[f] = int8_t(ax);
+    signOf[f] = ax < 0 ? 0 : (area2(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], ax) > 0 ? 1 : -1);
+  }
+  // Scratch.
+  std::vector<int32_t> next(np, -1), mark(np, -1);
+  int32_t stamp = 0;
+  auto neighbours = [&](int32_t v, std::vector<int32_t>* out) {
+    out->clear();
+    for (int32_t f : inc[v])
+      for (int k = 0; k < 3; ++k)
+        if (t[f][k] != v) out->push_back(t[f][k]);
+    std::sort(out->begin(), out->end());
+    out->erase(std::unique(out->begin(), out->end()), out->end());
+  };
+  size_t collapses = 0;
+  std::vector<int32_t> nu, nw, ring;
+  for (int pass = 0; pass < 16; ++pass) {
+    size_t before = collapses;
+    for (int32_t u = 0; u < int32_t(np); ++u) {
+      const auto& fu = inc[u];
+      if (fu.size() < 3) continue;
+      // Planes around u: every triangle planar, at most one sign per (axis, offset); the
+      // offset is u's own coordinate, so the axis identifies the plane.
+      int8_t sgn[3] = {0, 0, 0};
+      bool ok = true;
+      for (int32_t f : fu) {
+        const int ax = axisOf[f];
+        if (ax < 0 || (sgn[ax] != 0 && sgn[ax] != signOf[f])) {
+          ok = false;
+          break;
+        }
+        sgn[ax] = signOf[f];
+      }
+      if (!ok || (sgn[0] != 0) + (sgn[1] != 0) + (sgn[2] != 0) > 2) continue;
+      // One closed fan: (u, a, b) maps a -> b; a single cycle through all triangles.
+      ring.clear();
+      for (int32_t f : fu) {
+        int k = 0;
+        while (t[f][k] != u) ++k;
+        const int32_t a = t[f][(k + 1) % 3], b = t[f][(k + 2) % 3];
+        if (next[a] >= 0) ok = false;
+        next[a] = b;
+        ring.push_back(a);
+      }
+      if (ok) {
+        int32_t v = ring[0];
+        size_t steps = 0;
+        do {
+          v = next[v];
+          ++steps;
+        } while (v >= 0 && v != ring[0] && steps <= ring.size());
+        ok = v == ring[0] && steps == ring.size();
+      }
+      std::vector<int32_t> cycle;
+      if (ok) {  // ring in fan order
+        int32_t v = ring[0];
+        for (size_t s = 0; s < ring.size(); ++s) {
+          cycle.push_back(v);
+          v = next[v];
+        }
+      }
+      for (int32_t a : ring) next[a] = -1;
+      if (!ok) continue;
+      neighbours(u, &nu);
+      ++stamp;
+      for (int32_t v : nu) mark[v] = stamp;
+      int32_t bestW = -1;
+      double bestQ = kMinSine;
+      const size_t m = cycle.size();
+      for (size_t ci = 0; ci < m; ++ci) {
+        const int32_t w = cycle[ci];
+        // w must lie in every plane around u.
+        bool inPlanes = true;
+        for (int ax = 0; ax < 3; ++ax)
+          if (sgn[ax] != 0 && std::abs(xs[w][ax] - xs[u][ax]) > kPlaneTol) inPlanes = false;
+        if (!inPlanes) continue;
+        // Link condition: common neighbours are exactly the fan neighbours of w in the ring.
+        const int32_t l = cycle[(ci + m - 1) % m], r = cycle[(ci + 1) % m];
+        if (l == r) continue;
+        neighbours(w, &nw);
+        int common = 0;
+        bool linkOk = true;
+        for (int32_t v : nw) {
+          if (mark[v] != stamp) continue;
+          ++common;
+          if (v != l && v != r) linkOk = false;
+        }
+        if (!linkOk || common != 2) continue;
+        if (inc[l].size() <= 3 || inc[r].size() <= 3) continue;
+        // Moved triangles keep orientation and shape.
+        double q = std::numeric_limits<double>::infinity();
+        for (int32_t f : fu) {
+          std::array<int32_t, 3> nt = t[f];
+          bool hasW = false;
+          for (int k = 0; k < 3; ++k) {
+            if (nt[k] == w) hasW = true;
+            if (nt[k] == u) nt[k] = w;
+          }
+          if (hasW) continue;
+          const int ax = axisOf[f];
+          const double a2 = area2(xs[nt[0]], xs[nt[1]], xs[nt[2]], ax);
+          if ((a2 > 0 ? 1 : -1) != signOf[f] || a2 == 0.0) {
+            q = 0.0;
+            break;
+          }
+          q = std::min(q, minSine(xs[nt[0]], xs[nt[1]], xs[nt[2]], a2));
+          if (q <= bestQ) break;
+        }
+        if (q > bestQ) {
+          bestQ = q;
+          bestW = w;
+        }
+      }
+      if (bestW < 0) continue;
+      // Collapse u -> bestW.
+      const int32_t w = bestW;
+      std::vector<int32_t> moved;
+      for (int32_t f : fu) {
+        bool hasW = false;
+        for (int k = 0; k < 3; ++k) hasW = hasW || t[f][k] == w;
+        if (hasW) {
+          alive[f] = 0;
+          for (int k = 0; k < 3; ++k) {
+            const int32_t v = t[f][k];
+            if (v == u) continue;
+            auto& iv = inc[v];
+            iv.erase(std::find(iv.begin(), iv.end(), f));
+          }
+        } else {
+          for (int k = 0; k < 3; ++k)
+            if (t[f][k] == u) t[f][k] = w;
+          moved.push_back(f);
+        }
+      }
+      inc[u].clear();
+      for (int32_t f : moved) inc[w].push_back(f);
+      ++collapses;
+    }
+    if (collapses == before) break;
+  }
+  Tris out;
+  out.reserve(t.size());
+  for (size_t f = 0; f < t.size(); ++f)
+    if (alive[f]) out.push_back(t[f]);
+  t = std::move(out);
+  return collapses;
+}
+
 // The output form of one colour's mesh. Points within kWeldSamples are welded (index space);
 // where that welding joins the two sides of a pinch (a non-manifold edge: two parts of the void
 // touching along a box edge, which volumeToMesh kept apart by a sample and snapping put on the
@@ -588,7 +832,7 @@ void repairCaps(const std::vector<Eigen::Vector3d>& xs, Tris* tris) {
 // (what binary STL and slicers keep) and equal positions welded again. Whatever the topology
 // check then says about the result holds for its float32 form too.
 TriMesh cleanMesh(const ColourMesh& cm, const std::vector<Eigen::Vector3d>& unsnapped,
-                  const LatticeGeometry& geom, int n, double* moved_samples) {
+                  const LatticeGeometry& geom, int n, bool simplify, double* moved_samples) {
   *moved_samples = 0.0;
   std::vector<Eigen::Vector3d> xs = cm.xs;
   std::vector<int32_t> rep;
@@ -614,6 +858,7 @@ TriMesh cleanMesh(const ColourMesh& cm, const std::vector<Eigen::Vector3d>& unsn
     if (!moved) break;
   }
   repairCaps(xs, &tris);
+  if (simplify) simplifyPlanar(xs, &tris);
   TriMesh w;
   w.vertices.resize(xs.size());
   for (size_t i = 0; i < xs.size(); ++i) {
@@ -667,11 +912,12 @@ bool VoidMeshOptions::IsValid(std::string* error) const {
 openvdb::math::Transform::Ptr shearedTransform(const LatticeGeometry& geom,
                                                int samples_per_cell) {
   // OpenVDB uses row vectors: world = [index, 1] * M, so M's 3x3 block is (A / N)^T and the
-  // translation row is the origin.
+  // translation row is the world point of grid index 0, lattice u = kShift / N (1, 1, 1).
   openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+  const Eigen::Vector3d o0 = geom.toWorld(Eigen::Vector3d::Constant(kShift / samples_per_cell));
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) m(r, c) = geom.A(c, r) / samples_per_cell;
-    m(3, r) = geom.origin(r);
+    m(3, r) = o0(r);
   }
   return openvdb::math::Transform::createLinearTransform(m);
 }
@@ -868,9 +1114,9 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
             if (snapBlock > 0) {
               int block = snapBlock;
               if (noMerge) {
-                const openvdb::Coord v(int(std::floor(cm.xs[i].x())),
-                                       int(std::floor(cm.xs[i].y())),
-                                       int(std::floor(cm.xs[i].z())));
+                const openvdb::Coord v(int(std::floor(cm.xs[i].x() - kShift)),
+                                       int(std::floor(cm.xs[i].y() - kShift)),
+                                       int(std::floor(cm.xs[i].z() - kShift)));
                 if (noMerge->isValueOn(v)) block = 1;
               }
               cm.xs[i] = snapVertex(ctx, col, cm.xs[i], block, &info[i]);
@@ -906,7 +1152,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       Candidate cand;
       for (double d : dev) cand.dev = std::max(cand.dev, d);
       double pinchMove = 0.0;
-      cand.world = cleanMesh(cm, unsnapped, geom, n, &pinchMove);
+      cand.world = cleanMesh(cm, unsnapped, geom, n, options.simplify, &pinchMove);
       cand.dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
       cand.topo = analyzeTopology(cand.world);
       cand.topoOk = cand.topo.closed() && cand.topo.oriented();

@@ -72,6 +72,10 @@ struct VoidMeshOptions {
   // edges, exact face planes); off = volumeToMesh's averaged points (corners cut by up to
   // 2/3 sample).
   bool snap = true;
+  // Planar simplification after snapping: vertices inside flat regions and along straight
+  // creases are removed by collapses that keep every triangle in its plane (the surface does
+  // not move; see "Planar simplification" in voids.cc). Off: volumeToMesh's triangles.
+  bool simplify = true;
   bool build_grid = true;       // also build the all-voids viewing grid ("voids")
   bool build_mesh = true;       // run volumeToMesh
   bool IsValid(std::string* error) const;
