@@ -157,6 +157,32 @@ TEST(CarveCli, UnbalanceableModelExitsThreeAndWritesBest) {
   EXPECT_TRUE(fs::exists(out / "toofar.json"));
 }
 
+std::string fileBytes(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Thread count does not change the result: the written mesh and grids are the same bytes at
+// 1 and 2 threads (Ceres, TBB fills, refinement scoring and void meshing are all deterministic).
+TEST(CarveCli, OneAndTwoThreadsWriteTheSameBytes) {
+  const fs::path p = writeLean("threads", 22, 50);
+  std::string err;
+  for (int t : {1, 2}) {
+    const fs::path out = work() / ("threads_" + std::to_string(t));
+    fs::remove_all(out);
+    ASSERT_EQ(runCli("carve " + p.string() + " --cell 2 --threads " + std::to_string(t) + " -o " +
+                         out.string(), &err), 0) << err;
+  }
+  for (const char* ext : {".stl", ".vdb"}) {
+    const std::string a = fileBytes(work() / "threads_1" / (std::string("threads") + ext));
+    const std::string b = fileBytes(work() / "threads_2" / (std::string("threads") + ext));
+    EXPECT_FALSE(a.empty()) << ext;
+    EXPECT_TRUE(a == b) << ext << " differs between 1 and 2 threads";
+  }
+}
+
 TEST(CarveCli, BadOptionsFailBeforeWork) {
   const fs::path p = writeLean("opts", 24, 50);
   const fs::path out = work() / "opts_out";

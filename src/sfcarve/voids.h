@@ -3,9 +3,15 @@
 //
 // Spaces and units:
 //   lattice : u, cell (i,j,k) = [i,i+1]x[j,j+1]x[k,k+1]; world p = origin + A u (mm).
-//   index   : x = N u, N = samples_per_cell. Samples sit at integer x. Every carved box
-//             [i+lo0, i+1-hi0] x ... is an axis-aligned box in index space, and every cell
-//             boundary is a sample plane.
+//   index   : x = N u, N = samples_per_cell. Every carved box [i+lo0, i+1-hi0] x ... is an
+//             axis-aligned box in index space; cell boundaries are the planes x_a = N k.
+//   grid    : OpenVDB voxel v (integer) is the sample at x = v + 1/2, so NO sample lies on a
+//             cell boundary. (Parts of an opened face that the neighbour's box does not cover
+//             are void surfaces on a cell boundary; on a sample plane, dual contouring could
+//             not place their vertices, see docs/method-notes.md.) Grid transform:
+//             p = origin + A (v + 1/2) / N.
+//   A box must be wider than one sample on every axis to hold a sample (carve rounds voids
+//   narrower than min_void_samples = 2 first); a narrower one may be missing from the mesh.
 //   SDF values are distances measured in INDEX units (samples; one sample = 1/N lattice units,
 //   roughly edge_mm / N mm in the world but not isotropically so), negative inside the void.
 //
@@ -25,10 +31,12 @@
 //     the grids are identical for any thread count.
 //   * Each colour mesh: quads split along the 0-2 diagonal, triangles with a repeated vertex
 //     dropped, snapped (below), then the output form: points within 1e-3 sample welded; where
-//     that joins the two sides of a pinch (a non-manifold edge: two parts of a cavity touching
-//     along a box edge) those points move 0.02 sample back toward their unsnapped positions;
-//     triangles with a repeated point and coincident opposite pairs dropped; collinear caps
-//     repaired (the neighbour across the long edge is split at the middle point); points mapped
+//     that joins the two sides of a pinch (a non-manifold edge, or a point whose triangles form
+//     more than one fan: two parts of a cavity touching along a box edge or at a corner) those
+//     points move 0.02 sample back toward their unsnapped positions; triangles with a repeated
+//     point and coincident opposite pairs dropped; collinear caps repaired (the neighbour
+//     across the long edge is split at the middle point); planar simplification (below);
+//     points mapped
 //     to world (double), every coordinate rounded to float32 and equal positions welded, so
 //     the mesh is its own float32 form (binary STL, slicers); reversed to face INTO the void.
 //     Colours are concatenated in order. A colour's mesh is accepted when (in that float32
@@ -46,6 +54,14 @@
 //     dual-contouring QEF point of the exact axis-aligned planes crossing its region (per axis:
 //     the exact plane when all crossings along that axis agree, else their mean), which
 //     restores exact corners, edges and face planes.
+//   * Planar simplification (options.simplify): the snapped surface is a union of axis-aligned
+//     planar pieces, triangulated at sample resolution. Half-edge collapses u -> w are taken
+//     where every triangle around u lies in an axis plane that also contains w (flat regions;
+//     straight creases along the crease; never corners or points off the planes), with the
+//     link condition, one closed fan at u, orientation kept in the plane and smallest-angle
+//     sine >= 1e-3. The surface as a point set does not move (same volume and moments, no new
+//     intersections); the points are a subset of the unsimplified ones. An isolated box
+//     becomes 12 triangles on its 8 corners.
 #pragma once
 #include <openvdb/openvdb.h>
 
