@@ -6,9 +6,9 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh build
 (cd build && ctest --output-on-failure -j"$(nproc)")
 bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF
-# The two full-size sample carves (Samples/CarveSample.*) run in the Release suite above only:
-# under the sanitizer build they take ~110 s, and the -O1 build's floating point carves the
-# tower differently, with a 1-pixel island that verify flags (an open bug, docs/results.md).
+# Of the full-size sample carves (Samples/CarveSample.*) only the tower runs sanitized (31 s
+# there, and it covers the same code paths); spheres and ellipsoid (44 s and 40 s sanitized)
+# run in the Release suite above only, to keep the whole command under 15 minutes on 2 cores.
 # Every other test, including the carve pipeline tests on smaller models, runs sanitized.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-   ctest --output-on-failure -j"$(nproc)" -E 'CarveSample')
+   ctest --output-on-failure -j"$(nproc)" -E 'CarveSample.*(spheres|ellipsoid)')
