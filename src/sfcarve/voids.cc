@@ -1057,11 +1057,21 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   res.fill_seconds = secondsSince(t0);
   if (!options.build_mesh) return res;
 
-  bool allClosed = true;
-  for (int col = 0; col < ncol; ++col) {
+  // Colours are independent: meshed in parallel (each also uses TBB inside), merged in colour
+  // order, so the result does not depend on the thread count.
+  struct ColourOut {
+    TriMesh world;
+    size_t degenerate = 0, shells = 0;
+    bool closed = false, fallback = false;
+    double dev = 0.0, fill_seconds = 0.0, mesh_seconds = 0.0;
+  };
+  std::vector<ColourOut> outs(size_t(std::max(ncol, 0)));
+  tbb::parallel_for(tbb::blocked_range<int>(0, ncol, 1), [&](const tbb::blocked_range<int>& cr) {
+  for (int col = cr.begin(); col != cr.end(); ++col) {
+    ColourOut& out = outs[size_t(col)];
     const Clock::time_point tf = Clock::now();
     const openvdb::FloatGrid::Ptr cg = fillGrid(ctx, col);
-    res.fill_seconds += secondsSince(tf);
+    out.fill_seconds = secondsSince(tf);
     const Clock::time_point tm = Clock::now();
 
     // Fallback ladder of (adaptivity, snap block, refine): the requested adaptivity with
@@ -1178,17 +1188,26 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       }
     }
     if (chosen == SIZE_MAX) chosen = tried.size() - 1;
-    res.fallbacks += chosen > 0 ? 1 : 0;
-    const Candidate& best = tried[chosen];
-    const double maxDev = best.dev;
-    const MeshTopology& topo = best.topo;
-    if (!best.topoOk) allClosed = false;
-    res.degenerate_triangles += topo.degenerate_triangles;
-    const TriMesh& world = best.world;
-    res.max_deviation_samples = std::max(res.max_deviation_samples, maxDev);
-    res.shells += topo.shells.size();
-    res.mesh.append(world);
-    res.mesh_seconds += secondsSince(tm);
+    Candidate& best = tried[chosen];
+    out.fallback = chosen > 0;
+    out.closed = best.topoOk;
+    out.degenerate = best.topo.degenerate_triangles;
+    out.dev = best.dev;
+    out.shells = best.topo.shells.size();
+    out.world = std::move(best.world);
+    out.mesh_seconds = secondsSince(tm);
+  }
+  });
+  bool allClosed = true;
+  for (const ColourOut& out : outs) {  // fill / mesh seconds: summed over colours (CPU-like)
+    res.fill_seconds += out.fill_seconds;
+    res.mesh_seconds += out.mesh_seconds;
+    res.fallbacks += out.fallback ? 1 : 0;
+    allClosed = allClosed && out.closed;
+    res.degenerate_triangles += out.degenerate;
+    res.max_deviation_samples = std::max(res.max_deviation_samples, out.dev);
+    res.shells += out.shells;
+    res.mesh.append(out.world);
   }
   res.triangles = res.mesh.triangles.size();
   res.closed = allClosed;
