@@ -116,8 +116,9 @@ struct VoidMeshResult {
   size_t degenerate_triangles = 0;  // zero-area triangles (closed mesh, collinear points)
   bool closed = false;       // mesh closed, 2-manifold and consistently oriented
   double max_deviation_samples = 0.0;  // largest vertex distance to the box surfaces, index units
-  double fill_seconds = 0.0;   // SDF sampling (all colour grids and the viewing grid)
-  double mesh_seconds = 0.0;   // volumeToMesh + post-processing + checks
+  double fill_seconds = 0.0;   // SDF sampling (all colour grids and the viewing grid), summed
+                               // over colours (meshed in parallel: more than wall time)
+  double mesh_seconds = 0.0;   // volumeToMesh + post-processing + checks, summed over colours
   Moments predicted;           // exact moments of the union of the hollow boxes, world mm
 };
 
