@@ -258,12 +258,68 @@ TEST(Refine, OpeningThatBreaksSupportIsRefused) {
   EXPECT_LE(r.energy_after, r.energy_before);
 }
 
+// The compound move "open all, repair" on the L-shaped notch of the previous test, the other
+// way round: F_0((1,0,0)) open, F_1((0,1,0)) closed. Exactly one of the two must be present
+// (they are the two holders of the boundary edge under the shell cell (1,1,0)), so with
+// openings and closings only there are two support-free states: the current one and the
+// swap (F_1 open, F_0 closed). The extra mass and the target are placed so that opening F_1
+// alone would lower the energy (refused by support), closing F_0 alone would raise it (so no
+// single move applies), and the swap lowers it: refine must end in the swap, and without
+// compound rounds must leave the structure unchanged.
+TEST(Refine, CompoundSwapOfHoldersIsTakenWhereSingleMovesAreStuck) {
+  const auto g = makeGrid({Ijk(0, 0, 0), Ijk(0, 1, 0), Ijk(1, 0, 0)});
+  const size_t c00 = size_t(g->find(Ijk(0, 0, 0))), c01 = size_t(g->find(Ijk(0, 1, 0))),
+               c10 = size_t(g->find(Ijk(1, 0, 0)));
+  // p: centre of F_1((0,1,0)) (opened by the swap), q: centre of F_0((1,0,0)) (closed by it).
+  const Eigen::Vector3d p = g->geom.toWorld(Eigen::Vector3d(0.5, 1.0, 0.5));
+  const Eigen::Vector3d q = g->geom.toWorld(Eigen::Vector3d(1.0, 0.5, 0.5));
+  // Extra mass far beyond q in the direction q - p (lattice direction (0.5, -0.5, 0)), so that
+  // the centre of mass lies beyond q; the target is further along that direction.
+  const Moments body = bodyOf(*g, Eigen::Vector3d(5, -6, 0), Eigen::Vector3d(8, -3, 1));
+  const Eigen::Vector2d w = (q - p).head<2>().normalized();
+  Structure s = Structure::uniform(g, kTauMin);
+  s.off[c00][1] = s.off[c10][0] = 0.0;  // F_0((1,0,0)) open
+  ASSERT_TRUE(isSupportFree(s));
+  const Eigen::Vector3d com = (body - voidMoments(s)).centreOfMass();
+  ASSERT_LT((q - com).head<2>().dot(w), 0.0) << "premise: com beyond q";
+  const ObjectiveSpec spec = standAt(com.head<2>() + 3.0 * w);
+  Structure open_f1 = s, closed_f0 = s, swapped = s;
+  open_f1.off[c00][3] = open_f1.off[c01][2] = 0.0;
+  closed_f0.off[c00][1] = closed_f0.off[c10][0] = kTauMin;
+  swapped.off[c00][3] = swapped.off[c01][2] = 0.0;
+  swapped.off[c00][1] = swapped.off[c10][0] = kTauMin;
+  ASSERT_FALSE(isSupportFree(open_f1));
+  ASSERT_TRUE(isSupportFree(closed_f0));
+  ASSERT_TRUE(isSupportFree(swapped));
+  const double e0 = energy(body, s, spec);
+  ASSERT_LT(energy(body, open_f1, spec), e0);
+  ASSERT_GT(energy(body, closed_f0, spec), e0);
+  ASSERT_LT(energy(body, swapped, spec), e0);
+
+  RefineOptions o = opts();
+  o.moves = {true, true, false, false, false};  // openings and closings only
+  o.compound_rounds = 0;
+  Structure single = s;
+  const RefineResult r0 = refine(body, spec, &single, o);
+  EXPECT_EQ(single.off, s.off) << "single moves should be stuck";
+  EXPECT_GE(r0.refused_support[size_t(RefineMove::kOpenFace)], 1);
+
+  o.compound_rounds = 2;
+  const RefineResult r = refine(body, spec, &s, o);
+  EXPECT_TRUE(isSupportFree(s));
+  EXPECT_EQ(s.off, swapped.off);
+  EXPECT_GE(r.compound_accepted, 1);
+  EXPECT_NEAR(r.energy_after, energy(body, swapped, spec), 1e-12 * e0);
+  expectPrintable(s, kTauMin);
+}
+
 // Dithered random structures, stand and spin goals: refine ends support-free (independent
-// checker), printable, never raises the energy, keeps the cavity bookkeeping consistent (and
+// checker), printable, never raises the energy (nor ends above single moves alone, i.e.
+// compound rounds never hurt), keeps the cavity bookkeeping consistent (and
 // usable as the memory of the next dithering), respects the minimum void width, and is the
 // same at 1 and 2 threads.
 TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
-  int64_t accepted = 0, refused = 0, improved = 0, runs = 0;
+  int64_t accepted = 0, refused = 0, improved = 0, runs = 0, compound_accepted = 0;
   std::array<int64_t, kNumRefineMoves> per_kind{};
   for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
     std::mt19937 rng(seed);
@@ -301,6 +357,15 @@ TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
         refine(body, spec, &d2, o);
       }
       EXPECT_EQ(d.structure.off, d2.structure.off) << "thread count changed the result";
+      {  // compound rounds only ever lower the single-move result
+        RefineOptions o0 = o;
+        o0.compound_rounds = 0;
+        Structure s0 = dithered.structure;
+        refine(body, spec, &s0, o0);
+        const double single = energy(body, s0, spec);
+        EXPECT_LE(energy(body, d.structure, spec), single + 1e-12 * std::max(1.0, single));
+      }
+      compound_accepted += r.compound_accepted;
       std::vector<Face> bad;
       EXPECT_TRUE(isSupportFree(d.structure, &bad)) << bad.size() << " unsupported faces";
       const double after = energy(body, d.structure, spec);
@@ -335,6 +400,7 @@ TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
   EXPECT_GT(per_kind[size_t(RefineMove::kOpenFace)], 0);
   EXPECT_GT(per_kind[size_t(RefineMove::kHollow)], 0);
   EXPECT_GT(per_kind[size_t(RefineMove::kSolidify)] + per_kind[size_t(RefineMove::kCloseFace)], 0);
+  EXPECT_GT(compound_accepted, 0) << "no compound round paid on any random case";
 }
 
 // A structure already at zero energy is left alone: two solid cells with the target under

@@ -317,6 +317,10 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
       }
       rf["accepted"] = acc;
       rf["refused_support"] = ref;
+      rf["compound"] = J{{"tried", it.refine.compound_tried},
+                         {"accepted", it.refine.compound_accepted},
+                         {"opened", it.refine.compound_opened},
+                         {"closed", it.refine.compound_closed}};
       if (timings) rf["seconds"] = it.refine.seconds;
       e["refine"] = rf;
     }

@@ -35,6 +35,7 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (!(min_void_width >= 0.0) || !std::isfinite(min_void_width))
     return fail("refine: min_void_width must be >= 0 lattice units");
   if (max_passes < 1) return fail("refine: max_passes must be >= 1");
+  if (compound_rounds < 0) return fail("refine: compound_rounds must be >= 0");
   return true;
 }
 
@@ -145,7 +146,174 @@ class Refiner {
     return accepted;
   }
 
+  // Everything a compound round changes, for restoring it when it does not pay.
+  struct Snapshot {
+    std::vector<FaceOffsets> off;
+    std::vector<Moments> box;
+    SupportState st;
+    double energy;
+  };
+  Snapshot snapshot() const { return Snapshot{s_.off, box_, st_, energy_}; }
+  void restore(const Snapshot& sn) {
+    s_.off = sn.off;
+    box_ = sn.box;
+    st_ = sn.st;
+    recomputeTotal();
+    std::fill(refused_.begin(), refused_.end(), 0);
+  }
+  double currentEnergy() {
+    recomputeTotal();
+    return energy_;
+  }
+
+  // The compound move "open all, repair" (refine.h). Returns false when some lower edge had no
+  // closable holder (the state is then partly changed: the caller restores its snapshot).
+  bool openAllAndRepair(RefineResult* r) {
+    recomputeTotal();
+    std::fill(refused_.begin(), refused_.end(), 0);
+    const size_t n = g_.size();
+    // 1. Every opening that alone would lower the energy, support ignored, all at once.
+    std::vector<int32_t> open;
+    Change ch;
+    for (size_t c = 0; c < n; ++c) {
+      for (int a = 0; a < 3; ++a) {
+        if (!build(Move{0.0, int32_t(c), uint8_t(RefineMove::kOpenFace), uint8_t(a)}, &ch)) continue;
+        if (energyAfter(ch) < energy_) open.push_back(ch.open_slot);
+      }
+    }
+    for (const int32_t sl : open) {
+      if (!build(Move{0.0, sl / 3, uint8_t(RefineMove::kOpenFace), uint8_t(sl % 3)}, &ch)) continue;
+      commit(ch);
+    }
+    st_.setPresent(open, false);
+    r->compound_opened += int64_t(open.size());
+    // 2. Repair bottom-up: min-heap of (level, slot) of faces that may be unsupported. When a
+    // face is popped every face below it is present and supported or absent, except holders
+    // closed by this repair that are still pending (they are lower, so they come first).
+    std::vector<std::pair<int32_t, int32_t>> heap;
+    for (const Face& f : st_.unsupportedFaces()) heap.emplace_back(f.v.sum(), st_.trackedSlot(f));
+    std::make_heap(heap.begin(), heap.end(), std::greater<>());
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), std::greater<>());
+      const int32_t sl = heap.back().second;
+      heap.pop_back();
+      if (!st_.present(sl) || st_.supported(sl)) continue;
+      for (int t = 0; t < 2; ++t) {
+        const auto h = holdersOf(sl, t);
+        if (ok(h[0]) || ok(h[1])) continue;
+        if ((h[0] >= 0 && st_.present(h[0])) || (h[1] >= 0 && st_.present(h[1]))) continue;
+        const int best = chooseHolder(h);
+        if (best < 0) return false;
+        const int32_t hs = h[size_t(best)];
+        closeFace(hs);
+        ++r->compound_closed;
+        heap.emplace_back(st_.face(hs).v.sum(), hs);
+        std::push_heap(heap.begin(), heap.end(), std::greater<>());
+      }
+    }
+    recomputeTotal();
+    return st_.allSupported();
+  }
+
  private:
+  static constexpr double kInfCost = 1e30;
+  static constexpr int kRepairMaxDepth = 16;  // levels searched below a holder
+
+  // Which of two absent holders (tracked slots) of an edge to close: the one with the lower
+  // closeCost() at the smallest search depth 2, 4, 8, 16 at which either is finite; on equal
+  // costs (or both infinite) the first, F_a(v - e_c), which continues the face's own plane.
+  // (Breaking ties by the energy of the closing instead was measured worse on all three
+  // samples: consistent planes let later repairs reuse the walls.) -1 when neither is closable.
+  int chooseHolder(const std::array<int32_t, 2>& h) {
+    const bool can0 = closable(h[0]), can1 = closable(h[1]);
+    if (!can0 || !can1) return can0 ? 0 : can1 ? 1 : -1;
+    double c[2] = {kInfCost, kInfCost};
+    for (int d = 2; d <= kRepairMaxDepth; d *= 2) {
+      for (int k = 0; k < 2; ++k) {
+        newMemo();
+        c[k] = closeCost(h[size_t(k)], d);
+      }
+      if (c[0] < kInfCost || c[1] < kInfCost) break;
+    }
+    return c[1] < c[0] ? 1 : 0;
+  }
+  // Tracked slots of the two holders of lower edge t (0: (v, e_b), 1: (v, e_c)) of the face of
+  // tracked slot sl (support.h); -1 = a shell face (always holds). Tabulated on first use.
+  std::array<int32_t, 2> holdersOf(int32_t sl, int t) {
+    if (hold_.empty()) {
+      const size_t ns = 6 * g_.size();
+      hold_.assign(4 * ns, -1);
+      const auto unit = [](int axis) {
+        Ijk e = Ijk::Zero();
+        e[axis] = 1;
+        return e;
+      };
+      for (size_t x = 0; x < ns; ++x) {
+        const Face f = st_.face(int32_t(x));
+        if (!st_.interior(int32_t(x)) && st_.trackedSlot(f) != int32_t(x)) continue;  // unused
+        for (int u = 0; u < 2; ++u) {
+          const int a = f.axis, b = (a + 1 + u) % 3, cc = 3 - a - b;
+          hold_[4 * x + size_t(2 * u)] = st_.trackedSlot(Face{a, Ijk(f.v - unit(cc))});
+          hold_[4 * x + size_t(2 * u + 1)] = st_.trackedSlot(Face{cc, Ijk(f.v - unit(a))});
+        }
+      }
+    }
+    return {hold_[4 * size_t(sl) + size_t(2 * t)], hold_[4 * size_t(sl) + size_t(2 * t + 1)]};
+  }
+  bool ok(int32_t sl) const { return sl < 0 || (st_.present(sl) && st_.supported(sl)); }
+  // An absent interior face that can get tau_min on both sides (widthOk() of both boxes).
+  bool closable(int32_t sl) const {
+    if (sl < 0 || !st_.interior(sl) || st_.present(sl)) return false;
+    const int32_t c = sl / 3;
+    const int a = sl % 3;
+    const int32_t d = st_.neighbors(c)[size_t(2 * a)];
+    const auto okWith = [&](const FaceOffsets& o, size_t side) {  // same arithmetic as widthOk
+      bool hollow_box = true, wide = true;
+      for (size_t x = 0; x < 3; ++x) {
+        const double lo = 2 * x == side ? tau_min_ : o[2 * x];
+        const double hi = 2 * x + 1 == side ? tau_min_ : o[2 * x + 1];
+        hollow_box = hollow_box && lo + hi < 1.0;
+        wide = wide && !(1.0 - lo - hi < w_req_);
+      }
+      return !hollow_box || wide;
+    };
+    return okWith(s_.off[size_t(c)], size_t(2 * a)) && okWith(s_.off[size_t(d)], size_t(2 * a + 1));
+  }
+  // Closings needed so that face sl is present and supported, searching `depth` levels down:
+  // 0 when it already is; else 1 (if closable, else kInfCost) plus, per lower edge, the smaller
+  // cost of its two holders (a tree bound: faces shared below are counted per path). kInfCost
+  // when support is not reached within `depth` levels. Memoized per newMemo().
+  double closeCost(int32_t sl, int depth) {
+    if (sl >= 0 && memo_stamp_[size_t(sl)] == memo_epoch_) return memo_val_[size_t(sl)];
+    if (ok(sl)) return 0;
+    if (!closable(sl) || depth == 0) return kInfCost;
+    memo_stamp_[size_t(sl)] = memo_epoch_;
+    double cost = 1.0;
+    for (int t = 0; t < 2 && cost < kInfCost; ++t) {
+      const auto h = holdersOf(sl, t);
+      cost = std::min(cost + std::min(closeCost(h[0], depth - 1), closeCost(h[1], depth - 1)), kInfCost);
+    }
+    memo_val_[size_t(sl)] = cost;
+    return cost;
+  }
+  void newMemo() {
+    if (memo_stamp_.empty()) {
+      memo_stamp_.assign(6 * g_.size(), 0);
+      memo_val_.assign(6 * g_.size(), 0.0);
+    }
+    if (++memo_epoch_ == 0) {
+      std::fill(memo_stamp_.begin(), memo_stamp_.end(), 0);
+      memo_epoch_ = 1;
+    }
+  }
+  void closeFace(int32_t sl) {
+    Change ch;
+    if (!build(Move{0.0, sl / 3, uint8_t(RefineMove::kCloseFace), uint8_t(sl % 3)}, &ch))
+      throwError(ErrorCode::kInternal, "refine: repair closes an unclosable face");
+    commit(ch);
+    st_.setPresent({sl}, true);
+  }
+
   Moments boxOf(int32_t c, const FaceOffsets& o) const {
     return hollowBoxMoments(g_.geom, g_.cells[size_t(c)], o, ref_);
   }
@@ -336,6 +504,11 @@ class Refiner {
   std::vector<uint8_t> refused_;
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
+  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries)
+  // closeCost() memo, valid where memo_stamp_ == memo_epoch_.
+  std::vector<uint32_t> memo_stamp_;
+  std::vector<double> memo_val_;
+  uint32_t memo_epoch_ = 0;
 };
 
 }  // namespace
@@ -354,9 +527,26 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   {
     Refiner rf(body, spec, s, options);
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
-    while (r.passes < options.max_passes) {
-      ++r.passes;
-      if (rf.pass(&r) == 0) break;
+    const auto greedy = [&] {
+      for (int p = 0; p < options.max_passes; ++p) {
+        ++r.passes;
+        if (rf.pass(&r) == 0) break;
+      }
+    };
+    greedy();
+    const bool compound = options.moves[size_t(RefineMove::kOpenFace)] &&
+                          options.moves[size_t(RefineMove::kCloseFace)];
+    for (int round = 0; compound && round < options.compound_rounds; ++round) {
+      auto snap = rf.snapshot();
+      ++r.compound_tried;
+      if (rf.openAllAndRepair(&r)) greedy();
+      const double e = rf.currentEnergy();
+      if (rf.supportFree() && e < snap.energy - kRelTol * std::abs(snap.energy)) {
+        ++r.compound_accepted;
+        continue;
+      }
+      rf.restore(snap);
+      break;
     }
     r.face_evaluations = rf.evaluations();
   }

@@ -24,6 +24,19 @@
 // kind) and applies them in that order, re-evaluating each against the current state. Passes
 // repeat until one accepts nothing, or max_passes.
 //
+// Compound move "open all, repair" (compound_rounds > 0, after the single moves converge):
+// single moves get stuck on wall chains that hold the lower edges of downward tips of cavity
+// ceilings: each face is refused when opened alone. A round (1) opens at once every face
+// between two hollow cells whose opening alone would lower the energy, support ignored;
+// (2) restores support bottom-up: the lowest present, unsupported face has, for each lower
+// edge that no present, supported face holds, one of the edge's two (absent) holders closed
+// again (tau_min both sides): the one needing fewer closings below it (bounded search of
+// 2..16 levels, see refine.cc), ties to the coplanar holder; a closed holder that is itself
+// unsupported is repaired when reached (it is lower); (3) runs single-move passes again.
+// The round is kept only if the exact energy is then lower than before it (else everything is
+// restored) and the state is support-free; rounds repeat up to compound_rounds. So compound
+// rounds can only improve on the single-move result; the output is support-free as above.
+//
 // Printability of the output: every offset is 0 only on an opened face (both sides 0), else
 // >= tau_min; every hollow box a move creates or changes is at least
 // min(min_void_width, 1 - 2 tau_min) wide on every axis (boxes it does not touch are left as
@@ -55,6 +68,10 @@ struct RefineOptions {
   int max_passes = 30;  // >= 1
   // Move kinds that may be used (indexed by RefineMove).
   std::array<bool, kNumRefineMoves> moves = {true, true, true, true, true};
+  // Rounds of the compound move "open all, repair" (see above), each followed by single-move
+  // passes and kept only if the energy dropped (the first round that does not pay ends them);
+  // >= 0, 0 = single moves only. Needs kOpenFace and kCloseFace enabled.
+  int compound_rounds = 2;
 
   bool IsValid(std::string* error) const;
 };
@@ -65,6 +82,8 @@ struct RefineResult {
   std::array<int64_t, kNumRefineMoves> accepted{};  // per kind
   std::array<int64_t, kNumRefineMoves> refused_support{};  // per kind: improving but refused
   int64_t moves_tried = 0, moves_accepted = 0;  // sums over kinds
+  int64_t compound_tried = 0, compound_accepted = 0;  // "open all, repair" rounds
+  int64_t compound_opened = 0, compound_closed = 0;   // faces, summed over rounds tried
   double energy_before = 0.0;  // energy(body, input structure, spec), 0.5 |r|^2
   double energy_after = 0.0;   // energy(body, output structure, spec) <= energy_before
   int64_t face_evaluations = 0;  // incremental support re-checks (SupportState work counter)
