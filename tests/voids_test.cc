@@ -8,6 +8,7 @@
 #include <random>
 
 #include "sfcarve/body.h"
+#include "sfcarve/carve.h"
 #include "sfcarve/dither.h"
 #include "sfcarve/error.h"
 #include "sfcarve/topology.h"
@@ -343,20 +344,6 @@ Structure ditheredBlock(int nx, int ny, int nz, unsigned seed, double tau_min,
   return dither(g, tau, o).structure;
 }
 
-// The meshing contract carve keeps (snapSmallVoids in carve.cc): a non-ghost box narrower than
-// min_width (lattice units) on some axis becomes solid; a box narrower than one sample might
-// hold no sample at all.
-void roundThinBoxes(Structure* s, double tau_min, double min_width) {
-  for (size_t c = 0; c < s->off.size(); ++c) {
-    auto& o = s->off[c];
-    if (!s->hasVoid(c)) continue;
-    bool ghost = false;
-    for (double v : o) ghost = ghost || v <= tau_min;
-    const double w = std::min({1 - o[0] - o[1], 1 - o[2] - o[3], 1 - o[4] - o[5]});
-    if (!ghost && w < min_width) o.fill(0.5);
-  }
-}
-
 TEST(Voids, RandomBlockIsClosedAndCompact) {
   for (unsigned seed : {1u, 2u}) {
     const Structure s = randomBlock(6, seed, seed == 1 ? 0.0 : 0.15);
@@ -438,7 +425,7 @@ TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
   for (int n : {4, 8}) {
     for (double gf : {0.3, 0.6}) {
       Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
-      roundThinBoxes(&s, 0.127, 2.0 / n);  // as carve does (min_void_samples = 2)
+      snapSmallVoids(&s, 0.127, 2.0 / n);  // as carve does (min_void_samples = 2)
       VoidMeshOptions o;
       o.samples_per_cell = n;
       const Checked c = run(s, o);
@@ -467,7 +454,7 @@ TEST(Voids, PlanarSimplificationKeepsTheSurface) {
   // rest of the saving is at steps, creases and merged cavities).
   for (int n : {4, 8}) {
     Structure s = ditheredBlock(8, 8, 8, 11, 0.127, 0.5);
-    roundThinBoxes(&s, 0.127, 2.0 / n);
+    snapSmallVoids(&s, 0.127, 2.0 / n);  // as carve does
     VoidMeshOptions o;
     o.samples_per_cell = n;
     o.build_grid = false;

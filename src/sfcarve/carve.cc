@@ -30,10 +30,15 @@ StageFigure figureOf(const Moments& m, const ObjectiveSpec& spec, const Eigen::V
   return f;
 }
 
-// Rounds the hollow box of every non-ghost cell that is narrower than `min_width` lattice units
-// on some axis (it could not be meshed faithfully): boxes narrower than min_width/2 become
-// solid, the others are widened to min_width (the walls, > tau_min, thin accordingly). Face
-// material stays > 0 either way, so the support rule is unaffected. Returns the cells changed.
+size_t countChanged(const Structure& a, const Structure& b) {
+  if (a.off.size() != b.off.size()) return a.off.size();
+  size_t n = 0;
+  for (size_t c = 0; c < a.off.size(); ++c) n += a.off[c] != b.off[c];
+  return n;
+}
+
+}  // namespace
+
 size_t snapSmallVoids(Structure* s, double tau_min, double min_width) {
   size_t n = 0;
   for (size_t c = 0; c < s->off.size(); ++c) {
@@ -56,15 +61,6 @@ size_t snapSmallVoids(Structure* s, double tau_min, double min_width) {
   }
   return n;
 }
-
-size_t countChanged(const Structure& a, const Structure& b) {
-  if (a.off.size() != b.off.size()) return a.off.size();
-  size_t n = 0;
-  for (size_t c = 0; c < a.off.size(); ++c) n += a.off[c] != b.off[c];
-  return n;
-}
-
-}  // namespace
 
 int autoSamplesPerCell(double tau_min) {
   // The thinnest wall between two voids (2 tau_min) gets at least 1.5 samples. Powers of two

@@ -49,6 +49,13 @@ inline VoidMeshOptions autoVoidOptions() {
   return v;
 }
 
+// Rounds the hollow box of every non-ghost cell (all walls > tau_min) that is narrower than
+// `min_width` lattice units on some axis, so that every void can be meshed faithfully (voids.h:
+// a box must be wider than one sample): narrower than min_width / 2 -> solid, else widened to
+// min_width (the walls, > tau_min, thin accordingly). Face material stays > 0 either way, so
+// the support rule is unaffected. Returns the number of cells changed.
+size_t snapSmallVoids(Structure* s, double tau_min, double min_width);
+
 struct CarveOptions {
   Goal goal = Goal::kStand;
   std::optional<Eigen::Vector2d> target;  // stand: world xy mm; default the contact centroid

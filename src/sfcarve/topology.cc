@@ -8,6 +8,8 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "sfcarve/union_find.h"
+
 namespace sfcarve {
 namespace {
 
@@ -16,32 +18,6 @@ struct EdgeUse {
   uint64_t key;     // (lo << 32) | hi with lo < hi
   int32_t tri;      // triangle id
   int32_t forward;  // 1 when the triangle traverses lo -> hi
-};
-
-class UnionFind {
- public:
-  explicit UnionFind(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
-  int32_t find(int32_t x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  void unite(int32_t a, int32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    // The smaller id becomes the root: roots are the first triangle of their component.
-    if (a < b) {
-      parent_[b] = a;
-    } else {
-      parent_[a] = b;
-    }
-  }
-
- private:
-  std::vector<int32_t> parent_;
 };
 
 bool repeatsIndex(const std::array<int32_t, 3>& t) {

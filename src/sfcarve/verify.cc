@@ -16,6 +16,7 @@
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
 #include "sfcarve/topology.h"
+#include "sfcarve/union_find.h"
 
 namespace sfcarve {
 
@@ -117,22 +118,6 @@ bool rowTouches(const Span* b, const Span* be, int32_t x0, int32_t x1) {
   const Span* k = firstEndingAfter(b, be, x0 - 1);
   return k != be && k->x0 < x1 + 1;
 }
-
-struct UnionFind {
-  std::vector<int32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int32_t find(int32_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  }
-  void unite(int32_t a, int32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b) std::swap(a, b);
-    parent[a] = b;  // the smaller id is the root: deterministic
-  }
-};
 
 // Unites the spans of a raster that are 8-connected; returns the union-find over span ids.
 UnionFind connectSpans(const Raster& r) {

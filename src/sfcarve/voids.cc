@@ -19,6 +19,7 @@
 
 #include "sfcarve/error.h"
 #include "sfcarve/topology.h"
+#include "sfcarve/union_find.h"
 
 namespace sfcarve {
 namespace {
@@ -45,22 +46,6 @@ inline double sqDist(const double x[3], const Box& b) {
   }
   return s;
 }
-
-struct UnionFind {
-  std::vector<int32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int32_t find(int32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(int32_t a, int32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b) std::swap(a, b);
-    parent[a] = b;  // the smaller id becomes the root
-  }
-};
 
 // Everything derived from the structure that the fills and checks need.
 struct VoidContext {
