@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "sfcarve/error.h"
+#include "sfcarve/union_find.h"
 
 namespace sfcarve {
 
@@ -21,31 +22,19 @@ bool DitherOptions::IsValid(std::string* error) const {
   return true;
 }
 
-namespace {
-
-// Connected components of cells joined by opened faces (size >= 2), ids by lowest cell id.
 std::vector<int32_t> labelCavities(size_t n, const std::vector<std::pair<int32_t, int32_t>>& links,
                                    int64_t* count) {
-  std::vector<int32_t> parent(n);
-  for (size_t c = 0; c < n; ++c) parent[c] = int32_t(c);
-  const auto find = [&](int32_t x) {
-    while (parent[size_t(x)] != x) {
-      parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
-      x = parent[size_t(x)];
-    }
-    return x;
-  };
-  for (const auto& [a, b] : links) {
-    const int32_t ra = find(a), rb = find(b);
-    if (ra != rb) parent[size_t(std::max(ra, rb))] = std::min(ra, rb);  // root = lowest id
-  }
+  UnionFind uf(n);  // root = lowest id
   std::vector<uint8_t> linked(n, 0);
-  for (const auto& [a, b] : links) linked[size_t(a)] = linked[size_t(b)] = 1;
+  for (const auto& [a, b] : links) {
+    uf.unite(a, b);
+    linked[size_t(a)] = linked[size_t(b)] = 1;
+  }
   std::vector<int32_t> cavity(n, -1);
   *count = 0;
   for (size_t c = 0; c < n; ++c) {
     if (!linked[c]) continue;
-    const int32_t r = find(int32_t(c));
+    const int32_t r = uf.find(int32_t(c));
     if (r == int32_t(c))
       cavity[c] = int32_t((*count)++);  // lowest id visited first
     else
@@ -53,8 +42,6 @@ std::vector<int32_t> labelCavities(size_t n, const std::vector<std::pair<int32_t
   }
   return cavity;
 }
-
-}  // namespace
 
 DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vector<double>& tau,
                     const DitherOptions& options, const DitherResult* previous) {

@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sfcarve/cell_grid.h"
@@ -74,6 +75,12 @@ struct DitherResult {
   int64_t num_face_evaluations = 0;  // incremental support re-checks (work measure)
   double seconds = 0.0;              // wall time of dither()
 };
+
+// Connected components (>= 2 cells) of the cells 0..n-1 joined by `links` (pairs of cell ids,
+// e.g. the two sides of every opened face): per cell its cavity id or -1; ids are numbered in
+// order of each cavity's lowest cell id; *count = number of cavities.
+std::vector<int32_t> labelCavities(size_t n, const std::vector<std::pair<int32_t, int32_t>>& links,
+                                   int64_t* count);
 
 // Dithers `tau` (one value per grid cell, [0, 1/2]) on `grid`. `previous`, when given (and
 // options.keep_cavities), is the result of the previous iteration on the same grid.

@@ -566,39 +566,21 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 void relabelCavities(DitherResult* d) {
   const Structure& s = d->structure;
   const CellGrid& g = *s.grid;
-  const size_t n = g.size();
-  std::vector<int32_t> parent(n);
-  for (size_t c = 0; c < n; ++c) parent[c] = int32_t(c);
-  const auto find = [&](int32_t x) {
-    while (parent[size_t(x)] != x) {
-      parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
-      x = parent[size_t(x)];
-    }
-    return x;
-  };
-  std::vector<uint8_t> linked(n, 0);
+  std::vector<std::pair<int32_t, int32_t>> links;
   d->opened_faces.clear();
-  for (size_t c = 0; c < n; ++c) {
+  for (size_t c = 0; c < g.size(); ++c) {
     for (int a = 0; a < 3; ++a) {
       Ijk below = g.cells[c];
       below[a] -= 1;
       const int32_t b = g.find(below);
       if (b < 0 || !(s.off[size_t(b)][size_t(2 * a + 1)] + s.off[c][size_t(2 * a)] <= 0.0)) continue;
       d->opened_faces.push_back(Face{a, g.cells[c]});
-      linked[c] = linked[size_t(b)] = 1;
-      const int32_t ra = find(int32_t(c)), rb = find(b);
-      if (ra != rb) parent[size_t(std::max(ra, rb))] = std::min(ra, rb);  // root = lowest id
+      links.emplace_back(int32_t(c), b);
     }
   }
   std::sort(d->opened_faces.begin(), d->opened_faces.end(), faceLess);
   d->num_opened_faces = int64_t(d->opened_faces.size());
-  d->cavity.assign(n, -1);
-  d->num_cavities = 0;
-  for (size_t c = 0; c < n; ++c) {
-    if (!linked[c]) continue;
-    const int32_t root = find(int32_t(c));
-    d->cavity[c] = root == int32_t(c) ? int32_t(d->num_cavities++) : d->cavity[size_t(root)];
-  }
+  d->cavity = labelCavities(g.size(), links, &d->num_cavities);
 }
 
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
