@@ -13,19 +13,14 @@
 
 #include "sfcarve/error.h"
 #include "sfcarve/support.h"
+#include "test_grids.h"
 
 namespace sfcarve {
 namespace {
 
 constexpr double kTauMin = 0.1;
 
-std::shared_ptr<CellGrid> makeGrid(std::vector<Ijk> cells) {
-  auto g = std::make_shared<CellGrid>();
-  g->geom = LatticeGeometry::make(1.0, 30.0);
-  g->cells = std::move(cells);
-  g->rebuildLookup();
-  return g;
-}
+using testing::makeGrid;
 
 std::shared_ptr<CellGrid> boxGrid(int n) {
   std::vector<Ijk> cells;
@@ -35,20 +30,8 @@ std::shared_ptr<CellGrid> boxGrid(int n) {
   return makeGrid(cells);
 }
 
-// Random shapes: a random blob, or a ball with random holes (non-carvable cells inside).
 std::shared_ptr<CellGrid> randomGrid(std::mt19937* rng, int n, int shape) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<Ijk> cells;
-  const double r = 0.5 * n;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        const double x = i + 0.5 - r, y = j + 0.5 - r, z = k + 0.5 - r;
-        const bool keep =
-            shape == 0 ? u(*rng) < 0.85 : (x * x + y * y + z * z < r * r && u(*rng) < 0.97);
-        if (keep) cells.push_back(Ijk(i - 2, j + 1, k - 4));
-      }
-  return makeGrid(cells);
+  return testing::randomGrid(rng, n, shape, Ijk(-2, 1, -4));
 }
 
 // Lattice-approximated ball (cells whose centre is inside radius r), no holes.
@@ -171,7 +154,7 @@ TEST(Dither, RandomGhostPatternsEndSupportFree) {
     for (const int kind : {0, 1}) {
       const auto tau = randomTau(&rng, *grid, kind);
       const DitherResult r = dither(grid, tau, opts());
-      SCOPED_TRACE(testing::Message() << "seed " << seed << " kind " << kind);
+      SCOPED_TRACE(::testing::Message() << "seed " << seed << " kind " << kind);
       checkResult(*grid, tau, r);
       refused += r.num_refused;
       opened += r.num_opened_faces;
@@ -391,7 +374,7 @@ TEST(Dither, CavityMemoryKeepsEarlierCavities) {
     }
     tau2[size_t(raised)] = 0.8 * kTauMin;
     const DitherResult r2 = dither(grid, tau2, opts(), &r1);
-    SCOPED_TRACE(testing::Message() << "seed " << seed);
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
     checkResult(*grid, tau2, r2);
     EXPECT_EQ(r2.num_kept_cavities, r1.num_cavities - 1);
     EXPECT_EQ(r2.num_dropped_cavities, 1);

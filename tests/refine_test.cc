@@ -16,34 +16,17 @@
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/support.h"
+#include "test_grids.h"
 
 namespace sfcarve {
 namespace {
 
 constexpr double kTauMin = 0.1;
 
-std::shared_ptr<CellGrid> makeGrid(std::vector<Ijk> cells) {
-  auto g = std::make_shared<CellGrid>();
-  g->geom = LatticeGeometry::make(1.0, 30.0);
-  g->cells = std::move(cells);
-  g->rebuildLookup();
-  return g;
-}
+using testing::makeGrid;
 
-// Random blob (shape 0) or a ball with random non-carvable holes (shape 1).
 std::shared_ptr<CellGrid> randomGrid(std::mt19937* rng, int n, int shape) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<Ijk> cells;
-  const double r = 0.5 * n;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        const double x = i + 0.5 - r, y = j + 0.5 - r, z = k + 0.5 - r;
-        const bool keep =
-            shape == 0 ? u(*rng) < 0.85 : (x * x + y * y + z * z < r * r && u(*rng) < 0.97);
-        if (keep) cells.push_back(Ijk(i - 3, j + 2, k - 1));
-      }
-  return makeGrid(cells);
+  return testing::randomGrid(rng, n, shape, Ijk(-3, 2, -1));
 }
 
 // Smooth tau field crossing seeds (< tau_min/2), non-seed ghosts and printable cells.
@@ -334,7 +317,7 @@ TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
     const Moments body = bodyOf(*grid, lo, hi);
     const Eigen::Vector3d com = body.centreOfMass();
     for (const int goal : {0, 1}) {
-      SCOPED_TRACE(testing::Message() << "seed " << seed << " goal " << goal);
+      SCOPED_TRACE(::testing::Message() << "seed " << seed << " goal " << goal);
       ObjectiveSpec spec;
       if (goal == 0) {
         spec = standAt(com.head<2>() + Eigen::Vector2d(4 * u(rng), 4 * u(rng)));

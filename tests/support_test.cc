@@ -11,17 +11,12 @@
 #include <vector>
 
 #include "sfcarve/error.h"
+#include "test_grids.h"
 
 namespace sfcarve {
 namespace {
 
-std::shared_ptr<CellGrid> makeGrid(std::vector<Ijk> cells) {
-  auto g = std::make_shared<CellGrid>();
-  g->geom = LatticeGeometry::make(1.0, 30.0);
-  g->cells = std::move(cells);
-  g->rebuildLookup();
-  return g;
-}
+using testing::makeGrid;
 
 // All cells of [lo, lo + n)^3, minus `except`.
 std::shared_ptr<CellGrid> boxGrid(int n, const Ijk& lo = Ijk::Zero(),
