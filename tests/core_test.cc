@@ -1,4 +1,4 @@
-// Lattice geometry facts of METHOD.md section 1, and body integrals of simple solids.
+// Lattice geometry facts of docs/method.md section 2, and body integrals of simple solids.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -286,7 +286,7 @@ TEST(Dither, WallThatWouldHangFromAVertexIsRefused) {
   EXPECT_EQ(r.cavity[size_t(id(*grid, 1, 2, 2))], -1);
 }
 
-// The same L as above, but the notch W = (2,1,2) is not carvable (shell). METHOD section 6
+// The same L as above, but the notch W = (2,1,2) is not carvable (shell). The grounded-edge rule
 // called the edge ((2,1,2), e1) grounded and merged all three ghosts; W's material overhangs the
 // L cavity exactly as a carvable W does, so the trace is that of the carvable case: seed X,
 // X|Y accepted (straight merge; W's lower faces keep holder X|Z), Y has no ghost neighbour

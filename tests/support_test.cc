@@ -1,4 +1,4 @@
-// Tests of the exact support rule (METHOD.md section 6): the full checker isSupportFree() and
+// Tests of the exact support rule (docs/method.md section 8): the full checker isSupportFree() and
 // the incremental SupportState. Expected results of the hand-built cases are derived from the
 // rule in the comments, not from the code.
 #include "sfcarve/support.h"
@@ -114,7 +114,7 @@ TEST(Support, UniformAndSolidStructuresAreSupportFree) {
 // v_a = 5, has its edge (v, e_b) held by the coplanar ceiling F_a(v - e_c), and so on down to
 // v_c = 0, where F_a(v - e_c) has no carvable side: supported. So the box is support-free.
 // Ball: the top of the cavity is a staircase of non-carvable cells whose lowest vertex points
-// down into the void (the METHOD section 6 bug): their lower faces hang.
+// down into the void (what a "grounded edge" shortcut missed): their lower faces hang.
 TEST(Support, EmptyBoxIsSupportFreeEmptyBallIsNot) {
   const Structure box = Structure::uniform(boxGrid(5, Ijk(-2, 1, 0)), 0.0);
   EXPECT_TRUE(isSupportFree(box));
@@ -132,7 +132,7 @@ TEST(Support, EmptyBoxIsSupportFreeEmptyBallIsNot) {
   EXPECT_EQ(SupportState(ball).unsupportedFaces(), bad);
 }
 
-// THE BUG OF METHOD section 6. v = (2,2,2) is not carvable (4^3 block minus v). The seven
+// THE "GROUNDED EDGE" BUG. v = (2,2,2) is not carvable (4^3 block minus v). The seven
 // other cells of the 2x2x2 block [1,2]^3 are carvable: the three lower neighbours C(v - e_a) and
 // the cells below them. The lower faces of C(v) are F_a(v), between C(v - e_a) and C(v); the
 // lower edge (v, e_b) of F_a(v) is held only by F_a(v - e_c) (between C(v - e_a - e_c) and
@@ -144,7 +144,7 @@ TEST(Support, EmptyBoxIsSupportFreeEmptyBallIsNot) {
 //   (c) all nine faces between the seven cells opened (one cavity): every holder of every lower
 //       edge of C(v) is open, C(v) is a tip hanging over the void: exactly F_0(v), F_1(v),
 //       F_2(v) are unsupported (every other face bordering the cavity has a holder outside it).
-//       METHOD's rule accepted this ("grounded" because C(v) is not carvable).
+//       A "grounded edge" rule accepted this (because C(v) is not carvable).
 // The same sets come out when C(v) is a carvable cell with material (tau 0.2).
 TEST(Support, ShellTipOverACavityHangs) {
   const Ijk v(2, 2, 2);
@@ -233,7 +233,7 @@ TEST(Support, LShapedNotchHangsOnAnEdge) {
   EXPECT_EQ(st.unsupportedFaces(), bad);
 }
 
-// Same L, but W is not carvable (shell). METHOD section 6 called E grounded and the walls of
+// Same L, but W is not carvable (shell). A "grounded edge" rule called E grounded, the walls of
 // W shell faces, so it accepted this; but W's material overhangs the L cavity along E exactly
 // as a carvable W would: W|Z = F_0(2,1,2) and W|Y = F_2(2,1,2) are now boundary faces whose
 // lower edge E is held only by F_0(2,1,1) or F_2(1,1,2), both open -> the same two faces hang.
@@ -408,7 +408,7 @@ TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
       const bool expect = isSupportFree(trial, &bad);
       ASSERT_EQ(st.tryOpen(edit), expect) << "seed " << seed << " step " << step;
       (expect ? accepted : refused)++;
-      // Refusals caused by a boundary face alone (METHOD section 6 would have accepted them).
+      // Refusals caused by a boundary face alone (a "grounded edge" rule accepted them).
       refused_boundary += !bad.empty() && std::all_of(bad.begin(), bad.end(), [&](const Face& f) {
                             return isBoundary(*grid, f);
                           });

@@ -1,5 +1,5 @@
-// The carve loop (METHOD.md section 7): continuous solve <-> ghost dithering, then void meshing
-// and the outputs (one printable mesh, a .vdb of grids, a JSON report).
+// The carve loop (docs/method.md section 12): continuous solve <-> ghost dithering, then void
+// meshing and the outputs (one printable mesh, a .vdb of grids, a JSON report).
 //
 // Iteration scheme (a deliberate, documented variant of the paper's compensation term):
 //   iteration 1: every carvable cell is a variable (uniform tau, start tau_start). The result is

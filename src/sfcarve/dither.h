@@ -1,4 +1,4 @@
-// Ghost-cell dithering (METHOD.md sections 6 and 7; paper section 3.3, Algorithm 1).
+// Ghost-cell dithering (docs/method.md section 9; paper section 3.3, Algorithm 1).
 //
 // Input: one continuous wall parameter tau per carvable cell (uniform per cell, LATTICE units
 // along an edge, in [0, 1/2]) from the continuous solve. Output: a Structure with per-face
@@ -21,11 +21,11 @@
 // cannot create a floating wall and the output is support-free by construction (and verified
 // by the tests with the independent checker isSupportFree()).
 //
-// Support at the carvable boundary follows the correction in support.h (docs/method-notes.md):
+// Support at the carvable boundary follows the strict rule of support.h (docs/method.md 8.2):
 // openings that would leave a non-carvable cell hanging over the cavity (a tip or an edge) are
 // refused like any other.
 //
-// Cavity memory (METHOD.md section 7): a cavity of `previous` is kept (its opened faces are
+// Cavity memory (docs/method.md section 9): a cavity of `previous` is kept (its opened faces are
 // opened again before the DFS and its cells are put in A, so they are not dithered again) unless
 // one of its cells now has tau > tau_min / 2. New cells may still merge into a kept cavity
 // (their walls to A cells are opened like any other).
@@ -51,7 +51,7 @@ struct DitherOptions {
   double tau_min = 0.0509174;
   // Paper's table-2 "naive": every ghost wall = tau_min, nothing opened.
   bool naive = false;
-  // Keep the cavities of `previous` (METHOD.md section 7) when it is given.
+  // Keep the cavities of `previous` (docs/method.md section 9) when it is given.
   bool keep_cavities = true;
 
   bool IsValid(std::string* error) const;

@@ -1,4 +1,4 @@
-// Closed-form volume moments of lattice boxes (METHOD.md section 3, paper eq. 2-4, appendix A).
+// Closed-form volume moments of lattice boxes (docs/method.md section 5; paper eq. 2-4, app. A).
 //
 // A lattice box is B = o + A([l1,h1] x [l2,h2] x [l3,h3]) where o = geom.origin (world mm),
 // A = geom.A (mm per lattice unit) and the bounds are in LATTICE units. With widths

@@ -1,5 +1,5 @@
 // Lattice classification: which cells of the sheared rhombohedral lattice lie entirely inside
-// the eroded interior (METHOD.md section 1). Parallel over lattice slabs with TBB.
+// the eroded interior (docs/method.md section 3). Parallel over lattice slabs with TBB.
 #pragma once
 #include <openvdb/openvdb.h>
 

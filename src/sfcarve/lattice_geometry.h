@@ -1,4 +1,4 @@
-// The sheared rhombohedral lattice (METHOD.md section 1): pure geometry, no grids.
+// The sheared rhombohedral lattice (docs/method.md section 2): pure geometry, no grids.
 //
 // Spaces:
 //   world   : millimetres, +z up (build direction).

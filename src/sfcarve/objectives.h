@@ -1,5 +1,5 @@
-// Stand and spin objectives as least-squares residuals with exact Jacobians (METHOD.md
-// section 4; paper eq. 6-9, appendix B).
+// Stand and spin objectives as least-squares residuals with exact Jacobians (docs/method.md
+// section 6; paper eq. 6-9, appendix B).
 //
 // Mass model (uniform density): the carved object has moments
 //     M(tau) = base - sum_i hollowBox(cell_i, tau_i)
@@ -13,7 +13,7 @@
 //              sqrt(w_com)  * (c_x - s_x, c_y - s_y)   (s = spin point, world mm),
 //              sqrt(w_axis) * (I13/I33, I23/I33)
 //              with I = tr(C) Id - C the inertia about the centre of mass, C = pp - p p^T / v.
-//   So 2 * energy = w_spin E_spin + w_com E_com + w_axis E_axis exactly as in METHOD section 4.
+//   So 2 * energy = w_spin E_spin + w_com E_com + w_axis E_axis exactly as in docs/method.md 6.
 #pragma once
 #include <Eigen/Core>
 #include <array>

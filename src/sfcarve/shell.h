@@ -1,5 +1,5 @@
 // The shell stage: outer surface -> narrow-band level set (world-aligned voxels) -> the
-// eroded interior, the region that may be carved (METHOD.md, paper section 4: 0.5 mm shell).
+// eroded interior, the region that may be carved (docs/method.md section 3; paper: 0.5 mm shell).
 #pragma once
 #include <openvdb/openvdb.h>
 

@@ -1,4 +1,4 @@
-// The continuous solve (METHOD.md section 5): Ceres, bounded, one parameter block of size 1
+// The continuous solve (docs/method.md section 7): Ceres, bounded, one parameter block of size 1
 // per free cell, one residual block (UniformTauObjective, objectives.h) with exact Jacobians,
 // linear_solver_type = CGNR.
 //

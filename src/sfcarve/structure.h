@@ -1,4 +1,4 @@
-// The carved structure: per-cell, per-face wall offsets on a CellGrid (METHOD.md section 2).
+// The carved structure: per-cell, per-face wall offsets on a CellGrid (docs/method.md section 4).
 //
 // For cell c and axis a (0,1,2 = u1,u2,u3), off[c][2a] is the offset of the hollow box from the
 // cell's lower face on that axis and off[c][2a+1] from its upper face, in LATTICE units, each in

@@ -58,8 +58,8 @@ bool isSupportFree(const Structure& s, std::vector<Face>* unsupported) {
     const int a = f.axis;
     const Ijk& v = f.v;
     const bool present = s.faceMaterial(a, v) > 0.0;
-    // Every face here has at least one carvable side, so (support.h, correction of METHOD
-    // section 6) no edge is grounded by a non-carvable cell: each lower edge needs a holder.
+    // Every face here has at least one carvable side, so (support.h, docs/method.md section
+    // 8.2) no edge is grounded by a non-carvable cell: each lower edge needs a holder.
     bool supported = true;
     for (int t = 0; t < 2 && supported; ++t) {
       // Lower edge (v, e_b); cc is the remaining axis.

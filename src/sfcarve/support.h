@@ -1,19 +1,18 @@
-// The exact support rule of METHOD.md section 6, on a Structure (structure.h), with one
-// deliberate correction at the boundary of the carvable region (below).
+// The exact support rule (docs/method.md section 8), on a Structure (structure.h), strict at the
+// boundary of the carvable region (below).
 //
 // All indices are LATTICE index space (cell (i,j,k) is the unit cube [i,i+1]x[j,j+1]x[k,k+1]).
 // Build direction: every lattice basis vector points upward, so a face's lowest vertex is its
 // lattice-space minimum corner, and the height order of faces follows i+j+k of that vertex.
 //
-// CORRECTION OF METHOD.md SECTION 6 (see docs/method-notes.md, "Support rule at the carvable
-// boundary"). METHOD says "an edge is grounded when any of the four cells around it is not a
-// carvable cell" and "everything not carvable (the shell) counts as supported". That is unsound:
-// a NON-carvable cell C(v) (solid shell-region material) whose three lower neighbours C(v - e_a)
-// are carvable and opened into one cavity with the cells below them is a downward-pointing tip
-// over a void; every edge of its lower faces F_a(v) was "grounded" because C(v) is not carvable,
-// so METHOD accepted it, yet a slicer sees an island appearing in mid-air. It happens along the
-// whole top of a carved model (the staircase of non-carvable cells above the carvable region).
-// What we do instead:
+// NO "GROUNDED EDGE" SHORTCUT (docs/method.md section 8.2; docs/method-notes.md item 1). A rule
+// that counts "an edge as grounded when any of the four cells around it is not a carvable cell"
+// and "everything not carvable (the shell) as supported" is unsound: a NON-carvable cell C(v)
+// (solid shell-region material) whose three lower neighbours C(v - e_a) are carvable and opened
+// into one cavity with the cells below them is a downward-pointing tip over a void; every edge
+// of its lower faces F_a(v) would be "grounded" because C(v) is not carvable, yet a slicer sees
+// an island appearing in mid-air. It happens along the whole top of a carved model (the
+// staircase of non-carvable cells above the carvable region). What we do instead:
 //   - Faces with NO carvable side are the shell: present and supported (unchanged).
 //   - Faces with EXACTLY ONE carvable side ("boundary faces") are present (unchanged) but are
 //     evaluated like interior faces: each lower edge must be held by a present, supported face.

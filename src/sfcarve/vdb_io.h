@@ -18,7 +18,7 @@ openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string&
 // cell's mean wall offset (uniform tau; 0.5 = solid) in lattice units. Background 0.5.
 openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s);
 
-// The transform u -> origin + A u / samples (METHOD.md section 1, "sheared grid").
+// The transform u -> origin + A u / samples (docs/method.md section 2.3, "sheared grid").
 openvdb::math::Transform::Ptr latticeTransform(const LatticeGeometry& g, int samples_per_cell,
                                                double index_offset = 0.0);
 

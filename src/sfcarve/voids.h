@@ -1,5 +1,6 @@
-// Voids to mesh (METHOD.md section 8): the carved hollow boxes of a Structure as (a) an OpenVDB
-// signed-distance grid on the sheared lattice grid and (b) a closed, inward-facing triangle mesh.
+// Voids to mesh (docs/method.md section 13): the carved hollow boxes of a Structure as (a) an
+// OpenVDB signed-distance grid on the sheared lattice grid and (b) a closed, inward-facing
+// triangle mesh.
 //
 // Spaces and units:
 //   lattice : u, cell (i,j,k) = [i,i+1]x[j,j+1]x[k,k+1]; world p = origin + A u (mm).
@@ -8,7 +9,7 @@
 //   grid    : OpenVDB voxel v (integer) is the sample at x = v + 1/2, so NO sample lies on a
 //             cell boundary. (Parts of an opened face that the neighbour's box does not cover
 //             are void surfaces on a cell boundary; on a sample plane, dual contouring could
-//             not place their vertices, see docs/method-notes.md.) Grid transform:
+//             not place their vertices, see docs/method.md section 13.) Grid transform:
 //             p = origin + A (v + 1/2) / N.
 //   A box must be wider than one sample on every axis to hold a sample (carve rounds voids
 //   narrower than min_void_samples = 2 first); a narrower one may be missing from the mesh.
@@ -79,7 +80,7 @@ struct VoidMeshOptions {
   double band_samples = 3.0;    // narrow-band half width (= grid background), index units, in
                                 // [2, 8]
   // volumeToMesh adaptivity in [0, 1]. 1.0 merges a flat box face into one quad (6 quads per
-  // isolated box, METHOD.md section 8); 0 gives ~54 quads per box at N = 4.
+  // isolated box, docs/method.md section 13); 0 gives ~54 quads per box at N = 4.
   double adaptivity = 1.0;
   // A colour is re-meshed with lower adaptivity when a vertex lies farther than this from the
   // surface of its union of boxes (index units), in (0, 2].

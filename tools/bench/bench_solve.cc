@@ -1,10 +1,10 @@
-// Continuous stand solve (METHOD.md section 5: about 0.02 s at 5k cells, 0.19 s at 40k cells
-// on 2 cores). Problem: an n^3 block of carvable cells (n = 17: 4,913 cells; n = 34: 39,304)
+// Continuous stand solve (docs/method.md section 7: about 0.02 s at 5k cells, 0.19 s at 40k
+// cells on 2 cores). Problem: an n^3 block of carvable cells (n = 17: 4,913 cells; n = 34: 39,304)
 // in a lattice-box body with a solid margin; the target is offset from the solid centre of
 // mass by 3% of the block's extent (reachable). Args: {n, num_threads}.
 //
-//   cmake --build /work/main/build-solve --target bench_solve -j2
-//   /work/main/build-solve/bin/bench_solve
+//   cmake --build build --target bench_solve -j2
+//   build/bin/bench_solve
 #include <benchmark/benchmark.h>
 
 #include <memory>

@@ -349,7 +349,7 @@ int run(const std::string& dir) {
           "largest tilted %.1f deg from z\n",
           pr.moments[0], pr.moments[1], pr.moments[2], tilt);
       std::printf(
-          "  spin energies (METHOD.md 4, spin point = contact centre): E_spin %.3f, "
+          "  spin energies (docs/method.md 6, spin point = contact centre): E_spin %.3f, "
           "E_axis %.4f, E_com %.2f mm^2\n",
           espin, eaxis, ecom);
     }
