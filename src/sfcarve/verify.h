@@ -12,6 +12,9 @@
 // xy: pixel (i, j) has its centre at (grid_origin + ((i + 0.5), (j + 0.5)) * pixel_mm).
 // Layer n (n = 0 .. layers-1) is the slice at z_n = z_min + (n + 0.5) * layer_mm, where
 // z_min is the lowest vertex. Layer 0 rests on the bed and is never an island or overhang.
+//
+// Code: verify.cc (checks 1, 2, 4), verify_print.h (check 3, built on slicer.h and
+// layer_check.h), verify_report.cc (VerifyReport::toJson and ::summary).
 #pragma once
 #include <Eigen/Core>
 #include <cstddef>
@@ -77,7 +80,7 @@ struct VerifyTopology {
   std::vector<VerifyShell> shells;
   size_t void_shells = 0;
   bool closed = false;    // every edge used by exactly two triangles
-  bool oriented = false;  // ... in opposite directions
+  bool oriented = false;  // no edge used twice in the same direction
 };
 
 struct VerifyMass {
@@ -109,7 +112,7 @@ struct VerifyStand {
   Eigen::Vector2d contact_centre_mm{0.0, 0.0};
   Eigen::Vector2d com_xy_mm{0.0, 0.0};
   double margin_mm = 0.0;  // signed distance of the com to the polygon boundary, > 0 inside
-  bool stands = false;     // margin > 0
+  bool stands = false;     // volume > 0 and margin > 0
 };
 
 struct VerifySpin {
@@ -138,8 +141,9 @@ struct VerifyReport {
 
 // Runs every check. Exactly coincident vertices are welded first (a triangle soup is fine).
 // Throws Error(kBadOptions) for invalid options, Error(kBadInput) for a mesh without
-// triangles or one too large for the pixel grid. Parallel over layers with TBB (the caller
-// sets the thread count); the result does not depend on the thread count.
+// (valid) triangles, with non-finite coordinates or invalid vertex indices, or one too large
+// for the pixel grid (over 10^6 layers or 2 * 10^5 pixels across). Parallel over layers with TBB
+// (the caller sets the thread count); the result does not depend on the thread count.
 VerifyReport verifyMesh(const TriMesh& mesh, const VerifyOptions& options = {});
 
 }  // namespace sfcarve
