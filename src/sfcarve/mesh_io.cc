@@ -6,7 +6,6 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
@@ -20,6 +19,7 @@
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/threemf.h"
 
 namespace sfcarve {
 namespace fs = std::filesystem;
@@ -302,99 +302,6 @@ std::string objBytes(const TriMesh& mesh) {
   return out;
 }
 
-uint32_t get32(const std::string& s, size_t at) {
-  uint32_t v = 0;
-  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(s[at + i]);
-  return v;
-}
-void set16(std::string* s, size_t at, uint16_t v) {
-  (*s)[at] = static_cast<char>(v & 0xFF);
-  (*s)[at + 1] = static_cast<char>(v >> 8);
-}
-
-// assimp's zip writer stamps every entry with the current time: set all DOS times to
-// 1980-01-01 00:00 (time 0, date 0x21) in the local headers and the central directory.
-void clearZipTimes(std::string* zip) {
-  const std::string& z = *zip;
-  if (z.size() < 22) throwError(ErrorCode::kInternal, "3MF export produced no zip archive");
-  size_t eocd = std::string::npos;
-  for (size_t i = z.size() - 22 + 1; i-- > 0;) {
-    if (get32(z, i) == 0x06054b50u) {
-      eocd = i;
-      break;
-    }
-    if (z.size() - i > 22 + 65535) break;
-  }
-  if (eocd == std::string::npos) throwError(ErrorCode::kInternal, "3MF export: no zip directory");
-  const size_t entries =
-      static_cast<unsigned char>(z[eocd + 10]) | (static_cast<unsigned char>(z[eocd + 11]) << 8);
-  size_t cd = get32(z, eocd + 16);
-  for (size_t e = 0; e < entries; ++e) {
-    if (cd + 46 > z.size() || get32(z, cd) != 0x02014b50u) {
-      throwError(ErrorCode::kInternal, "3MF export: malformed zip directory");
-    }
-    set16(zip, cd + 12, 0);
-    set16(zip, cd + 14, 0x21);
-    const size_t local = get32(z, cd + 42);
-    if (local + 30 > z.size() || get32(z, local) != 0x04034b50u) {
-      throwError(ErrorCode::kInternal, "3MF export: malformed zip entry");
-    }
-    set16(zip, local + 10, 0);
-    set16(zip, local + 12, 0x21);
-    const auto u16 = [&](size_t at) {
-      return static_cast<size_t>(static_cast<unsigned char>(z[at]) |
-                                 (static_cast<unsigned char>(z[at + 1]) << 8));
-    };
-    cd += 46 + u16(cd + 28) + u16(cd + 30) + u16(cd + 32);
-  }
-}
-
-void write3mf(const std::string& tmp, const TriMesh& mesh) {
-  aiScene scene;
-  // assimp's 3MF exporter writes the meshes of the root's children only.
-  scene.mRootNode = new aiNode("sfcarve");
-  aiNode* child = new aiNode("mesh");
-  child->mParent = scene.mRootNode;
-  child->mNumMeshes = 1;
-  child->mMeshes = new unsigned[1]{0};
-  scene.mRootNode->mNumChildren = 1;
-  scene.mRootNode->mChildren = new aiNode* [1] { child };
-  scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
-  scene.mNumMeshes = 1;
-  scene.mMeshes = new aiMesh* [1] { new aiMesh() };
-  aiMesh* m = scene.mMeshes[0];
-  m->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
-  m->mMaterialIndex = 0;
-  m->mNumVertices = static_cast<unsigned>(mesh.vertices.size());
-  m->mVertices = new aiVector3D[mesh.vertices.size()];
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    const auto& v = mesh.vertices[i];
-    m->mVertices[i] = aiVector3D(static_cast<ai_real>(v.x()), static_cast<ai_real>(v.y()),
-                                 static_cast<ai_real>(v.z()));
-  }
-  m->mNumFaces = static_cast<unsigned>(mesh.triangles.size());
-  m->mFaces = new aiFace[mesh.triangles.size()];
-  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-    aiFace& face = m->mFaces[f];
-    face.mNumIndices = 3;
-    face.mIndices = new unsigned[3];
-    for (int k = 0; k < 3; ++k) face.mIndices[k] = static_cast<unsigned>(mesh.triangles[f][k]);
-  }
-  Assimp::Exporter exporter;
-  if (exporter.Export(&scene, "3mf", tmp) != aiReturn_SUCCESS) {
-    throwError(ErrorCode::kIo, "cannot write 3MF output: " + oneLine(exporter.GetErrorString()));
-  }
-  std::string zip;
-  {
-    std::ifstream f(tmp, std::ios::binary);
-    if (!f) throwError(ErrorCode::kIo, "cannot write 3MF output: exporter wrote no file");
-    zip.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-  }
-  clearZipTimes(&zip);
-  writeBytes(tmp, zip);
-}
-
 }  // namespace
 
 bool MeshReadOptions::IsValid(std::string* error) const {
@@ -545,7 +452,8 @@ const char* extensionOf(MeshFormat f) {
   return ".stl";
 }
 
-void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format) {
+void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format,
+               const PrintSettings& print) {
   checkIndices(mesh);
   writeAtomically(path, [&](const std::string& tmp) {
     switch (format) {
@@ -556,7 +464,7 @@ void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format) 
         writeBytes(tmp, objBytes(mesh));
         break;
       case MeshFormat::k3mf:
-        write3mf(tmp, mesh);
+        writeBytes(tmp, threeMfBytes(mesh, print));
         break;
     }
   });

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "sfcarve/mesh.h"
+#include "sfcarve/print_settings.h"
 #include "sfcarve/topology.h"
 
 namespace sfcarve {
@@ -38,10 +39,13 @@ MeshFormat parseMeshFormat(const std::string& name);
 const char* extensionOf(MeshFormat f);  // ".stl" ...
 
 // Writes atomically (temporary + rename). Binary STL by default. Byte-for-byte deterministic.
-// STL: float32 coordinates, fixed 80-byte header. OBJ: "%.9g" coordinates. 3MF: assimp's
-// exporter (zip timestamps reset to 1980-01-01), which prints coordinates with 6 significant
-// digits (e.g. 123.457 mm): prefer STL/OBJ where sub-micron precision matters.
-// Throws Error(kIo) when the file cannot be written (e.g. the directory does not exist).
-void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format = MeshFormat::kStl);
+// STL: float32 coordinates, fixed 80-byte header. OBJ: "%.9g" coordinates. 3MF (threemf.h):
+// "%.9g" coordinates, and the print settings `print` as PrusaSlicer per-object config
+// (Metadata/Slic3r_PE_model.config), so the slicer prints the model with the infill it was
+// optimised for. STL and OBJ carry no settings and ignore `print`.
+// Throws Error(kIo) when the file cannot be written (e.g. the directory does not exist),
+// Error(kBadOptions) for invalid print settings (3MF only).
+void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format = MeshFormat::kStl,
+               const PrintSettings& print = PrintSettings());
 
 }  // namespace sfcarve
