@@ -34,3 +34,4 @@ sfcarve_module(refine    SOURCES refine.cc DEPS sfcarve_dither sfcarve_objective
 sfcarve_module(voids     SOURCES voids.cc DEPS sfcarve_core sfcarve_topology OpenVDB::openvdb TBB::tbb)
 sfcarve_module(verify    SOURCES verify.cc DEPS sfcarve_core sfcarve_body sfcarve_topology TBB::tbb nlohmann_json::nlohmann_json)
 sfcarve_module(carve     SOURCES carve.cc DEPS sfcarve_prepare sfcarve_solve sfcarve_dither sfcarve_refine sfcarve_voids sfcarve_vdb_io sfcarve_body nlohmann_json::nlohmann_json)
+sfcarve_module(gcode     SOURCES gcode.cc gcode_compare.cc DEPS sfcarve_core sfcarve_body nlohmann_json::nlohmann_json)

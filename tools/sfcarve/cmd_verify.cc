@@ -8,21 +8,63 @@
 #include "cli_common.h"
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/gcode.h"
+#include "sfcarve/gcode_compare.h"
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/verify.h"
 
 namespace sfcarve::cli {
 namespace po = boost::program_options;
 
+// verify --gcode: the analysis is gcode.h / gcode_compare.h; this prints and writes JSON.
+static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
+                          const std::string& report_path, const std::string& json_path,
+                          bool quiet) {
+  std::string err;
+  if (!options.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (!json_path.empty()) checkWritable(json_path);
+  Stopwatch sw;
+  const GcodeResult r = analyzeGcodeFile(path, options);
+  nlohmann::json j = r.toJson();
+  j["input"] = path;
+  std::string compared;
+  if (!report_path.empty()) {
+    const GcodeComparison c = compareWithCarve(r, readCarveReport(report_path));
+    j["carve_report"] = report_path;
+    j["comparison"] = c.toJson();
+    compared = c.summary();
+  }
+  if (!json_path.empty()) {
+    const std::string text = j.dump(2) + "\n";
+    writeAtomically(json_path, [&](const std::string& tmp) {
+      std::ofstream f(tmp, std::ios::binary);
+      f << text;
+      f.close();
+      if (!f) throw Error(ErrorCode::kIo, "cannot write " + tmp);
+    });
+  }
+  if (quiet) {
+    std::printf("%s %s\n", r.passed() ? "PASS" : "FAIL", path.c_str());
+  } else {
+    std::printf("sfcarve verify --gcode %s\n", path.c_str());
+    std::fputs(r.summary().c_str(), stdout);
+    if (!compared.empty()) std::printf("against %s:\n%s", report_path.c_str(), compared.c_str());
+    std::printf("time: %.2f s\n", sw.seconds());
+  }
+  return r.passed() ? 0 : 1;
+}
+
 int runVerify(int argc, char** argv) {
   VerifyOptions opt;
   MeshReadOptions read;
-  std::string mesh_path, json_path;
+  std::string mesh_path, json_path, gcode_path, report_path;
+  double min_margin = 0.0;
   int threads = 0;
   bool quiet = false;
 
   po::options_description d(
       "usage: sfcarve verify MESH [options]\n"
+      "       sfcarve verify --gcode FILE.gcode [--stand] [--spin] [--report NAME.json]\n"
       "\n"
       "Checks any closed multi-shell triangle mesh (STL, OBJ, PLY, OFF, 3MF), using only the\n"
       "mesh: topology (closed, oriented, shells, voids = inward-facing shells), mass properties\n"
@@ -61,7 +103,16 @@ int runVerify(int argc, char** argv) {
       ("scale", po::value(&read.scale)->default_value(read.scale),
        "uniform scale applied after unit conversion")
       ("threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")
-      ("quiet,q", po::bool_switch(&quiet), "print only the verdict line");
+      ("quiet,q", po::bool_switch(&quiet), "print only the verdict line")
+      ("gcode", po::value(&gcode_path),
+       "check a sliced G-code file instead of a mesh: mass properties of the extruded "
+       "filament (skirt, brim, wipe and custom G-code left out by PrusaSlicer's ;TYPE: "
+       "comments), first-layer footprint, --stand and --spin as for a mesh")
+      ("report", po::value(&report_path),
+       "with --gcode: a carve's JSON report; prints predicted vs printed centre of mass, the "
+       "G-code placed by matching the footprint centroid to the carve's contact region")
+      ("min-margin", po::value(&min_margin)->default_value(0.0),
+       "with --gcode --stand: fail unless the support margin exceeds this, mm");
   po::options_description hidden;
   hidden.add_options()("mesh", po::value(&mesh_path), "input mesh");
   // clang-format on
@@ -80,6 +131,19 @@ int runVerify(int argc, char** argv) {
     std::cout << d << "\n";
     return 0;
   }
+  if (!gcode_path.empty()) {
+    if (!mesh_path.empty())
+      throw Error(ErrorCode::kBadOptions, "give either MESH or --gcode FILE, not both");
+    GcodeOptions g;
+    g.stand = opt.stand;
+    g.spin = opt.spin;
+    g.min_margin_mm = min_margin;
+    g.max_spin_energy = opt.max_spin_energy;
+    g.max_axis_angle_deg = opt.max_axis_angle_deg;
+    return runVerifyGcode(gcode_path, g, report_path, json_path, quiet);
+  }
+  if (!report_path.empty() || !vm["min-margin"].defaulted())
+    throw Error(ErrorCode::kBadOptions, "--report and --min-margin need --gcode");
   if (mesh_path.empty())
     throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
   std::string err;
