@@ -40,3 +40,4 @@ sfcarve_test(voids     DEPS sfcarve_voids sfcarve_body sfcarve_topology sfcarve_
 sfcarve_test(verify    DEPS sfcarve_verify)
 sfcarve_test(carve     DEPS sfcarve_carve sfcarve_mesh_io sfcarve_verify)
 sfcarve_test(cli       DEPS sfcarve_core OpenVDB::openvdb)
+sfcarve_test(gcode     DEPS sfcarve_gcode sfcarve_body)

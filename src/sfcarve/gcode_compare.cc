@@ -1,6 +1,7 @@
 // Placement of a G-code result into the model's frame and the printed-vs-predicted figures.
 #include "sfcarve/gcode_compare.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -47,6 +48,34 @@ Eigen::Vector3d vec3(const json& j, const char* key, const std::string& where,
 }
 
 }  // namespace
+
+FootprintFrame meshSectionFootprint(const TriMesh& mesh, double slice_height_mm) {
+  FootprintFrame f;
+  if (mesh.vertices.empty()) return f;
+  double zmin = mesh.vertices[0].z();
+  for (const auto& v : mesh.vertices) zmin = std::min(zmin, v.z());
+  f.ground_z_mm = zmin;
+  const double zs = zmin + slice_height_mm;
+  std::vector<Eigen::Vector2d> pts;
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d& a = mesh.vertices[size_t(t[size_t(k)])];
+      const Eigen::Vector3d& b = mesh.vertices[size_t(t[size_t((k + 1) % 3)])];
+      if ((a.z() - zs) * (b.z() - zs) > 0.0) continue;  // both on one side
+      if (a.z() == b.z()) {
+        if (a.z() == zs) pts.push_back(a.head<2>()), pts.push_back(b.head<2>());
+        continue;
+      }
+      const double s = (zs - a.z()) / (b.z() - a.z());
+      pts.push_back((a + s * (b - a)).head<2>());
+    }
+  }
+  if (pts.empty())
+    for (const auto& v : mesh.vertices)
+      if (v.z() <= zs) pts.push_back(v.head<2>());
+  f.hull = convexHull(std::move(pts));
+  return f;
+}
 
 Eigen::Vector3d placementTranslation(const GcodeResult& printed, const FootprintFrame& reference) {
   if (reference.hull.empty())

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "sfcarve/gcode.h"
+#include "sfcarve/mesh.h"
 
 namespace sfcarve {
 
@@ -26,6 +27,14 @@ struct FootprintFrame {
   std::vector<Eigen::Vector2d> hull;
   double ground_z_mm = 0.0;
 };
+
+// The footprint a slicer sees for a mesh: the convex hull of its cross-section at
+// `slice_height_mm` above its lowest point (PrusaSlicer slices the first layer at half the
+// first layer's height, 0.175 mm for its default 0.35 mm), ground z = the lowest point.
+// Closer to the printed first layer than contactRegion()'s band when the bottom edge is
+// rounded. When the plane cuts nothing (a height of 0 on a flat bottom), the hull of the
+// vertices at or below it.
+FootprintFrame meshSectionFootprint(const TriMesh& mesh, double slice_height_mm);
 
 // Translation to add to G-code coordinates to get reference coordinates (see above).
 Eigen::Vector3d placementTranslation(const GcodeResult& printed, const FootprintFrame& reference);
