@@ -1,0 +1,169 @@
+// What is printed must stand: the tower sample through a real slicer (PrusaSlicer 2.5, the
+// Debian package `prusa-slicer`, headless command line, no display needed).
+//   (a) The solid tower sliced at 100% infill: the centre of mass of the extruded filament
+//       (verify --gcode's measure) is the mesh's, and the first-layer footprint is the mesh's
+//       section at the first layer's slicing height.
+//   (b) The tower carved to .3mf and sliced with PrusaSlicer's defaults (no option of ours):
+//       the 3MF's per-object settings are applied (solid interior, not the default 20%), and
+//       `verify --gcode --stand` passes with at least half the predicted margin.
+// Without prusa-slicer the tests fail and say how to get it (scripts/test.sh installs it).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "sfcarve/body.h"
+#include "sfcarve/gcode.h"
+#include "sfcarve/gcode_compare.h"
+#include "sfcarve/mesh_io.h"
+
+namespace sfcarve {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kCli = SFCARVE_BINARY_DIR "/bin/sfcarve";
+const fs::path kTower = fs::path(SFCARVE_SOURCE_DIR) / "vdb_samples" / "tower.obj";
+
+fs::path work() {
+  const fs::path d = fs::temp_directory_path() /
+                     ("sfcarve_slicer_" + std::to_string(::getpid())) /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// Runs a shell command with stdout and stderr into `log`; returns the exit code.
+int sh(const std::string& cmd, const fs::path& log) {
+  const int st = std::system((cmd + " >" + log.string() + " 2>&1").c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+bool haveSlicer() { return std::system("command -v prusa-slicer >/dev/null 2>&1") == 0; }
+
+#define REQUIRE_SLICER()                                                                     \
+  if (!haveSlicer())                                                                         \
+  FAIL() << "prusa-slicer is not installed: scripts/test.sh installs it (Debian package "    \
+            "prusa-slicer, e.g. apt-get install -y --no-install-recommends prusa-slicer)"
+
+// PrusaSlicer with its settings in a private directory (not the user's), errors only.
+// `options` are print settings; empty = the slicer's defaults.
+void slice(const fs::path& in, const fs::path& gcode, const std::string& options,
+           const fs::path& dir) {
+  const fs::path log = dir / (gcode.filename().string() + ".log");
+  const std::string cmd = "prusa-slicer --datadir " + (dir / "prusa-datadir").string() +
+                          " --loglevel 1 --export-gcode " + options + " " + in.string() +
+                          " -o " + gcode.string();
+  ASSERT_EQ(sh(cmd, log), 0) << cmd << "\n" << slurp(log);
+  ASSERT_TRUE(fs::exists(gcode)) << cmd << "\n" << slurp(log);
+}
+
+// The value of "; key = value" in the G-code's configuration block.
+std::string configValue(const std::string& gcode, const std::string& key) {
+  const std::string tag = "\n; " + key + " = ";
+  const size_t at = gcode.rfind(tag);
+  if (at == std::string::npos) return "";
+  const size_t from = at + tag.size();
+  return gcode.substr(from, gcode.find('\n', from) - from);
+}
+
+TEST(Slicer, SolidTowerCentreOfMassAndFootprintMatchTheMesh) {
+  REQUIRE_SLICER();
+  const fs::path dir = work();
+  const fs::path gcode = dir / "tower_solid.gcode";
+  slice(kTower, gcode, "--fill-density 100% --fill-pattern rectilinear", dir);
+  if (HasFatalFailure()) return;
+  const std::string text = slurp(gcode);
+  ASSERT_EQ(configValue(text, "fill_density"), "100%");
+
+  const GcodeResult printed = analyzeGcodeFile(gcode.string());
+  const TriMesh mesh = readMesh(kTower.string()).mesh;
+  const Moments body = meshMoments(mesh);
+  // The first layer is sliced at half its height (nozzle z of the first layer / 2).
+  const double slice_height = printed.first_layer_nozzle_z_mm / 2.0;
+  ASSERT_GT(slice_height, 0.0);
+  const FootprintFrame section = meshSectionFootprint(mesh, slice_height);
+  const Eigen::Vector3d t = placementTranslation(printed, section);
+  const Eigen::Vector3d com = printed.centre_of_mass + t;
+  const double dist = (com - body.centreOfMass()).norm();
+  double section_area = 0.0;
+  polygonCentroid(section.hull, &section_area);
+  const double area_error = printed.footprint_area_mm2 / section_area - 1.0;
+  // The contact band the carve uses (0.1 mm) is narrower than the slicer's first layer on
+  // this model's rounded bottom edge: reported, not asserted.
+  const ContactRegion band = contactRegion(mesh);
+  std::printf(
+      "solid tower: filament %.2f mm = %.1f mm^3 (mesh %.1f mm^3); com printed (%.4f, %.4f, "
+      "%.4f) mesh (%.4f, %.4f, %.4f): distance %.4f mm; footprint %.3f mm^2, mesh section at "
+      "%.3f mm %.3f mm^2 (%+.2f%%), contact band %.3f mm^2\n",
+      printed.filament_mm, printed.volume_mm3, body.v, com.x(), com.y(), com.z(),
+      body.centreOfMass().x(), body.centreOfMass().y(), body.centreOfMass().z(), dist,
+      printed.footprint_area_mm2, slice_height, section_area, 100 * area_error, band.area_mm2);
+  EXPECT_LT(dist, 0.05);
+  EXPECT_LT(std::abs(area_error), 0.01);
+  // Solid: the filament is the body's volume within a few percent (overlaps, rounding).
+  EXPECT_NEAR(printed.volume_mm3 / body.v, 1.0, 0.03);
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+TEST(Slicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
+  REQUIRE_SLICER();
+  const fs::path dir = work();
+  const fs::path out = dir / "carve";
+  const fs::path carve_log = dir / "carve.log";
+  const std::string carve = kCli + " carve " + kTower.string() + " --goal stand --format 3mf -o " +
+                            out.string();
+  ASSERT_EQ(sh(carve, carve_log), 0) << carve << "\n" << slurp(carve_log);
+  const fs::path threemf = out / "tower.3mf", report = out / "tower.json";
+  ASSERT_TRUE(fs::exists(threemf));
+
+  const fs::path gcode = dir / "tower_carved.gcode";
+  slice(threemf, gcode, "", dir);  // no print option of ours: PrusaSlicer's defaults
+  if (HasFatalFailure()) return;
+  const std::string text = slurp(gcode);
+  // PrusaSlicer's configuration block lists the global settings only: still its default
+  // 20% infill and 3 perimeters. The 3MF's per-object settings override them for the
+  // object, which the extruded volume shows (20% infill would print about 2/3 of it).
+  EXPECT_EQ(configValue(text, "fill_density"), "20%");
+
+  const fs::path json = dir / "verify.json", vlog = dir / "verify.log";
+  const std::string verify = kCli + " verify --gcode " + gcode.string() + " --stand --spin --report " +
+                             report.string() + " --json " + json.string();
+  const int rc = sh(verify, vlog);
+  std::printf("%s", slurp(vlog).c_str());
+  EXPECT_EQ(rc, 0) << verify;
+  ASSERT_TRUE(fs::exists(json)) << slurp(vlog);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  const nlohmann::json& c = j.at("comparison");
+  const double predicted_margin = c.at("predicted_margin_mm").get<double>();
+  const double printed_margin = j.at("stand").at("margin_mm").get<double>();
+  const double predicted_volume = c.at("predicted_volume_mm3").get<double>();
+  const double printed_volume = c.at("printed_volume_mm3").get<double>();
+  std::printf("carved tower: margin predicted %.3f printed %.3f (on the carve's polygon %.3f) mm; "
+              "volume predicted %.1f printed %.1f mm^3; com distance %.4f mm\n",
+              predicted_margin, printed_margin, c.at("printed_margin_on_contact_mm").get<double>(),
+              predicted_volume, printed_volume, c.at("com_distance_mm").get<double>());
+  ASSERT_GT(predicted_margin, 0.0);
+  EXPECT_TRUE(j.at("stand").at("stands").get<bool>());
+  EXPECT_GE(printed_margin, 0.5 * predicted_margin);
+  EXPECT_GE(c.at("printed_margin_on_contact_mm").get<double>(), 0.5 * predicted_margin);
+  // The carried fill_density = 100%: the printed volume is the carved body's.
+  EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.05);
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sfcarve
