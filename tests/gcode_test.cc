@@ -2,10 +2,12 @@
 #include "sfcarve/gcode.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "sfcarve/body.h"
@@ -382,6 +384,41 @@ TEST(GcodeCompare, MeshSectionFootprint) {
   const FootprintFrame o = meshSectionFootprint(oct, 0.5);
   polygonCentroid(o.hull, &area);
   EXPECT_NEAR(area, 2 * 0.5 * 0.5, 1e-12);
+}
+
+// The CLI: verify --gcode exits 0 when the print stands, 1 when it falls or the margin is
+// below --min-margin, 2 for malformed G-code (one-line message with the line number).
+int cli(const std::string& args, std::string* out) {
+  const std::string dir = ::testing::TempDir();
+  const std::string o = dir + "/gcode_cli_out.txt";
+  const std::string cmd = std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >" + o + " 2>&1";
+  const int st = std::system(cmd.c_str());
+  std::ifstream f(o);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  *out = ss.str();
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+TEST(GcodeCli, VerifyGcodeExitCodes) {
+  const std::string dir = ::testing::TempDir();
+  const std::string square = dir + "/square.gcode", falls = dir + "/falls.gcode",
+                    bad = dir + "/bad.gcode", json = dir + "/square.json";
+  std::ofstream(square) << kSquare;
+  std::ofstream(falls) << kSquare << "G1 Z0.4\nG1 X30 Y5\nG1 X40 Y5 E20\n";
+  std::ofstream(bad) << "G1 Z0.2\nG1 X10 E1\nG1 X20 E\n";
+  std::string out;
+  EXPECT_EQ(cli("verify --gcode " + square + " --stand --json " + json, &out), 0) << out;
+  EXPECT_NE(out.find("margin 5.200 mm: stands"), std::string::npos) << out;
+  std::ifstream jf(json);
+  const nlohmann::json j = nlohmann::json::parse(jf);
+  EXPECT_NEAR(j.at("stand").at("margin_mm").get<double>(), 5.2, 1e-9);
+  EXPECT_TRUE(j.at("passed").get<bool>());
+  EXPECT_EQ(cli("verify --gcode " + falls + " --stand", &out), 1) << out;
+  EXPECT_EQ(cli("verify --gcode " + square + " --stand --min-margin 6", &out), 1) << out;
+  EXPECT_EQ(cli("verify --gcode " + bad, &out), 2) << out;
+  EXPECT_NE(out.find("bad.gcode':3: word 'E' has no number"), std::string::npos) << out;
+  EXPECT_EQ(cli("verify --gcode " + square + " " + square, &out), 2) << out;
 }
 
 }  // namespace
