@@ -391,7 +391,8 @@ TEST(GcodeCompare, MeshSectionFootprint) {
 int cli(const std::string& args, std::string* out) {
   const std::string dir = ::testing::TempDir();
   const std::string o = dir + "/gcode_cli_out.txt";
-  const std::string cmd = std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >" + o + " 2>&1";
+  const std::string cmd =
+      std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >" + o + " 2>&1";
   const int st = std::system(cmd.c_str());
   std::ifstream f(o);
   std::stringstream ss;

@@ -140,8 +140,9 @@ TEST(Slicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
   EXPECT_EQ(configValue(text, "fill_density"), "20%");
 
   const fs::path json = dir / "verify.json", vlog = dir / "verify.log";
-  const std::string verify = kCli + " verify --gcode " + gcode.string() + " --stand --spin --report " +
-                             report.string() + " --json " + json.string();
+  const std::string verify = kCli + " verify --gcode " + gcode.string() +
+                             " --stand --spin --report " + report.string() + " --json " +
+                             json.string();
   const int rc = sh(verify, vlog);
   std::printf("%s", slurp(vlog).c_str());
   EXPECT_EQ(rc, 0) << verify;

@@ -266,7 +266,8 @@ class Parser {
       const Eigen::Vector2d d = t - s;
       const double L = d.norm();
       if (!(L > 0.0)) fail("arc with R needs distinct start and end points");
-      if (std::abs(rad) < L / 2.0 * (1.0 - 1e-9)) fail("arc radius R is smaller than half the chord");
+      if (std::abs(rad) < L / 2.0 * (1.0 - 1e-9))
+        fail("arc radius R is smaller than half the chord");
       const double hdist = std::sqrt(std::max(0.0, rad * rad - L * L / 4.0));
       const Eigen::Vector2d n(-d.y() / L, d.x() / L);  // left of s->t
       // Centre right of the chord for a short clockwise arc, left for a short CCW one;

@@ -37,7 +37,8 @@ double number(const json& j, const char* key, const std::string& where,
 Eigen::Vector3d vec3(const json& j, const char* key, const std::string& where,
                      const std::string& source) {
   const json& v = at(j, key, where, source);
-  if (!v.is_array() || v.size() != 3) badReport(source, "key '" + where + key + "' is not [x, y, z]");
+  if (!v.is_array() || v.size() != 3)
+    badReport(source, "key '" + where + key + "' is not [x, y, z]");
   Eigen::Vector3d out;
   for (int k = 0; k < 3; ++k) {
     if (!v[size_t(k)].is_number()) badReport(source, "key '" + where + key + "' is not numeric");
