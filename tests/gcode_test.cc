@@ -302,7 +302,8 @@ TEST(Gcode, MalformedLinesAreErrorsWithLineNumbers) {
 TEST(Gcode, FileErrors) {
   const std::string dir = ::testing::TempDir();
   EXPECT_THROW(analyzeGcodeFile(dir + "/no_such.gcode"), Error);
-  const std::string empty = dir + "/empty.gcode", bin = dir + "/bin.bgcode";
+  const std::string empty = dir + "/sfcarve_gcode_empty.gcode",
+                    bin = dir + "/sfcarve_gcode_bin.bgcode";
   std::ofstream(empty).close();
   std::ofstream(bin) << "GCDE\x01\x00";
   EXPECT_THROW(analyzeGcodeFile(empty), Error);
@@ -312,6 +313,8 @@ TEST(Gcode, FileErrors) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("binary G-code"), std::string::npos);
   }
+  std::remove(empty.c_str());
+  std::remove(bin.c_str());
 }
 
 TEST(GcodeCompare, PlacementByFootprintCentroid) {
@@ -390,7 +393,7 @@ TEST(GcodeCompare, MeshSectionFootprint) {
 // below --min-margin, 2 for malformed G-code (one-line message with the line number).
 int cli(const std::string& args, std::string* out) {
   const std::string dir = ::testing::TempDir();
-  const std::string o = dir + "/gcode_cli_out.txt";
+  const std::string o = dir + "/sfcarve_gcode_cli_out.txt";
   const std::string cmd =
       std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >" + o + " 2>&1";
   const int st = std::system(cmd.c_str());
@@ -398,13 +401,16 @@ int cli(const std::string& args, std::string* out) {
   std::stringstream ss;
   ss << f.rdbuf();
   *out = ss.str();
+  std::remove(o.c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
 TEST(GcodeCli, VerifyGcodeExitCodes) {
   const std::string dir = ::testing::TempDir();
-  const std::string square = dir + "/square.gcode", falls = dir + "/falls.gcode",
-                    bad = dir + "/bad.gcode", json = dir + "/square.json";
+  const std::string square = dir + "/sfcarve_gcode_square.gcode",
+                    falls = dir + "/sfcarve_gcode_falls.gcode",
+                    bad = dir + "/sfcarve_gcode_bad.gcode",
+                    json = dir + "/sfcarve_gcode_square.json";
   std::ofstream(square) << kSquare;
   std::ofstream(falls) << kSquare << "G1 Z0.4\nG1 X30 Y5\nG1 X40 Y5 E20\n";
   std::ofstream(bad) << "G1 Z0.2\nG1 X10 E1\nG1 X20 E\n";
@@ -420,6 +426,7 @@ TEST(GcodeCli, VerifyGcodeExitCodes) {
   EXPECT_EQ(cli("verify --gcode " + bad, &out), 2) << out;
   EXPECT_NE(out.find("bad.gcode':3: word 'E' has no number"), std::string::npos) << out;
   EXPECT_EQ(cli("verify --gcode " + square + " " + square, &out), 2) << out;
+  for (const std::string& f : {square, falls, bad, json}) std::remove(f.c_str());
 }
 
 }  // namespace
