@@ -80,7 +80,7 @@ std::string configValue(const std::string& gcode, const std::string& key) {
   return gcode.substr(from, gcode.find('\n', from) - from);
 }
 
-TEST(Slicer, SolidTowerCentreOfMassAndFootprintMatchTheMesh) {
+TEST(PrusaSlicer, SolidTowerCentreOfMassAndFootprintMatchTheMesh) {
   REQUIRE_SLICER();
   const fs::path dir = work();
   const fs::path gcode = dir / "tower_solid.gcode";
@@ -119,7 +119,7 @@ TEST(Slicer, SolidTowerCentreOfMassAndFootprintMatchTheMesh) {
   if (!HasFailure()) fs::remove_all(dir);
 }
 
-TEST(Slicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
+TEST(PrusaSlicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
   REQUIRE_SLICER();
   const fs::path dir = work();
   const fs::path out = dir / "carve";
