@@ -39,6 +39,13 @@ fs::path work() {
   return d;
 }
 
+// Removes a passed test's directory, and the per-process one above it once empty.
+void clean(const fs::path& dir) {
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::remove(dir.parent_path(), ec);  // fails (harmlessly) while the other test's dir exists
+}
+
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::stringstream ss;
@@ -116,7 +123,7 @@ TEST(PrusaSlicer, SolidTowerCentreOfMassAndFootprintMatchTheMesh) {
   EXPECT_LT(std::abs(area_error), 0.01);
   // Solid: the filament is the body's volume within a few percent (overlaps, rounding).
   EXPECT_NEAR(printed.volume_mm3 / body.v, 1.0, 0.03);
-  if (!HasFailure()) fs::remove_all(dir);
+  if (!HasFailure()) clean(dir);
 }
 
 TEST(PrusaSlicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
@@ -163,7 +170,7 @@ TEST(PrusaSlicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
   EXPECT_GE(c.at("printed_margin_on_contact_mm").get<double>(), 0.5 * predicted_margin);
   // The carried fill_density = 100%: the printed volume is the carved body's.
   EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.05);
-  if (!HasFailure()) fs::remove_all(dir);
+  if (!HasFailure()) clean(dir);
 }
 
 }  // namespace
