@@ -8,14 +8,23 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
+
+# The version (project() above) reaches the code through one generated header.
+set(SFCARVE_GENERATED_DIR ${PROJECT_BINARY_DIR}/generated)
+configure_file(cmake/version.h.in ${SFCARVE_GENERATED_DIR}/sfcarve/version.h @ONLY)
 
 option(SFCARVE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(SFCARVE_BUILD_TESTS "Build GoogleTest tests" ON)
 option(SFCARVE_BUILD_BENCH "Build Google Benchmark micro-benchmarks" ON)
 
-# Order matters on Debian 12 (docs/build.md): Ceres, then TBB, then OpenVDB.
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+# Order matters on Debian 12: Ceres, then TBB, then OpenVDB. Debian ships FindOpenVDB.cmake in
+# its multiarch library directory (e.g. /usr/lib/x86_64-linux-gnu/cmake/OpenVDB).
+if(CMAKE_LIBRARY_ARCHITECTURE)
+  list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
+endif()
 find_package(Ceres REQUIRED)
+find_package(glog REQUIRED)  # tools/sfcarve/cmd_carve.cc silences Ceres' glog output
 find_package(TBB REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
@@ -24,9 +33,14 @@ find_package(assimp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
-# Warnings as errors for our own code only (set per target in sfcarve_warnings).
+# Warnings for our own targets (they link sfcarve_warnings). Warnings become errors with
+# -DCMAKE_COMPILE_WARNING_AS_ERROR=ON (CMake >= 3.24), which scripts/setup.sh passes; a build by
+# hand (e.g. with another compiler) keeps them warnings.
 add_library(sfcarve_warnings INTERFACE)
-target_compile_options(sfcarve_warnings INTERFACE -Wall -Wextra -Werror)
+target_compile_options(sfcarve_warnings INTERFACE -Wall -Wextra)
+if(CMAKE_COMPILE_WARNING_AS_ERROR AND CMAKE_VERSION VERSION_LESS 3.24)
+  target_compile_options(sfcarve_warnings INTERFACE -Werror)  # older CMake ignores the variable
+endif()
 
 # The sanitizer build: -O1 without debug info keeps OpenVDB-heavy translation units quick to
 # compile and the tests quick enough to run (scripts/test.sh uses CMAKE_BUILD_TYPE=Sanitize).
@@ -41,4 +55,9 @@ add_subdirectory(tools)
 if(SFCARVE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # The install rules give a working PREFIX/bin/sfcarve.
+  add_test(NAME Install.Help
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR}
+                   -DPREFIX=${PROJECT_BINARY_DIR}/install-check -DVERSION=${PROJECT_VERSION}
+                   -P ${PROJECT_SOURCE_DIR}/cmake/install_check.cmake)
 endif()

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian packages sfcarve needs (only the missing ones) and builds build/bin/sfcarve.
-# Usage: scripts/setup.sh [build-dir] [extra cmake args...]
+# Usage: scripts/setup.sh [build-dir] [extra cmake args...]   (configure log: BUILD/cmake-configure.log)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PKGS=(cmake g++ make pkg-config
       libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libceres-dev libeigen3-dev
-      libboost-program-options-dev libgtest-dev libassimp-dev libbenchmark-dev nlohmann-json3-dev)
+      libboost-program-options-dev libgtest-dev libassimp-dev libbenchmark-dev nlohmann-json3-dev
+      libgoogle-glog-dev)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -18,5 +19,10 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 BUILD=${1:-build}
 shift || true
-cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release "$@" > "$BUILD.cmake.log" 2>&1 || { cat "$BUILD.cmake.log"; exit 1; }
+# Warnings are errors in these scripts (CMakeLists.txt: off for a build by hand). The configure
+# log goes inside the build directory, so the checkout stays clean (git status).
+mkdir -p "$BUILD"
+LOG="$BUILD/cmake-configure.log"
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCMAKE_COMPILE_WARNING_AS_ERROR=ON "$@" > "$LOG" 2>&1 ||
+  { cat "$LOG"; exit 1; }
 cmake --build "$BUILD" -j"$(nproc)"

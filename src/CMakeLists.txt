@@ -1,17 +1,17 @@
-# One static library per module; a module is built only once all its sources exist,
-# so modules can be developed independently. `sfcarve` links every module.
+# One static library per module. A declared module whose source is missing is a configure
+# error (not a silently smaller build). The benches link every module (SFCARVE_ALL_MODULES).
 set(SFCARVE_ALL_MODULES "" CACHE INTERNAL "")
 function(sfcarve_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
   foreach(s ${M_SOURCES})
     if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sfcarve/${s})
-      message(STATUS "sfcarve: module ${name} skipped (missing ${s})")
-      return()
+      message(FATAL_ERROR "sfcarve: module ${name}: source sfcarve/${s} does not exist")
     endif()
   endforeach()
   list(TRANSFORM M_SOURCES PREPEND sfcarve/)
   add_library(sfcarve_${name} STATIC ${M_SOURCES})
-  target_include_directories(sfcarve_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  # src/ for "sfcarve/x.h"; the generated dir for "sfcarve/version.h".
+  target_include_directories(sfcarve_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${SFCARVE_GENERATED_DIR})
   target_link_libraries(sfcarve_${name} PUBLIC ${M_DEPS} PRIVATE sfcarve_warnings)
   set(SFCARVE_ALL_MODULES ${SFCARVE_ALL_MODULES} sfcarve_${name} CACHE INTERNAL "")
 endfunction()
@@ -32,4 +32,4 @@ sfcarve_module(dither    SOURCES dither.cc DEPS sfcarve_support)
 sfcarve_module(refine    SOURCES refine.cc DEPS sfcarve_dither sfcarve_objectives TBB::tbb)
 sfcarve_module(voids     SOURCES voids.cc DEPS sfcarve_core sfcarve_topology OpenVDB::openvdb TBB::tbb)
 sfcarve_module(verify    SOURCES verify.cc DEPS sfcarve_core sfcarve_body sfcarve_topology TBB::tbb nlohmann_json::nlohmann_json)
-sfcarve_module(carve     SOURCES carve.cc DEPS sfcarve_prepare sfcarve_solve sfcarve_dither sfcarve_refine sfcarve_voids sfcarve_vdb_io sfcarve_body nlohmann_json::nlohmann_json)
+sfcarve_module(carve     SOURCES carve.cc report.cc DEPS sfcarve_prepare sfcarve_solve sfcarve_dither sfcarve_refine sfcarve_voids sfcarve_vdb_io sfcarve_body nlohmann_json::nlohmann_json)

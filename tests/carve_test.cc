@@ -10,7 +10,10 @@
 #include "sfcarve/body.h"
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
+#include "sfcarve/integrals.h"
 #include "sfcarve/mesh_io.h"
+#include "sfcarve/objectives.h"
+#include "sfcarve/report.h"
 #include "sfcarve/support.h"
 #include "sfcarve/topology.h"
 #include "sfcarve/verify.h"
@@ -77,8 +80,22 @@ void checkPrintableAndStanding(const Carved& c, const std::string& what) {
   EXPECT_EQ(back.topology.voidShells(), r.voids.shells) << what;
   // Predicted vs measured centre of mass (bound: docs/results.md).
   EXPECT_LT((measured.centreOfMass() - r.predicted.centreOfMass()).norm(), 0.05) << what;
-  // Dithering is never worse than the naive assignment.
-  EXPECT_LE(r.dithered.distance_mm, r.naive.distance_mm + 1e-9) << what;
+  // The reported result figure is that of the returned structure, recomputed here: by hand
+  // from its moments (stand energy = 0.5 distance^2) and by objectives.h's energy(body, s).
+  const Moments carved = c.model.body - voidMoments(r.structure);
+  const double d = (carved.centreOfMass().head<2>() - r.target).norm();
+  EXPECT_NEAR(r.dithered.distance_mm, d, 1e-9) << what;
+  EXPECT_NEAR((r.dithered.com - carved.centreOfMass()).norm(), 0.0, 1e-9) << what;
+  EXPECT_NEAR(r.dithered.energy, 0.5 * d * d, 1e-9 * (1 + d * d)) << what;
+  ObjectiveSpec spec;
+  spec.target = r.target;
+  EXPECT_NEAR(energy(c.model.body, r.structure, spec), r.dithered.energy, 1e-9 * (1 + d * d)) << what;
+  EXPECT_NEAR((r.predicted.centreOfMass() - carved.centreOfMass()).norm(), 0.0, 1e-9) << what;
+  // It is no worse than the naive assignment or any iteration's dithered structure, and the
+  // mesh that is written agrees with it (within the com bound above).
+  EXPECT_LE(r.dithered.energy, r.naive.energy) << what;
+  for (const auto& it : r.iterations) EXPECT_LE(r.dithered.energy, it.dithered.energy) << what;
+  EXPECT_NEAR((measured.centreOfMass().head<2>() - r.target).norm(), d, 0.05) << what;
   // The independent slicer-style checker agrees: no islands or overhangs over voids, stands.
   VerifyOptions vo;
   vo.stand = true;
@@ -124,6 +141,23 @@ TEST(Carve, SameInputSameOutputBytes) {
   EXPECT_EQ(carveReportJson(a.model, {}, a.result, "x", false), carveReportJson(b.model, {}, b.result, "x", false));
   const VerifyReport vr = verifyMesh(a.result.mesh, VerifyOptions{});
   EXPECT_TRUE(vr.passed()) << vr.summary();
+}
+
+// A wall thicker than half a cell is refused, naming the option field (not a CLI flag).
+TEST(Carve, TminThickerThanHalfACellIsABadOption) {
+  PrepareOptions po;
+  po.lattice.cell_mm = 3.0;
+  const PrepareResult model = prepare(writeLean("thick", 10, 30).string(), po);
+  CarveOptions co;
+  co.t_min_mm = 2.0;
+  try {
+    carve(model, co);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadOptions);
+    EXPECT_EQ(e.option(), "CarveOptions::t_min_mm");
+    EXPECT_EQ(std::string(e.what()).find("--"), std::string::npos) << e.what();
+  }
 }
 
 // CLI: exit 3 with a clear message for a model that cannot stand, best result still written;
@@ -194,6 +228,11 @@ TEST(CarveCli, BadOptionsFailBeforeWork) {
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << bad << ": " << err;
     EXPECT_FALSE(fs::exists(out / "opts.stl")) << bad;
   }
+  // The CLI names its own flags in a library error (cli_run.h: cliMessage).
+  std::string err;
+  EXPECT_EQ(runCli("carve " + p.string() + " --cell 3 --tmin 2 -o " + out.string(), &err), 2);
+  EXPECT_NE(err.find("--tmin is thicker than half a cell: use a larger --cell"), std::string::npos)
+      << err;
 }
 
 }  // namespace

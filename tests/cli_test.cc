@@ -1,5 +1,6 @@
 // The CLI end to end: bad inputs give a one-line error, a non-zero exit code and no output;
 // voxelize writes a .vdb that OpenVDB's own vdb_print lists with grids `shell` and `cells`.
+// And its error boundary (cli_run.h) directly: every exception maps to its exit code.
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
 #include <sys/wait.h>
@@ -8,8 +9,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <new>
 #include <sstream>
+#include <stdexcept>
 
+#include "cli_run.h"
+#include "sfcarve/error.h"
 #include "sfcarve/mesh.h"
 #include "test_meshes.h"
 
@@ -75,8 +81,75 @@ void expectBadInput(const std::string& args, const fs::path& out, const std::str
   EXPECT_FALSE(fs::exists(out)) << "output written despite the error";
 }
 
+// Runs `body` through the CLI's error boundary; returns the exit code, *message the reported
+// line ("" when nothing was reported).
+int guarded(const std::function<int()>& body, std::string* message) {
+  message->clear();
+  int calls = 0;
+  const int code = cli::runGuarded(body, [&](const std::string& m) {
+    *message = m;
+    ++calls;
+  });
+  EXPECT_LE(calls, 1) << "one error line at most";
+  return code;
+}
+
+TEST(CliRun, EveryErrorCodeMapsToItsExitCode) {
+  const std::pair<ErrorCode, int> cases[] = {{ErrorCode::kBadInput, 2},       {ErrorCode::kBadOptions, 2},
+                                             {ErrorCode::kIo, 2},             {ErrorCode::kGoalNotReached, 3},
+                                             {ErrorCode::kInternal, 4}};
+  std::string m;
+  for (const auto& [code, exit] : cases) {
+    EXPECT_EQ(exitCode(code), exit);
+    EXPECT_EQ(guarded([code = code]() -> int { throw Error(code, "boom"); }, &m), exit);
+    EXPECT_EQ(m, "boom");
+  }
+  EXPECT_EQ(exitCode(static_cast<ErrorCode>(99)), 4) << "outside the enum: internal";
+}
+
+TEST(CliRun, NonSfcarveExceptionsAreInternalErrors) {
+  std::string m;
+  EXPECT_EQ(guarded([]() -> int { throw std::runtime_error("plain"); }, &m), 4);
+  EXPECT_EQ(m, "internal error: plain");
+  EXPECT_EQ(guarded([]() -> int { throw std::invalid_argument("stoi"); }, &m), 4);
+  EXPECT_EQ(guarded([]() -> int { throw std::bad_alloc(); }, &m), 4);
+  EXPECT_EQ(m, "out of memory");
+  EXPECT_EQ(guarded([]() -> int { throw 42; }, &m), 4);
+  EXPECT_EQ(m, "internal error: unknown exception");
+}
+
+TEST(CliRun, ReturnValuesPassThrough) {
+  std::string m;
+  for (int code : {0, 1, 3}) {
+    EXPECT_EQ(guarded([code] { return code; }, &m), code);
+    EXPECT_EQ(m, "");
+  }
+}
+
+TEST(CliRun, LibraryOptionNamesBecomeFlags) {
+  const Error thick(ErrorCode::kBadOptions,
+                    "CarveOptions::t_min_mm is thicker than half a cell: use a larger LatticeOptions::cell_mm",
+                    "CarveOptions::t_min_mm");
+  EXPECT_EQ(cli::cliMessage(thick), "--tmin is thicker than half a cell: use a larger --cell");
+  // The option named only in option(): the flag is prefixed.
+  const Error shell(ErrorCode::kBadOptions, "the shell is thicker than the model", "ShellOptions::shell_mm");
+  EXPECT_EQ(cli::cliMessage(shell), "--shell: the shell is thicker than the model");
+  // No flag for the option: the message as it is.
+  const Error other(ErrorCode::kBadOptions, "SolveOptions::max_rounds must be >= 1", "SolveOptions::max_rounds");
+  EXPECT_EQ(cli::cliMessage(other), "SolveOptions::max_rounds must be >= 1");
+  EXPECT_EQ(cli::flagForOption("LatticeOptions::alpha_deg"), "--alpha");
+  EXPECT_EQ(cli::flagForOption("alpha_deg"), "");
+}
+
 TEST(Cli, HelpAndUsage) {
-  EXPECT_EQ(run("--help").code, 0);
+  const CliRun h = run("--help");
+  EXPECT_EQ(h.code, 0);
+  // Every exit code is listed, in the top-level usage and in each command's help.
+  for (const std::string& text : {h.out, run("carve --help").out, run("verify --help").out,
+                                  run("voxelize --help").out})
+    for (const char* code : {"0 ok", "1 a check failed", "2 bad input", "3 goal not reachable",
+                             "4 internal error"})
+      EXPECT_NE(text.find(code), std::string::npos) << code << " missing in:\n" << text;
   const CliRun v = run("voxelize --help");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("--cell"), std::string::npos);

@@ -1,5 +1,5 @@
-// The carve loop (METHOD.md section 7): continuous solve <-> ghost dithering, then void meshing
-// and the outputs (one printable mesh, a .vdb of grids, a JSON report).
+// The carve loop (METHOD.md section 7): continuous solve <-> ghost dithering, then void meshing.
+// The outputs (one printable mesh, a .vdb of grids, a JSON report) are written by report.h.
 //
 // Iteration scheme (a deliberate, documented variant of the paper's compensation term):
 //   iteration 1: every carvable cell is a variable (uniform tau, start tau_start). The result is
@@ -125,22 +125,5 @@ using ProgressCallback = std::function<void(const std::string& message)>;
 // Runs the loop and the void meshing on a prepared model. Throws Error(kBadOptions).
 CarveResult carve(const PrepareResult& model, const CarveOptions& options,
                   const ProgressCallback& progress = nullptr);
-
-// Output files of `sfcarve carve`.
-struct CarveOutputs {
-  std::string mesh_path, vdb_path, json_path;
-};
-// Writes DIR/NAME.{stl|obj|3mf}, DIR/NAME.vdb (grids shell, cells, voids) and DIR/NAME.json.
-// All three are written to temporary names first and renamed only when all are complete.
-// `report` is the JSON text (see carveReportJson).
-CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name,
-                               const PrepareResult& model, const CarveResult& result,
-                               const std::string& mesh_format, const std::string& report_json);
-
-// The JSON report (deterministic key order). `timings` false leaves out wall-clock fields
-// (used by determinism tests).
-std::string carveReportJson(const PrepareResult& model, const CarveOptions& options,
-                            const CarveResult& result, const std::string& input_path,
-                            bool timings = true);
 
 }  // namespace sfcarve

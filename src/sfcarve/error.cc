@@ -1,5 +1,23 @@
 #include "sfcarve/error.h"
 
 namespace sfcarve {
-void throwError(ErrorCode code, const std::string& message) { throw Error(code, message); }
+
+int exitCode(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kBadInput:
+    case ErrorCode::kBadOptions:
+    case ErrorCode::kIo:
+      return kExitBadInput;
+    case ErrorCode::kGoalNotReached:
+      return kExitGoalNotReached;
+    case ErrorCode::kInternal:
+      return kExitInternal;
+  }
+  return kExitInternal;  // a value cast from outside the enum
+}
+
+void throwError(ErrorCode code, const std::string& message, const std::string& option) {
+  throw Error(code, message, option);
+}
+
 }  // namespace sfcarve

@@ -1,30 +1,49 @@
-// Errors callers can expect, with the exit code the CLI maps them to.
+// Errors callers can expect, and the one mapping from error categories to CLI exit codes.
 #pragma once
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace sfcarve {
 
-// Exit codes of the CLI (docs/cli.md): 0 ok, 1 a check failed, 2 bad input or usage,
-// 3 goal not reachable, 4 internal error.
+// Exit codes of the sfcarve CLI (README, `sfcarve --help`).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitCheckFailed = 1;     // `verify`: a check failed
+inline constexpr int kExitBadInput = 2;        // bad input file, options/usage or output path
+inline constexpr int kExitGoalNotReached = 3;  // `carve`: the goal cannot be reached by carving
+inline constexpr int kExitInternal = 4;        // internal error (a bug, out of memory)
+// 128 + N stays reserved for termination by signal N (130 SIGINT, 143 SIGTERM), as shells
+// report it; no other code may use that range.
+
+// What went wrong, as distinct categories; exitCode() maps them to exit codes.
 enum class ErrorCode : int {
-  kBadInput = 2,    // unreadable / malformed / degenerate input file
-  kBadOptions = 2,  // an option value outside its documented range
-  kIo = 2,          // output cannot be written
-  kInternal = 4,
+  kBadInput = 1,    // unreadable / malformed / degenerate input file
+  kBadOptions,      // an option value outside its documented range, or bad usage
+  kIo,              // output cannot be written
+  kGoalNotReached,  // the goal (e.g. stand) cannot be reached; results may still exist
+  kInternal,        // a broken invariant: a bug
 };
 
+// The mapping: kBadInput, kBadOptions, kIo -> kExitBadInput (2); kGoalNotReached ->
+// kExitGoalNotReached (3); kInternal (and any value outside the enum) -> kExitInternal (4).
+int exitCode(ErrorCode code);
+
+// Messages name options by their qualified field ("CarveOptions::t_min_mm"), never by a
+// command-line flag; `option` optionally names the one field the error is about, so a front
+// end can attribute the error to its own flag (the CLI prints "--tmin: ...").
 class Error : public std::runtime_error {
  public:
-  Error(ErrorCode code, const std::string& message)
-      : std::runtime_error(message), code_(code) {}
+  Error(ErrorCode code, const std::string& message, std::string option = {})
+      : std::runtime_error(message), code_(code), option_(std::move(option)) {}
   ErrorCode code() const { return code_; }
-  int exitCode() const { return static_cast<int>(code_); }
+  const std::string& option() const { return option_; }  // "" = none
 
  private:
   ErrorCode code_;
+  std::string option_;
 };
 
-[[noreturn]] void throwError(ErrorCode code, const std::string& message);
+[[noreturn]] void throwError(ErrorCode code, const std::string& message,
+                             const std::string& option = {});
 
 }  // namespace sfcarve

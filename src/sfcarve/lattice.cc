@@ -16,9 +16,9 @@ bool LatticeOptions::IsValid(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!std::isfinite(cell_mm) || cell_mm < 0) return fail("--cell must be a positive length in mm");
+  if (!std::isfinite(cell_mm) || cell_mm < 0) return fail("LatticeOptions::cell_mm must be >= 0 mm (0 = automatic)");
   if (!std::isfinite(alpha_deg) || !(alpha_deg > 0.0 && alpha_deg <= 60.0))
-    return fail("--alpha must be in (0, 60] degrees");
+    return fail("LatticeOptions::alpha_deg must be in (0, 60] degrees");
   if (max_depth < 0 || max_depth > 6) return fail("max_depth must be in [0, 6]");
   return true;
 }

@@ -67,7 +67,7 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     std::ostringstream m;
     m << "the shell (" << o.shell.shell_mm << " mm) is thicker than the model (smallest extent "
       << (hi - lo).minCoeff() << " mm): nothing is left to carve";
-    throwError(ErrorCode::kBadOptions, m.str());
+    throwError(ErrorCode::kBadOptions, m.str(), "ShellOptions::shell_mm");
   }
   if (so.voxel_mm <= 0) so.voxel_mm = autoVoxelSize(hi - lo, r.cell_mm);
   so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
@@ -89,7 +89,8 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   if (r.lattice.grid->size() == 0) {
     std::ostringstream m;
     m << "model is too small for one cell: no " << r.cell_mm
-      << " mm cell fits inside the eroded interior (use a smaller --cell or --shell)";
+      << " mm cell fits inside the eroded interior (use a smaller LatticeOptions::cell_mm or "
+         "ShellOptions::shell_mm)";
     throwError(ErrorCode::kBadInput, m.str());
   }
   return r;

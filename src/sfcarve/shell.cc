@@ -18,9 +18,9 @@ bool ShellOptions::IsValid(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!(voxel_mm >= 0.0) || !std::isfinite(voxel_mm)) return fail("--voxel must be > 0 mm");
-  if (!(shell_mm >= 0.0) || !std::isfinite(shell_mm)) return fail("--shell must be >= 0 mm");
-  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm)) return fail("reach must be >= 0 mm");
+  if (!(voxel_mm >= 0.0) || !std::isfinite(voxel_mm)) return fail("ShellOptions::voxel_mm must be >= 0 mm (0 = automatic)");
+  if (!(shell_mm >= 0.0) || !std::isfinite(shell_mm)) return fail("ShellOptions::shell_mm must be >= 0 mm");
+  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm)) return fail("ShellOptions::reach_mm must be >= 0 mm (0 = 3 voxels)");
   return true;
 }
 
@@ -84,7 +84,8 @@ void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
   if (n == 0)
     throwError(ErrorCode::kBadOptions,
                "the shell (" + std::to_string(o.shell_mm) +
-                   " mm) is thicker than the model: nothing is left to carve");
+                   " mm) is thicker than the model: nothing is left to carve",
+               "ShellOptions::shell_mm");
 }
 
 }  // namespace

@@ -11,8 +11,10 @@
 namespace sfcarve {
 
 struct ShellOptions {
-  double voxel_mm = 0.0;  // level-set voxel size, mm; 0 = autoVoxelSize()
-  double shell_mm = 0.5;  // outer wall kept solid (erosion depth), mm
+  double voxel_mm = 0.0;  // level-set voxel size, mm, >= 0; 0 = autoVoxelSize()
+  // Outer wall kept solid (erosion depth), mm, >= 0 (0: the carvable cells may reach the outer
+  // surface; the voids still keep the cells' own walls).
+  double shell_mm = 0.5;
   // Distances must be exact (not clamped to the band) at least this deep below the eroded
   // surface, mm: the lattice needs one cell's circumradius. 0 = 3 voxels.
   double reach_mm = 0.0;

@@ -7,6 +7,7 @@
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/version.h"
 
 namespace sfcarve {
 
@@ -41,7 +42,7 @@ openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string&
                  openvdb::GridBase::gridClassToString(g->getGridClass()) + ")");
   }
   if (!name.empty()) throwError(ErrorCode::kBadInput, "no grid named '" + name + "' in '" + path + "'");
-  throwError(ErrorCode::kBadInput, "'" + path + "' holds no level-set float grid (use --grid NAME)");
+  throwError(ErrorCode::kBadInput, "'" + path + "' holds no level-set float grid");
 }
 
 openvdb::math::Transform::Ptr latticeTransform(const LatticeGeometry& g, int n, double off) {
@@ -58,7 +59,7 @@ openvdb::math::Transform::Ptr latticeTransform(const LatticeGeometry& g, int n, 
 }
 
 void addLatticeMetadata(openvdb::MetaMap& meta, const LatticeGeometry& g) {
-  meta.insertMeta("sfcarve_version", openvdb::StringMetadata("0.1.0"));
+  meta.insertMeta("sfcarve_version", openvdb::StringMetadata(kVersion));
   meta.insertMeta("units", openvdb::StringMetadata("mm"));
   meta.insertMeta("alpha_deg", openvdb::DoubleMetadata(g.alpha_deg));
   meta.insertMeta("cell_mm", openvdb::DoubleMetadata(g.edge_mm));

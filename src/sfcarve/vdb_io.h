@@ -9,8 +9,8 @@
 namespace sfcarve {
 
 // Reads a level-set FloatGrid: the one named `grid_name`, or (empty name) the first FloatGrid
-// whose class is level set (or, failing that, the first FloatGrid with a negative interior).
-// Throws Error(kBadInput) naming the problem: unreadable file, no such grid, not a level set.
+// whose class is level set. Throws Error(kBadInput) naming the problem: unreadable file, no
+// such grid, not a float grid, not a level set, non-uniform voxels.
 openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string& grid_name = "");
 
 // The `cells` grid: one voxel per carvable cell on the lattice's affine transform, index

@@ -1,25 +1,11 @@
-# The CLI: one file per subcommand, each compiled only when its module exists.
-set(_cmd_sources main.cc)
-set(_cmd_libs sfcarve_core Boost::program_options TBB::tbb)
-set(_cmd_defs "")
-set(_mod_voxelize prepare)
-set(_mod_carve carve)
-set(_mod_verify verify)
-foreach(cmd voxelize carve verify)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_${cmd}.cc AND TARGET sfcarve_${_mod_${cmd}})
-    list(APPEND _cmd_sources cmd_${cmd}.cc)
-    list(APPEND _cmd_defs SFCARVE_HAVE_${cmd})
-  endif()
-endforeach()
-if("cmd_voxelize.cc" IN_LIST _cmd_sources)
-  list(APPEND _cmd_libs sfcarve_prepare sfcarve_vdb_io)
-endif()
-if("cmd_carve.cc" IN_LIST _cmd_sources)
-  list(APPEND _cmd_libs sfcarve_carve sfcarve_mesh_io sfcarve_vdb_io)
-endif()
-if("cmd_verify.cc" IN_LIST _cmd_sources)
-  list(APPEND _cmd_libs sfcarve_verify sfcarve_mesh_io)
-endif()
-add_executable(sfcarve ${_cmd_sources})
-target_compile_definitions(sfcarve PRIVATE ${_cmd_defs})
-target_link_libraries(sfcarve PRIVATE ${_cmd_libs} sfcarve_warnings)
+# The CLI: one file per subcommand. The error boundary (cli_run.cc) is a library of its own so
+# tests/cli_test.cc can link it.
+add_library(sfcarve_cli STATIC cli_run.cc)
+target_include_directories(sfcarve_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sfcarve_cli PUBLIC sfcarve_core PRIVATE sfcarve_warnings)
+
+add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc cmd_verify.cc)
+target_link_libraries(sfcarve PRIVATE sfcarve_cli sfcarve_prepare sfcarve_vdb_io sfcarve_carve
+                      sfcarve_mesh_io sfcarve_verify Boost::program_options TBB::tbb glog::glog
+                      sfcarve_warnings)
+install(TARGETS sfcarve RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

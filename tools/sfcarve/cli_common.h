@@ -19,14 +19,6 @@ inline std::unique_ptr<tbb::global_control> setThreads(int n) {
                                                size_t(n));
 }
 
-// Prints "sfcarve: error: MESSAGE" on one line to stderr.
-inline void printError(const std::string& msg) {
-  std::string one = msg;
-  for (auto& ch : one)
-    if (ch == '\n') ch = ' ';
-  std::fprintf(stderr, "sfcarve: error: %s\n", one.c_str());
-}
-
 // Progress lines go to stderr when it is a terminal (or SFCARVE_PROGRESS=1), so scripts and
 // tests see only warnings and the one-line error there.
 inline bool progressEnabled() {

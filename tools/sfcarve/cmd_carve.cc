@@ -7,11 +7,13 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "cli_run.h"
 #include "model_options.h"
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_io.h"
+#include "sfcarve/report.h"
 
 namespace sfcarve::cli {
 
@@ -30,11 +32,11 @@ int runCarve(int argc, char** argv) {
   std::string in, outdir, goal = "stand", format = "stl", target;
   bool no_refine = false;
   po::options_description main(
-      "usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
-      "Carves support-free voids so the printed model stands (or spins). Writes\n"
-      "OUTDIR/NAME.stl (outer surface + inward void shells), OUTDIR/NAME.vdb (grids shell,\n"
-      "cells, voids) and OUTDIR/NAME.json (report). Exit 3 when the goal cannot be reached\n"
-      "by carving alone (the best result is still written)");
+      std::string("usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
+                  "Carves support-free voids so the printed model stands (or spins). Writes\n"
+                  "OUTDIR/NAME.stl (outer surface + inward void shells), OUTDIR/NAME.vdb (grids\n"
+                  "shell, cells, voids) and OUTDIR/NAME.json (report).\n\n") +
+      kExitCodesHelp + "\noptions");
   main.add_options()("help,h", "show this help")
       ("input", po::value(&in), "input model (.obj .stl .ply .off, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
@@ -52,7 +54,7 @@ int runCarve(int argc, char** argv) {
   auto vm = parseArgs(argc, argv, all);
   if (vm.count("help")) {
     std::cout << all << "\n";
-    return 0;
+    return kExitOk;
   }
   if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
   if (outdir.empty()) throw Error(ErrorCode::kBadOptions, "no output directory given: use -o OUTDIR");
@@ -116,9 +118,9 @@ int runCarve(int argc, char** argv) {
                  "sfcarve: the model cannot be balanced by carving alone: best support margin %.3f mm "
                  "(the centre of mass stays outside the support polygon); the best result was written\n",
                  r.margin_mm);
-    return 3;
+    return kExitGoalNotReached;
   }
-  return 0;
+  return kExitOk;
 }
 
 }  // namespace sfcarve::cli

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "cli_common.h"
+#include "cli_run.h"
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_io.h"
@@ -22,15 +23,14 @@ int runVerify(int argc, char** argv) {
   bool quiet = false;
 
   po::options_description d(
-      "usage: sfcarve verify MESH [options]\n"
-      "\n"
-      "Checks any closed multi-shell triangle mesh (STL, OBJ, PLY, OFF, 3MF), using only the\n"
-      "mesh: topology (closed, oriented, shells, voids = inward-facing shells), mass properties\n"
-      "(volume, centre of mass, inertia), and printability slice by slice: islands and\n"
-      "overhang over internal voids fail; overhang of the outer surface is reported only.\n"
-      "Exit codes: 0 pass, 1 a check failed, 2 the input could not be read or bad options.\n"
-      "\n"
-      "options");
+      std::string(
+          "usage: sfcarve verify MESH [options]\n"
+          "\n"
+          "Checks any closed multi-shell triangle mesh (STL, OBJ, PLY, OFF, 3MF), using only the\n"
+          "mesh: topology (closed, oriented, shells, voids = inward-facing shells), mass\n"
+          "properties (volume, centre of mass, inertia), and printability slice by slice: islands\n"
+          "and overhang over internal voids fail; overhang of the outer surface is reported only.\n\n") +
+      kExitCodesHelp + "\noptions");
   // clang-format off
   d.add_options()
       ("help,h", "show this help")
@@ -78,7 +78,7 @@ int runVerify(int argc, char** argv) {
   }
   if (vm.count("help")) {
     std::cout << d << "\n";
-    return 0;
+    return kExitOk;
   }
   if (mesh_path.empty())
     throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
@@ -115,7 +115,7 @@ int runVerify(int argc, char** argv) {
     std::fputs(rep.summary().c_str(), stdout);
     std::printf("time: read %.2f s, verify %.2f s\n", t_read, t_all - t_read);
   }
-  return rep.passed() ? 0 : 1;
+  return rep.passed() ? kExitOk : kExitCheckFailed;
 }
 
 }  // namespace sfcarve::cli

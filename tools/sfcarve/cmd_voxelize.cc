@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "cli_run.h"
 #include "model_options.h"
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
@@ -14,11 +15,13 @@ namespace sfcarve::cli {
 int runVoxelize(int argc, char** argv) {
   ModelFlags f;
   std::string in, out;
-  po::options_description main("usage: sfcarve voxelize IN -o OUT.vdb [options]\n\n"
-                               "Builds the shell level set and classifies the rhombohedral lattice.\n"
-                               "IN: .obj .stl .ply .off mesh, or a .vdb level set. Writes grids `shell`\n"
-                               "(eroded-interior signed distance, world mm) and `cells` (one voxel per\n"
-                               "carvable cell on the lattice transform, value tau = 0.5 solid)");
+  po::options_description main(
+      std::string("usage: sfcarve voxelize IN -o OUT.vdb [options]\n\n"
+                  "Builds the shell level set and classifies the rhombohedral lattice.\n"
+                  "IN: .obj .stl .ply .off mesh, or a .vdb level set. Writes grids `shell`\n"
+                  "(eroded-interior signed distance, world mm) and `cells` (one voxel per\n"
+                  "carvable cell on the lattice transform, value tau = 0.5 solid).\n\n") +
+      kExitCodesHelp + "\noptions");
   main.add_options()("help,h", "show this help")
       ("output,o", po::value(&out), "output .vdb file")
       ("input", po::value(&in), "input model");
@@ -27,7 +30,7 @@ int runVoxelize(int argc, char** argv) {
   auto vm = parseArgs(argc, argv, all);
   if (vm.count("help")) {
     std::cout << all << "\n";
-    return 0;
+    return kExitOk;
   }
   if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
   if (out.empty()) throw Error(ErrorCode::kBadOptions, "no output given: use -o OUT.vdb");
@@ -64,7 +67,7 @@ int runVoxelize(int argc, char** argv) {
   std::printf("time         read %.3f s, shell %.3f s, lattice %.3f s, write %.3f s, total %.3f s\n",
               r.read_seconds, r.shell.seconds, r.lattice.seconds, w.seconds(), total.seconds());
   std::printf("wrote        %s\n", out.c_str());
-  return 0;
+  return kExitOk;
 }
 
 }  // namespace sfcarve::cli

@@ -1,0 +1,180 @@
+#include "sfcarve/report.h"
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "sfcarve/atomic_file.h"
+#include "sfcarve/error.h"
+#include "sfcarve/mesh_io.h"
+#include "sfcarve/vdb_io.h"
+#include "sfcarve/version.h"
+
+namespace sfcarve {
+namespace {
+
+nlohmann::ordered_json vec(const Eigen::VectorXd& v) {
+  auto a = nlohmann::ordered_json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+
+nlohmann::ordered_json stageJson(const StageFigure& f) {
+  nlohmann::ordered_json j;
+  j["distance_mm"] = f.distance_mm;
+  j["energy"] = f.energy;
+  j["com_mm"] = vec(f.com);
+  return j;
+}
+
+}  // namespace
+
+std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt, const CarveResult& r,
+                            const std::string& input_path, bool timings) {
+  using J = nlohmann::ordered_json;
+  J j;
+  j["sfcarve_version"] = kVersion;
+  j["input"] = input_path;
+  j["goal"] = opt.goal == Goal::kStand ? "stand" : "spin";
+  j["units"] = "mm";
+  const auto& g = model.lattice.grid->geom;
+  j["lattice"] = {{"cell_mm", g.edge_mm}, {"alpha_deg", g.alpha_deg}, {"delta_mm", g.delta()},
+                  {"voxel_mm", model.shell.voxel_mm}, {"cells", model.lattice.grid->size()},
+                  {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
+  j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
+                  {"contact_eps_mm", opt.contact_eps_mm}, {"max_iterations", opt.max_iterations},
+                  {"refine", opt.refine},
+                  {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
+  J contact;
+  contact["ground_z_mm"] = r.contact.ground_z;
+  contact["centroid_mm"] = vec(r.contact.centroid);
+  contact["area_mm2"] = r.contact.area_mm2;
+  J hull = J::array();
+  for (const auto& p : r.contact.hull) hull.push_back(vec(p));
+  contact["support_polygon_mm"] = hull;
+  j["contact"] = contact;
+  j["target_mm"] = vec(r.target);
+  J its = J::array();
+  for (const auto& it : r.iterations) {
+    J e;
+    e["iteration"] = it.iteration;
+    e["free_cells"] = it.free_cells;
+    e["continuous"] = stageJson(it.continuous);
+    e["dithered"] = stageJson(it.dithered);
+    e["ghosts"] = it.ghosts;
+    e["cavities"] = it.cavities;
+    e["opened_faces"] = it.opened_faces;
+    e["refused_openings"] = it.refused;
+    e["changed_cells"] = it.changed_cells;
+    e["solver_iterations"] = it.solver_iterations;
+    if (it.refined) {
+      J rf;
+      rf["unrefined"] = stageJson(it.unrefined);
+      rf["energy_before"] = it.refine.energy_before;
+      rf["energy_after"] = it.refine.energy_after;
+      rf["passes"] = it.refine.passes;
+      rf["moves_tried"] = it.refine.moves_tried;
+      rf["moves_accepted"] = it.refine.moves_accepted;
+      J acc, ref;
+      for (int k = 0; k < kNumRefineMoves; ++k) {
+        acc[refineMoveName(RefineMove(k))] = it.refine.accepted[size_t(k)];
+        ref[refineMoveName(RefineMove(k))] = it.refine.refused_support[size_t(k)];
+      }
+      rf["accepted"] = acc;
+      rf["refused_support"] = ref;
+      rf["compound"] = J{{"tried", it.refine.compound_tried},
+                         {"accepted", it.refine.compound_accepted},
+                         {"opened", it.refine.compound_opened},
+                         {"closed", it.refine.compound_closed}};
+      if (timings) rf["seconds"] = it.refine.seconds;
+      e["refine"] = rf;
+    }
+    if (timings) {
+      e["solve_seconds"] = it.solve_seconds;
+      e["dither_seconds"] = it.dither_seconds;
+    }
+    its.push_back(e);
+  }
+  j["iterations"] = its;
+  j["table2"] = {{"input", stageJson(r.input)}, {"idealized", stageJson(r.idealized)},
+                 {"naive", stageJson(r.naive)}, {"dithered", stageJson(r.dithered)},
+                 {"result_is_naive", r.used_naive}};
+  j["support_free"] = r.support_free;
+  j["snapped_small_voids"] = r.snapped_small_voids;
+  J pred;
+  pred["com_mm"] = vec(r.predicted.centreOfMass());
+  pred["volume_mm3"] = r.predicted.v;
+  j["predicted"] = pred;
+  J meas;
+  meas["com_mm"] = vec(r.measured.centreOfMass());
+  meas["volume_mm3"] = r.measured.v;
+  meas["com_difference_mm"] = r.com_difference_mm;
+  meas["support_margin_mm"] = r.measured_margin_mm;
+  j["measured_on_mesh"] = meas;
+  j["support_margin_mm"] = r.margin_mm;
+  j["goal_reached"] = r.goal_reached;
+  j["void_volume_mm3"] = r.void_volume_mm3;
+  j["body_volume_mm3"] = model.body.v;
+  j["mass_saved_fraction"] = r.mass_saved;
+  j["mesh"] = {{"triangles", r.mesh.triangles.size()}, {"void_triangles", r.voids.triangles},
+               {"void_shells", r.voids.shells}, {"cavities", r.voids.cavities},
+               {"carved_cells", r.voids.carved_cells},
+               {"void_triangles_per_carved_cell",
+                r.voids.carved_cells ? double(r.voids.triangles) / double(r.voids.carved_cells) : 0.0},
+               {"max_vertex_deviation_samples", r.voids.max_deviation_samples},
+               {"void_mesh_closed", r.voids.closed}, {"adaptivity_fallbacks", r.voids.fallbacks},
+               {"outer_rebuilt", model.outer_rebuilt}};
+  if (timings)
+    j["seconds"] = {{"read", model.read_seconds}, {"shell", model.shell.seconds},
+                    {"lattice", model.lattice.seconds}, {"solve", r.solve_seconds},
+                    {"dither", r.dither_seconds}, {"refine", r.refine_seconds}, {"voids_fill", r.voids.fill_seconds},
+                    {"voids_mesh", r.voids.mesh_seconds}, {"carve_total", r.total_seconds}};
+  J warn = J::array();
+  for (const auto& w : model.warnings) warn.push_back(w);
+  j["warnings"] = warn;
+  return j.dump(2) + "\n";
+}
+
+CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, const PrepareResult& model,
+                               const CarveResult& r, const std::string& fmt_name, const std::string& report) {
+  namespace fs = std::filesystem;
+  const MeshFormat fmt = parseMeshFormat(fmt_name);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throwError(ErrorCode::kIo, "cannot create output directory '" + dir + "'");
+  CarveOutputs out;
+  out.mesh_path = (fs::path(dir) / (name + extensionOf(fmt))).string();
+  out.vdb_path = (fs::path(dir) / (name + ".vdb")).string();
+  out.json_path = (fs::path(dir) / (name + ".json")).string();
+  const std::string part = ".partial";
+  const std::vector<std::string> finals{out.mesh_path, out.vdb_path, out.json_path};
+  auto cleanup = [&]() {
+    for (const auto& f : finals) fs::remove(f + part, ec);
+  };
+  try {
+    writeMesh(out.mesh_path + part, r.mesh, fmt);
+    openvdb::GridPtrVec grids;
+    grids.push_back(model.shell.interior);
+    grids.push_back(makeCellsGrid(r.structure));
+    if (r.voids.grid) grids.push_back(r.voids.grid);
+    openvdb::MetaMap meta;
+    addLatticeMetadata(meta, model.lattice.grid->geom);
+    writeVdb(out.vdb_path + part, grids, meta);
+    writeAtomically(out.json_path + part, [&](const std::string& tmp) {
+      std::ofstream f(tmp, std::ios::binary);
+      f << report;
+      if (!f) throwError(ErrorCode::kIo, "cannot write '" + out.json_path + "'");
+    });
+    for (const auto& f : finals) {
+      fs::rename(f + part, f, ec);
+      if (ec) throwError(ErrorCode::kIo, "cannot write '" + f + "': " + ec.message());
+    }
+  } catch (...) {
+    cleanup();
+    throw;
+  }
+  return out;
+}
+
+}  // namespace sfcarve

@@ -1,0 +1,80 @@
+#include "cli_run.h"
+
+#include <cstdio>
+#include <exception>
+#include <new>
+
+namespace sfcarve::cli {
+
+const char kExitCodesHelp[] =
+    "exit codes: 0 ok, 1 a check failed (verify), 2 bad input, options or output path,\n"
+    "            3 goal not reachable by carving alone (carve; the best result is still\n"
+    "            written), 4 internal error\n";
+
+void printError(const std::string& message) {
+  std::string one = message;
+  for (auto& ch : one)
+    if (ch == '\n') ch = ' ';
+  std::fprintf(stderr, "sfcarve: error: %s\n", one.c_str());
+}
+
+namespace {
+
+struct OptionFlag {
+  const char* option;
+  const char* flag;
+};
+
+// Library option fields that have a flag (model_options.h, cmd_carve.cc).
+constexpr OptionFlag kOptionFlags[] = {
+    {"CarveOptions::t_min_mm", "--tmin"},
+    {"CarveOptions::contact_eps_mm", "--contact-eps"},
+    {"CarveOptions::max_iterations", "--max-iter"},
+    {"CarveOptions::target", "--target"},
+    {"LatticeOptions::cell_mm", "--cell"},
+    {"LatticeOptions::alpha_deg", "--alpha"},
+    {"ShellOptions::voxel_mm", "--voxel"},
+    {"ShellOptions::shell_mm", "--shell"},
+    {"PrepareOptions::grid_name", "--grid"},
+};
+
+}  // namespace
+
+std::string flagForOption(const std::string& option) {
+  for (const auto& of : kOptionFlags)
+    if (option == of.option) return of.flag;
+  return "";
+}
+
+std::string cliMessage(const Error& e) {
+  std::string m = e.what();
+  for (const auto& of : kOptionFlags) {
+    const std::string name = of.option, flag = of.flag;
+    for (size_t at = m.find(name); at != std::string::npos; at = m.find(name, at + flag.size()))
+      m.replace(at, name.size(), flag);
+  }
+  const std::string flag = flagForOption(e.option());
+  if (!flag.empty() && m.find(flag) == std::string::npos) m = flag + ": " + m;
+  return m;
+}
+
+int runGuarded(const std::function<int()>& body, const ErrorSink& sink) {
+  const ErrorSink report = sink ? sink : ErrorSink(printError);
+  try {
+    return body();
+  } catch (const Error& e) {
+    report(cliMessage(e));
+    return exitCode(e.code());
+  } catch (const std::bad_alloc&) {
+    report("out of memory");
+    return kExitInternal;
+  } catch (const std::exception& e) {
+    report(std::string("internal error: ") + e.what());
+    return kExitInternal;
+  } catch (...) {
+    report("internal error: unknown exception");
+    return kExitInternal;
+  }
+}
+
+}  // namespace sfcarve::cli
