@@ -39,37 +39,6 @@ size_t countChanged(const Structure& a, const Structure& b) {
 
 }  // namespace
 
-size_t snapSmallVoids(Structure* s, double tau_min, double min_width) {
-  size_t n = 0;
-  for (size_t c = 0; c < s->off.size(); ++c) {
-    auto& o = s->off[c];
-    if (!s->hasVoid(c)) continue;
-    bool ghost = false;
-    for (double v : o) ghost = ghost || v <= tau_min;
-    if (ghost) continue;
-    const double w = std::min({1 - o[0] - o[1], 1 - o[2] - o[3], 1 - o[4] - o[5]});
-    if (w >= min_width) continue;
-    if (w < 0.5 * min_width || 0.5 * (1 - min_width) <= tau_min) {
-      o.fill(0.5);
-    } else {
-      for (int a = 0; a < 3; ++a) {
-        const double wa = 1 - o[2 * a] - o[2 * a + 1];
-        if (wa < min_width) o[2 * a] = o[2 * a + 1] = 0.5 * (1 - min_width);
-      }
-    }
-    ++n;
-  }
-  return n;
-}
-
-int autoSamplesPerCell(double tau_min) {
-  // The thinnest wall between two voids (2 tau_min) gets at least 1.5 samples. Powers of two
-  // line up with volumeToMesh's adaptive merge blocks (2, 4, 8 voxels).
-  for (int n : {4, 8})
-    if (2.0 * tau_min * n >= 1.5) return n;
-  return 16;
-}
-
 bool CarveOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
     if (error) *error = m;

@@ -40,21 +40,12 @@
 
 namespace sfcarve {
 
-// Samples per cell edge for the thinnest wall between two voids (2 tau_min):
-// the smallest of 4, 8, 16 that gives it 1.5 samples.
-int autoSamplesPerCell(double tau_min);
+// Void options with samples_per_cell 0: carve picks autoSamplesPerCell(tau_min) (voids.h).
 inline VoidMeshOptions autoVoidOptions() {
   VoidMeshOptions v;
   v.samples_per_cell = 0;
   return v;
 }
-
-// Rounds the hollow box of every non-ghost cell (all walls > tau_min) that is narrower than
-// `min_width` lattice units on some axis, so that every void can be meshed faithfully (voids.h:
-// a box must be wider than one sample): narrower than min_width / 2 -> solid, else widened to
-// min_width (the walls, > tau_min, thin accordingly). Face material stays > 0 either way, so
-// the support rule is unaffected. Returns the number of cells changed.
-size_t snapSmallVoids(Structure* s, double tau_min, double min_width);
 
 struct CarveOptions {
   Goal goal = Goal::kStand;

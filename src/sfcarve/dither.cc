@@ -43,6 +43,28 @@ std::vector<int32_t> labelCavities(size_t n, const std::vector<std::pair<int32_t
   return cavity;
 }
 
+void relabelCavities(DitherResult* d) {
+  const Structure& s = d->structure;
+  const CellGrid& g = *s.grid;
+  std::vector<std::pair<int32_t, int32_t>> links;
+  d->opened_faces.clear();
+  for (size_t c = 0; c < g.size(); ++c) {
+    for (int a = 0; a < 3; ++a) {
+      Ijk below = g.cells[c];
+      below[a] -= 1;
+      const int32_t b = g.find(below);
+      if (b < 0 || !(s.off[size_t(b)][size_t(2 * a + 1)] + s.off[c][size_t(2 * a)] <= 0.0)) {
+        continue;
+      }
+      d->opened_faces.push_back(Face{a, g.cells[c]});
+      links.emplace_back(int32_t(c), b);
+    }
+  }
+  std::sort(d->opened_faces.begin(), d->opened_faces.end(), faceLess);
+  d->num_opened_faces = int64_t(d->opened_faces.size());
+  d->cavity = labelCavities(g.size(), links, &d->num_cavities);
+}
+
 DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vector<double>& tau,
                     const DitherOptions& options, const DitherResult* previous) {
   const auto t0 = std::chrono::steady_clock::now();

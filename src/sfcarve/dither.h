@@ -82,6 +82,13 @@ struct DitherResult {
 std::vector<int32_t> labelCavities(size_t n, const std::vector<std::pair<int32_t, int32_t>>& links,
                                    int64_t* count);
 
+// Recomputes d->opened_faces (sorted by faceLess), num_opened_faces, cavity and num_cavities
+// from d->structure: an opened face is a face between two carvable cells with material 0 (both
+// offsets 0), a cavity a connected component of >= 2 cells joined by opened faces (as dither()
+// defines them; labelCavities). Other fields are left alone. Used after editing a dithered
+// structure (refine.h) so that it can be passed as `previous` to the next dither().
+void relabelCavities(DitherResult* d);
+
 // Dithers `tau` (one value per grid cell, [0, 1/2]) on `grid`. `previous`, when given (and
 // options.keep_cavities), is the result of the previous iteration on the same grid.
 // Throws Error kBadOptions for invalid options, kBadInput for a tau/grid/previous mismatch.

@@ -563,26 +563,6 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   return r;
 }
 
-void relabelCavities(DitherResult* d) {
-  const Structure& s = d->structure;
-  const CellGrid& g = *s.grid;
-  std::vector<std::pair<int32_t, int32_t>> links;
-  d->opened_faces.clear();
-  for (size_t c = 0; c < g.size(); ++c) {
-    for (int a = 0; a < 3; ++a) {
-      Ijk below = g.cells[c];
-      below[a] -= 1;
-      const int32_t b = g.find(below);
-      if (b < 0 || !(s.off[size_t(b)][size_t(2 * a + 1)] + s.off[c][size_t(2 * a)] <= 0.0)) continue;
-      d->opened_faces.push_back(Face{a, g.cells[c]});
-      links.emplace_back(int32_t(c), b);
-    }
-  }
-  std::sort(d->opened_faces.begin(), d->opened_faces.end(), faceLess);
-  d->num_opened_faces = int64_t(d->opened_faces.size());
-  d->cavity = labelCavities(g.size(), links, &d->num_cavities);
-}
-
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
                     const RefineOptions& options) {
   if (!d) throwError(ErrorCode::kBadInput, "refine: no dithering result");

@@ -100,14 +100,10 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 
 // Same on a dithering result: refines d->structure and then recomputes d->opened_faces,
 // d->num_opened_faces, d->cavity and d->num_cavities from the refined structure (an opened face
-// = an interior face with material 0), so the result can be passed as `previous` to the next
-// dither(). Other counters of *d (ghosts, seeds, refusals, ...) describe the dithering only.
+// = an interior face with material 0; relabelCavities in dither.h), so the result can be
+// passed as `previous` to the next dither(). Other counters of *d (ghosts, seeds, refusals,
+// ...) describe the dithering only.
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
                     const RefineOptions& options);
-
-// Recomputes d->opened_faces / num_opened_faces / cavity / num_cavities from d->structure (as
-// dither() defines them: a cavity is a connected component of >= 2 cells joined by opened
-// faces, ids in order of their lowest cell id).
-void relabelCavities(DitherResult* d);
 
 }  // namespace sfcarve

@@ -1,13 +1,12 @@
-// Edge-based topology (sorted half-edge records + union-find) and vertex welding (hashing).
+// Edge-based topology (sorted half-edge records + union-find); vertex welding via mesh_cleanup.
 #include "sfcarve/topology.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <numeric>
-#include <unordered_map>
 
+#include "sfcarve/mesh_cleanup.h"
 #include "sfcarve/union_find.h"
 
 namespace sfcarve {
@@ -30,40 +29,6 @@ bool zeroArea(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::V
   const double l2 = std::max({ab.squaredNorm(), ac.squaredNorm(), bc.squaredNorm()});
   return ab.cross(ac).norm() <= 1e-12 * l2;
 }
-
-// Bit pattern of a coordinate with -0.0 folded onto +0.0.
-uint64_t bitsOf(double x) {
-  if (x == 0.0) x = 0.0;
-  uint64_t u;
-  std::memcpy(&u, &x, sizeof u);
-  return u;
-}
-
-struct ExactKey {
-  uint64_t x, y, z;
-  bool operator==(const ExactKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct ExactKeyHash {
-  size_t operator()(const ExactKey& k) const {
-    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
-    h ^= (k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2)) * 0xC2B2AE3D27D4EB4Full;
-    h ^= (k.z + 0x165667B19E3779F9ull + (h << 6) + (h >> 2)) * 0x94D049BB133111EBull;
-    return static_cast<size_t>(h ^ (h >> 31));
-  }
-};
-
-struct CellKey {
-  int64_t i, j, k;
-  bool operator==(const CellKey& o) const { return i == o.i && j == o.j && k == o.k; }
-};
-struct CellKeyHash {
-  size_t operator()(const CellKey& c) const {
-    uint64_t h = static_cast<uint64_t>(c.i) * 73856093ull;
-    h ^= static_cast<uint64_t>(c.j) * 19349663ull + 0x9E3779B97F4A7C15ull + (h << 6);
-    h ^= static_cast<uint64_t>(c.k) * 83492791ull + (h >> 2);
-    return static_cast<size_t>(h * 0xC2B2AE3D27D4EB4Full);
-  }
-};
 
 }  // namespace
 
@@ -143,51 +108,15 @@ MeshTopology analyzeTopology(const TriMesh& mesh) {
 }
 
 TriMesh weldVertices(const TriMesh& mesh, double tol_mm) {
+  const std::vector<int32_t> rep = weldPoints(mesh.vertices, tol_mm);
   TriMesh out;
-  const size_t nv = mesh.vertices.size();
-  std::vector<int32_t> remap(nv, -1);
-  out.vertices.reserve(nv);
-  if (!(tol_mm > 0.0)) {
-    std::unordered_map<ExactKey, int32_t, ExactKeyHash> index;
-    index.reserve(nv);
-    for (size_t i = 0; i < nv; ++i) {
-      const auto& v = mesh.vertices[i];
-      const ExactKey key{bitsOf(v.x()), bitsOf(v.y()), bitsOf(v.z())};
-      auto [it, inserted] = index.emplace(key, static_cast<int32_t>(out.vertices.size()));
-      if (inserted) out.vertices.push_back(v);
-      remap[i] = it->second;
-    }
-  } else {
-    // Grid of cell size tol: a vertex within tol of a representative lies in one of the 27
-    // neighbouring cells. Each vertex joins the earliest representative within tol.
-    std::unordered_map<CellKey, std::vector<int32_t>, CellKeyHash> grid;
-    grid.reserve(nv);
-    const double inv = 1.0 / tol_mm, tol2 = tol_mm * tol_mm;
-    for (size_t i = 0; i < nv; ++i) {
-      const auto& v = mesh.vertices[i];
-      const CellKey c{static_cast<int64_t>(std::floor(v.x() * inv)),
-                      static_cast<int64_t>(std::floor(v.y() * inv)),
-                      static_cast<int64_t>(std::floor(v.z() * inv))};
-      int32_t best = -1;
-      for (int64_t di = -1; di <= 1; ++di) {
-        for (int64_t dj = -1; dj <= 1; ++dj) {
-          for (int64_t dk = -1; dk <= 1; ++dk) {
-            auto it = grid.find({c.i + di, c.j + dj, c.k + dk});
-            if (it == grid.end()) continue;
-            for (int32_t rep : it->second) {
-              if ((out.vertices[rep] - v).squaredNorm() <= tol2 && (best < 0 || rep < best)) {
-                best = rep;
-              }
-            }
-          }
-        }
-      }
-      if (best < 0) {
-        best = static_cast<int32_t>(out.vertices.size());
-        out.vertices.push_back(v);
-        grid[c].push_back(best);
-      }
-      remap[i] = best;
+  std::vector<int32_t> remap(rep.size(), -1);  // representatives in first-occurrence order
+  for (size_t i = 0; i < rep.size(); ++i) {
+    if (rep[i] == static_cast<int32_t>(i)) {
+      remap[i] = static_cast<int32_t>(out.vertices.size());
+      out.vertices.push_back(mesh.vertices[i]);
+    } else {
+      remap[i] = remap[rep[i]];  // rep[i] < i
     }
   }
   out.triangles.reserve(mesh.triangles.size());

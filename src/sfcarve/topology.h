@@ -28,8 +28,9 @@ struct MeshTopology {
 // The mesh must be indexed (shared vertices); see weldVertices for triangle soups.
 MeshTopology analyzeTopology(const TriMesh& mesh);
 
-// Merges vertices whose positions are equal (tol_mm = 0) or within tol_mm, drops triangles
-// that become degenerate. Deterministic: output order follows first occurrence.
+// Merges vertices whose positions are equal (tol_mm <= 0) or within tol_mm of an earlier kept
+// vertex (weldPoints in mesh_cleanup.h), drops triangles with a repeated vertex. Deterministic:
+// kept vertices in order of first occurrence.
 TriMesh weldVertices(const TriMesh& mesh, double tol_mm = 0.0);
 
 }  // namespace sfcarve

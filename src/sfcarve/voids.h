@@ -1,19 +1,8 @@
-// Voids to mesh (METHOD.md section 8): the carved hollow boxes of a Structure as (a) an OpenVDB
-// signed-distance grid on the sheared lattice grid and (b) a closed, inward-facing triangle mesh.
-//
-// Spaces and units:
-//   lattice : u, cell (i,j,k) = [i,i+1]x[j,j+1]x[k,k+1]; world p = origin + A u (mm).
-//   index   : x = N u, N = samples_per_cell. Every carved box [i+lo0, i+1-hi0] x ... is an
-//             axis-aligned box in index space; cell boundaries are the planes x_a = N k.
-//   grid    : OpenVDB voxel v (integer) is the sample at x = v + 1/2, so NO sample lies on a
-//             cell boundary. (Parts of an opened face that the neighbour's box does not cover
-//             are void surfaces on a cell boundary; on a sample plane, dual contouring could
-//             not place their vertices, see docs/method-notes.md.) Grid transform:
-//             p = origin + A (v + 1/2) / N.
-//   A box must be wider than one sample on every axis to hold a sample (carve rounds voids
-//   narrower than min_void_samples = 2 first); a narrower one may be missing from the mesh.
-//   SDF values are distances measured in INDEX units (samples; one sample = 1/N lattice units,
-//   roughly edge_mm / N mm in the world but not isotropically so), negative inside the void.
+// Voids to mesh (METHOD.md section 8): the carved hollow boxes of a Structure as (a) a grid of
+// their signed distance on the sheared lattice grid, for viewing, and (b) a closed,
+// inward-facing triangle mesh. Spaces, units and the exact union-of-boxes SDF: void_sdf.h;
+// the mesh clean-up operations (weld, cancelling faces, caps, planar simplification):
+// mesh_cleanup.h.
 //
 // Method:
 //   * Cavities: boxes joined through open faces (offset 0 on both sides, both cells hollow, the
@@ -21,47 +10,34 @@
 //   * Colours: cavities are greedily coloured (in order of their lowest cell id) so that no two
 //     cavities of one colour have cells in each other's 26-neighbourhood. Each colour is sampled
 //     into its own grid and meshed by its own volumeToMesh call, so one call never sees two
-//     cavities closer than one cell, however thin the wall between them.
-//   * The SDF of a union of boxes is evaluated exactly (within the narrow band): outside, the
-//     distance to the nearest box; inside, minus the distance to the complement, built from the
-//     cell walls (cell minus box, i.e. up to six slabs per hollow cell; whole cells that are not
-//     hollow, not carvable or of another colour). A shared open face is therefore interior (no
-//     spurious wall where the plain min() union of box SDFs would be exactly 0).
-//   * The fill is parallel over 8^3 leaf nodes (TBB); each leaf is written by one task only, so
-//     the grids are identical for any thread count.
-//   * Each colour mesh: quads split along the 0-2 diagonal, triangles with a repeated vertex
-//     dropped, snapped (below), then the output form: points within 1e-3 sample welded; where
-//     that joins the two sides of a pinch (a non-manifold edge, or a point whose triangles form
-//     more than one fan: two parts of a cavity touching along a box edge or at a corner) those
-//     points move 0.02 sample back toward their unsnapped positions; triangles with a repeated
-//     point and coincident opposite pairs dropped; collinear caps repaired (the neighbour
-//     across the long edge is split at the middle point); planar simplification (below);
-//     points mapped
-//     to world (double), every coordinate rounded to float32 and equal positions welded, so
-//     the mesh is its own float32 form (binary STL, slicers); reversed to face INTO the void.
-//     Colours are concatenated in order. A colour's mesh is accepted when (in that float32
-//     form) it is closed, 2-manifold (edges), consistently oriented, every shell faces inward,
-//     it has no zero-area triangle and no vertex is farther than max_deviation_samples from
-//     the union of its boxes. Otherwise it is re-meshed down a ladder: (adaptivity, snap);
-//     (adaptivity, snap, with a no-merge mask on the regions whose crossings lie on two
-//     parallel planes: steps and fins, up to 3 rounds); (adaptivity, no snap); (0, per-voxel
-//     snap); (0, no snap). If no try passes: the first closed, oriented one within the
-//     deviation limit; else (features thinner than a sample, e.g. tau_min N < 1) the closed,
-//     oriented, non-degenerate one with the smallest deviation; else the last.
+//     cavities closer than one cell, however thin the wall between them. Colours are meshed in
+//     parallel and concatenated in colour order.
+//   * Each colour mesh (index space): volumeToMesh's quads split along the 0-2 diagonal,
+//     triangles with a repeated point dropped; each vertex snapped onto the exact box planes
+//     of its voxel block (snapVertex, void_sdf.h); then the output form: points within 1e-3
+//     sample welded; where that joins the two sides of a pinch (a non-manifold edge, or a
+//     point whose triangles form more than one fan: two parts of a cavity touching along a box
+//     edge or at a corner) those points move 0.02 sample back toward their unsnapped positions
+//     (up to 3 times); triangles with a repeated point and cancelling pairs dropped; collinear
+//     caps repaired; planar simplification (options.simplify); points mapped to world (double),
+//     every coordinate rounded to float32 and equal positions welded, so the mesh is its own
+//     float32 form (binary STL, slicers). volumeToMesh already faces the triangles into the
+//     void; they are reversed only when det(A) < 0 (a mirroring lattice basis).
+//   * A colour's mesh is accepted when (in that float32 form) it is closed, 2-manifold (edges),
+//     consistently oriented, every shell faces inward, it has no zero-area triangle and no
+//     vertex is farther than max_deviation_samples from the union of its boxes. Otherwise it
+//     is re-meshed down a ladder of (adaptivity, snap block): (adaptivity, 8); the same with a
+//     no-merge mask on the regions whose crossings lie on two parallel planes (steps and fins;
+//     up to 3 re-meshing rounds); (adaptivity, no snap); (0, per-voxel snap); (0, no snap).
+//     (Adaptivity 0 starts at per-voxel snap; snap off leaves out the snapping tries.) If no
+//     try passes: the first closed, oriented, inward one within the deviation limit; else
+//     (features thinner than a sample, e.g. tau_min N < 1) the closed, oriented, inward,
+//     non-degenerate one with the smallest deviation; else the closed, oriented, inward one
+//     with the smallest deviation; else the last.
 //   * Sharp features (snap): volumeToMesh places a vertex at the mean of the edge crossings of
 //     its voxel (or merged region, up to 8^3), cutting box corners by up to 2/3 sample (a
-//     2.4-sample box loses ~60% of its volume at adaptivity 1). Each vertex is moved to the
-//     dual-contouring QEF point of the exact axis-aligned planes crossing its region (per axis:
-//     the exact plane when all crossings along that axis agree, else their mean), which
-//     restores exact corners, edges and face planes.
-//   * Planar simplification (options.simplify): the snapped surface is a union of axis-aligned
-//     planar pieces, triangulated at sample resolution. Half-edge collapses u -> w are taken
-//     where every triangle around u lies in an axis plane that also contains w (flat regions;
-//     straight creases along the crease; never corners or points off the planes), with the
-//     link condition, one closed fan at u, orientation kept in the plane and smallest-angle
-//     sine >= 1e-3. The surface as a point set does not move (same volume and moments, no new
-//     intersections); the points are a subset of the unsimplified ones. An isolated box
-//     becomes 12 triangles on its 8 corners.
+//     2.4-sample box loses ~60% of its volume at adaptivity 1); snapping restores exact
+//     corners, edges and face planes.
 #pragma once
 #include <openvdb/openvdb.h>
 
@@ -81,7 +57,7 @@ struct VoidMeshOptions {
   // volumeToMesh adaptivity in [0, 1]. 1.0 merges a flat box face into one quad (6 quads per
   // isolated box, METHOD.md section 8); 0 gives ~54 quads per box at N = 4.
   double adaptivity = 1.0;
-  // A colour is re-meshed with lower adaptivity when a vertex lies farther than this from the
+  // A colour is re-meshed down the ladder when a vertex lies farther than this from the
   // surface of its union of boxes (index units), in (0, 2].
   double max_deviation_samples = 0.5;
   // Move each vertex onto the exact box planes crossing its voxel block (sharp corners and
@@ -90,7 +66,7 @@ struct VoidMeshOptions {
   bool snap = true;
   // Planar simplification after snapping: vertices inside flat regions and along straight
   // creases are removed by collapses that keep every triangle in its plane (the surface does
-  // not move; see "Planar simplification" in voids.cc). Off: volumeToMesh's triangles.
+  // not move; simplifyPlanar in mesh_cleanup.h). Off: volumeToMesh's triangles.
   bool simplify = true;
   bool build_grid = true;       // also build the all-voids viewing grid ("voids")
   bool build_mesh = true;       // run volumeToMesh
@@ -98,11 +74,16 @@ struct VoidMeshOptions {
 };
 
 struct VoidMeshResult {
-  // All voids, for viewing (e.g. Blender): name "voids", GRID_LEVEL_SET, background =
-  // band_samples, values in index units (see above), transform index -> world
-  // p = origin + A (x / N) (an AffineMap). Null when build_grid is false. It holds the exact
-  // union SDF of all boxes; walls thinner than a sample are resolved only at sample planes
-  // there, so the mesh is NOT extracted from it (it is extracted per colour).
+  // All voids, for viewing (e.g. Blender): name "voids", background = band_samples, values =
+  // exact signed distance to the union of all boxes in SAMPLES (index units, void_sdf.h),
+  // negative inside the voids, transform grid index v -> world p = origin + A (v + 1/2) / N
+  // (an AffineMap, shearedTransform). Distances in samples on a sheared map are not world
+  // distances, so the grid is classed GRID_UNKNOWN, not level set. Grid metadata saying so
+  // (strings unless noted): "value", "sfcarve_sdf_units", "index_to_world", "grid_class_note",
+  // "sfcarve_samples_per_cell" (int N), "sfcarve_band_samples" (double), "lattice_origin_mm",
+  // "lattice_a1_mm".."lattice_a3_mm" (vec3d, mm). Null when build_grid is false. Walls thinner
+  // than a sample are resolved only at sample planes here, so the mesh is NOT extracted from
+  // this grid (it is extracted per colour).
   openvdb::FloatGrid::Ptr grid;
   // Void surfaces, world mm, triangles facing INTO the voids (signed volume < 0), indexed,
   // no unused or duplicated points. Empty when build_mesh is false.
@@ -122,12 +103,27 @@ struct VoidMeshResult {
   Moments predicted;           // exact moments of the union of the hollow boxes, world mm
 };
 
-// Affine index -> world transform of the sheared grid: p = origin + A (x / N).
+// Affine grid index -> world transform of the sheared sample grid: index v is the sample at
+// lattice u = (v + 1/2) / N, world p = origin + A (v + 1/2) / N.
 openvdb::math::Transform::Ptr shearedTransform(const LatticeGeometry& geom, int samples_per_cell);
 
 // Builds the void grid and mesh. Throws Error(kBadOptions) for invalid options and
-// Error(kBadInput) when s.off does not match the grid or an offset is outside [0, 1/2].
-// Deterministic: identical output for any TBB thread count.
+// Error(kBadInput) when s has no grid, s.off does not match the grid or an offset is outside
+// [0, 1] (NaN included; the Structure convention is [0, 1/2], larger offsets are meshed as
+// given). Deterministic: identical output for any TBB thread count.
 VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options = {});
+
+// Rounds the hollow box of every non-ghost cell (all six offsets > tau_min) that is narrower
+// than `min_width` lattice units on some axis, so that every void can be meshed faithfully (a
+// box must be wider than one sample, void_sdf.h): a box narrower than min_width / 2 on some
+// axis, or one whose widened walls 0.5 (1 - min_width) would not exceed tau_min, becomes solid
+// (all offsets 1/2); otherwise every axis narrower than min_width is widened to min_width,
+// centred in the cell (both offsets 0.5 (1 - min_width), > tau_min). Face material stays > 0
+// either way, so the support rule is unaffected. Returns the number of cells changed.
+size_t snapSmallVoids(Structure* s, double tau_min, double min_width);
+
+// Samples per cell edge for the thinnest wall between two voids (2 tau_min lattice units): the
+// smaller of 4 and 8 that gives it at least 1.5 samples, else 16.
+int autoSamplesPerCell(double tau_min);
 
 }  // namespace sfcarve

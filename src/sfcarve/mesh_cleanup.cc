@@ -1,0 +1,435 @@
+// Mesh clean-up: weld (hash grid), cancelling faces, pinch points, caps, planar collapses.
+#include "sfcarve/mesh_cleanup.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <unordered_map>
+
+namespace sfcarve {
+namespace {
+
+// Bit pattern of a coordinate with -0.0 folded onto +0.0.
+uint64_t bitsOf(double x) {
+  if (x == 0.0) x = 0.0;
+  uint64_t u;
+  std::memcpy(&u, &x, sizeof u);
+  return u;
+}
+
+struct ExactKey {
+  uint64_t x, y, z;
+  bool operator==(const ExactKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct ExactKeyHash {
+  size_t operator()(const ExactKey& k) const {
+    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
+    h ^= (k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2)) * 0xC2B2AE3D27D4EB4Full;
+    h ^= (k.z + 0x165667B19E3779F9ull + (h << 6) + (h >> 2)) * 0x94D049BB133111EBull;
+    return static_cast<size_t>(h ^ (h >> 31));
+  }
+};
+
+// A cell of the welding grid (cell size tol).
+struct CellKey {
+  int64_t i, j, k;
+  bool operator==(const CellKey& o) const { return i == o.i && j == o.j && k == o.k; }
+};
+struct CellKeyHash {
+  size_t operator()(const CellKey& c) const {
+    uint64_t h = static_cast<uint64_t>(c.i) * 73856093ull;
+    h ^= static_cast<uint64_t>(c.j) * 19349663ull + 0x9E3779B97F4A7C15ull + (h << 6);
+    h ^= static_cast<uint64_t>(c.k) * 83492791ull + (h >> 2);
+    return static_cast<size_t>(h * 0xC2B2AE3D27D4EB4Full);
+  }
+};
+
+inline uint64_t edgeKey(int32_t a, int32_t b) {
+  return (uint64_t(uint32_t(a)) << 32) | uint32_t(b);
+}
+
+// Collinear relative to the longest edge (the criterion of topology.cc's zero-area test with a
+// larger margin: 1e-9 instead of 1e-12).
+bool collinear(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, bc = c - b;
+  const double l2 = std::max({ab.squaredNorm(), ac.squaredNorm(), bc.squaredNorm()});
+  return ab.cross(ac).norm() <= 1e-9 * l2;
+}
+
+constexpr double kMinSine = 1e-3;  // smallest-angle sine a collapse must keep
+
+// The axis whose coordinate the three points share, or -1.
+inline int planeAxis(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                     double tol) {
+  for (int ax = 0; ax < 3; ++ax) {
+    if (std::abs(a[ax] - b[ax]) <= tol && std::abs(a[ax] - c[ax]) <= tol) return ax;
+  }
+  return -1;
+}
+
+// Twice the signed area of (a, b, c) projected along `axis` (right-handed (axis+1, axis+2)).
+inline double area2(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                    int axis) {
+  const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+  return (b[i] - a[i]) * (c[j] - a[j]) - (b[j] - a[j]) * (c[i] - a[i]);
+}
+
+// Sine of the smallest angle of (a, b, c) from its doubled area: min over corners of
+// 2A / (|e1| |e2|).
+inline double minSine(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                      double twiceArea) {
+  const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+  const double m = std::max({ab * ca, ab * bc, bc * ca});
+  return m > 0.0 ? std::abs(twiceArea) / m : 0.0;
+}
+
+}  // namespace
+
+std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double tol) {
+  std::vector<int32_t> rep(xs.size());
+  if (!(tol > 0.0)) {
+    std::unordered_map<ExactKey, int32_t, ExactKeyHash> index;
+    index.reserve(xs.size());
+    for (size_t i = 0; i < xs.size(); ++i) {
+      const ExactKey key{bitsOf(xs[i].x()), bitsOf(xs[i].y()), bitsOf(xs[i].z())};
+      rep[i] = index.emplace(key, int32_t(i)).first->second;
+    }
+    return rep;
+  }
+  // Grid of cell size tol: a point within tol of a representative lies in one of the 27
+  // neighbouring cells.
+  std::unordered_map<CellKey, std::vector<int32_t>, CellKeyHash> cells;
+  cells.reserve(xs.size());
+  const double inv = 1.0 / tol, tol2 = tol * tol;
+  for (size_t i = 0; i < xs.size(); ++i) {
+    const CellKey c{int64_t(std::floor(xs[i].x() * inv)), int64_t(std::floor(xs[i].y() * inv)),
+                    int64_t(std::floor(xs[i].z() * inv))};
+    int32_t best = -1;
+    for (int64_t dz = -1; dz <= 1; ++dz)
+      for (int64_t dy = -1; dy <= 1; ++dy)
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const auto it = cells.find({c.i + dx, c.j + dy, c.k + dz});
+          if (it == cells.end()) continue;
+          for (int32_t r : it->second) {
+            if ((xs[r] - xs[i]).squaredNorm() <= tol2 && (best < 0 || r < best)) best = r;
+          }
+        }
+    if (best < 0) {
+      best = int32_t(i);
+      cells[c].push_back(best);
+    }
+    rep[i] = best;
+  }
+  return rep;
+}
+
+TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
+  TriangleList tris;
+  for (const auto& t : in) {
+    if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) tris.push_back(t);
+  }
+  const size_t nt = tris.size();
+  std::vector<std::array<int32_t, 4>> keys(nt);  // a, min(b,c), max(b,c), triangle id
+  std::vector<int8_t> sign(nt);
+  for (size_t i = 0; i < nt; ++i) {
+    auto t = tris[i];
+    while (t[0] > t[1] || t[0] > t[2]) std::rotate(t.begin(), t.begin() + 1, t.end());
+    sign[i] = t[1] < t[2] ? 1 : -1;
+    keys[i] = {t[0], std::min(t[1], t[2]), std::max(t[1], t[2]), int32_t(i)};
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<uint8_t> drop(nt, 0);
+  for (size_t i = 0; i < nt;) {
+    size_t j = i;
+    while (j < nt && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
+           keys[j][2] == keys[i][2]) {
+      ++j;
+    }
+    std::vector<int32_t> pos, neg;
+    for (size_t k = i; k < j; ++k) (sign[keys[k][3]] > 0 ? pos : neg).push_back(keys[k][3]);
+    for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) drop[pos[k]] = drop[neg[k]] = 1;
+    i = j;
+  }
+  TriangleList out;
+  for (size_t i = 0; i < nt; ++i) {
+    if (!drop[i]) out.push_back(tris[i]);
+  }
+  return out;
+}
+
+std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
+  std::unordered_map<uint64_t, int> count;
+  count.reserve(3 * tris.size());
+  for (const auto& t : tris)
+    for (int e = 0; e < 3; ++e) {
+      const int32_t a = t[e], b = t[(e + 1) % 3];
+      ++count[edgeKey(std::min(a, b), std::max(a, b))];
+    }
+  std::vector<uint8_t> bad(np, 0);
+  for (const auto& [k, c] : count) {
+    if (c <= 2) continue;
+    bad[k >> 32] = 1;
+    bad[k & 0xffffffffu] = 1;
+  }
+  // Pinch points: a vertex whose triangles form more than one fan (two sheets of the cavity
+  // touching at a point, e.g. at the end of a pinched box edge).
+  std::vector<std::vector<int32_t>> inc(np);
+  for (size_t f = 0; f < tris.size(); ++f)
+    for (int k = 0; k < 3; ++k) inc[tris[f][k]].push_back(int32_t(f));
+  std::unordered_map<int32_t, int32_t> next;
+  for (size_t u = 0; u < np; ++u) {
+    if (bad[u] || inc[u].size() < 3) continue;
+    next.clear();
+    bool ok = true;
+    for (int32_t f : inc[u]) {
+      int k = 0;
+      while (tris[f][k] != int32_t(u)) ++k;
+      if (!next.emplace(tris[f][(k + 1) % 3], tris[f][(k + 2) % 3]).second) ok = false;
+    }
+    if (ok) {
+      int32_t v = next.begin()->first;
+      size_t steps = 0;
+      do {
+        const auto it = next.find(v);
+        if (it == next.end()) break;
+        v = it->second;
+        ++steps;
+      } while (v != next.begin()->first && steps <= next.size());
+      ok = steps == next.size() && v == next.begin()->first;
+    }
+    if (!ok) bad[u] = 1;
+  }
+  return bad;
+}
+
+size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
+  size_t repaired = 0;
+  for (int pass = 0; pass < 4; ++pass) {
+    std::unordered_map<uint64_t, int32_t> owner;  // directed edge -> triangle
+    owner.reserve(3 * tris->size());
+    for (size_t f = 0; f < tris->size(); ++f)
+      for (int e = 0; e < 3; ++e)
+        owner[edgeKey((*tris)[f][e], (*tris)[f][(e + 1) % 3])] = int32_t(f);
+    std::vector<uint8_t> dead(tris->size(), 0), touched(tris->size(), 0);
+    TriangleList added;
+    bool changed = false;
+    for (size_t f = 0; f < tris->size(); ++f) {
+      if (touched[f]) continue;
+      const auto t = (*tris)[f];
+      if (!collinear(xs[t[0]], xs[t[1]], xs[t[2]])) continue;
+      // The longest edge (a, b); c, collinear, lies on it.
+      int best = 0;
+      double l = -1.0;
+      for (int e = 0; e < 3; ++e) {
+        const double d = (xs[t[(e + 1) % 3]] - xs[t[e]]).squaredNorm();
+        if (d > l) {
+          l = d;
+          best = e;
+        }
+      }
+      const int32_t a = t[best], b = t[(best + 1) % 3], c = t[(best + 2) % 3];
+      const auto it = owner.find(edgeKey(b, a));
+      if (it == owner.end() || touched[it->second]) continue;
+      const int32_t g = it->second;
+      const auto& u = (*tris)[g];
+      int32_t d = -1;
+      for (int k = 0; k < 3; ++k) {
+        if (u[k] != a && u[k] != b) d = u[k];
+      }
+      if (d < 0 || d == c || owner.count(edgeKey(c, d)) || owner.count(edgeKey(d, c))) continue;
+      if (collinear(xs[b], xs[c], xs[d]) || collinear(xs[c], xs[a], xs[d])) continue;
+      dead[f] = dead[g] = 1;
+      touched[f] = touched[g] = 1;
+      added.push_back({b, c, d});
+      added.push_back({c, a, d});
+      ++repaired;
+      changed = true;
+    }
+    if (!changed) break;
+    TriangleList next;
+    for (size_t f = 0; f < tris->size(); ++f) {
+      if (!dead[f]) next.push_back((*tris)[f]);
+    }
+    next.insert(next.end(), added.begin(), added.end());
+    *tris = std::move(next);
+  }
+  return repaired;
+}
+
+size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris,
+                      double plane_tol) {
+  const size_t np = xs.size();
+  TriangleList& t = *tris;
+  std::vector<uint8_t> alive(t.size(), 1);
+  std::vector<std::vector<int32_t>> inc(np);
+  for (size_t f = 0; f < t.size(); ++f)
+    for (int k = 0; k < 3; ++k) inc[t[f][k]].push_back(int32_t(f));
+  std::vector<int8_t> axisOf(t.size()), signOf(t.size());
+  for (size_t f = 0; f < t.size(); ++f) {
+    const int ax = planeAxis(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], plane_tol);
+    axisOf[f] = int8_t(ax);
+    signOf[f] = ax < 0 ? 0 : (area2(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], ax) > 0 ? 1 : -1);
+  }
+  // Scratch.
+  std::vector<int32_t> next(np, -1), mark(np, -1);
+  int32_t stamp = 0;
+  auto neighbours = [&](int32_t v, std::vector<int32_t>* out) {
+    out->clear();
+    for (int32_t f : inc[v])
+      for (int k = 0; k < 3; ++k)
+        if (t[f][k] != v) out->push_back(t[f][k]);
+    std::sort(out->begin(), out->end());
+    out->erase(std::unique(out->begin(), out->end()), out->end());
+  };
+  size_t collapses = 0;
+  std::vector<int32_t> nu, nw, ring;
+  for (int pass = 0; pass < 16; ++pass) {
+    size_t before = collapses;
+    for (int32_t u = 0; u < int32_t(np); ++u) {
+      const auto& fu = inc[u];
+      if (fu.size() < 3) continue;
+      // Planes around u: every triangle planar, at most one sign per (axis, offset); the
+      // offset is u's own coordinate, so the axis identifies the plane.
+      int8_t sgn[3] = {0, 0, 0};
+      bool ok = true;
+      for (int32_t f : fu) {
+        const int ax = axisOf[f];
+        if (ax < 0 || (sgn[ax] != 0 && sgn[ax] != signOf[f])) {
+          ok = false;
+          break;
+        }
+        sgn[ax] = signOf[f];
+      }
+      if (!ok || (sgn[0] != 0) + (sgn[1] != 0) + (sgn[2] != 0) > 2) continue;
+      // One closed fan: (u, a, b) maps a -> b; a single cycle through all triangles.
+      ring.clear();
+      for (int32_t f : fu) {
+        int k = 0;
+        while (t[f][k] != u) ++k;
+        const int32_t a = t[f][(k + 1) % 3], b = t[f][(k + 2) % 3];
+        if (next[a] >= 0) ok = false;
+        next[a] = b;
+        ring.push_back(a);
+      }
+      if (ok) {
+        int32_t v = ring[0];
+        size_t steps = 0;
+        do {
+          v = next[v];
+          ++steps;
+        } while (v >= 0 && v != ring[0] && steps <= ring.size());
+        ok = v == ring[0] && steps == ring.size();
+      }
+      std::vector<int32_t> cycle;
+      if (ok) {  // ring in fan order
+        int32_t v = ring[0];
+        for (size_t s = 0; s < ring.size(); ++s) {
+          cycle.push_back(v);
+          v = next[v];
+        }
+      }
+      for (int32_t a : ring) next[a] = -1;
+      if (!ok) continue;
+      neighbours(u, &nu);
+      ++stamp;
+      for (int32_t v : nu) mark[v] = stamp;
+      int32_t bestW = -1;
+      double bestQ = kMinSine;
+      const size_t m = cycle.size();
+      for (size_t ci = 0; ci < m; ++ci) {
+        const int32_t w = cycle[ci];
+        // w must lie in every plane around u.
+        bool inPlanes = true;
+        for (int ax = 0; ax < 3; ++ax)
+          if (sgn[ax] != 0 && std::abs(xs[w][ax] - xs[u][ax]) > plane_tol) inPlanes = false;
+        if (!inPlanes) continue;
+        // Link condition: common neighbours are exactly the fan neighbours of w in the ring.
+        const int32_t l = cycle[(ci + m - 1) % m], r = cycle[(ci + 1) % m];
+        if (l == r) continue;
+        neighbours(w, &nw);
+        int common = 0;
+        bool linkOk = true;
+        for (int32_t v : nw) {
+          if (mark[v] != stamp) continue;
+          ++common;
+          if (v != l && v != r) linkOk = false;
+        }
+        if (!linkOk || common != 2) continue;
+        if (inc[l].size() <= 3 || inc[r].size() <= 3) continue;
+        // Moved triangles keep orientation and shape.
+        double q = std::numeric_limits<double>::infinity();
+        for (int32_t f : fu) {
+          std::array<int32_t, 3> nt = t[f];
+          bool hasW = false;
+          for (int k = 0; k < 3; ++k) {
+            if (nt[k] == w) hasW = true;
+            if (nt[k] == u) nt[k] = w;
+          }
+          if (hasW) continue;
+          const int ax = axisOf[f];
+          const double a2 = area2(xs[nt[0]], xs[nt[1]], xs[nt[2]], ax);
+          if ((a2 > 0 ? 1 : -1) != signOf[f] || a2 == 0.0) {
+            q = 0.0;
+            break;
+          }
+          q = std::min(q, minSine(xs[nt[0]], xs[nt[1]], xs[nt[2]], a2));
+          if (q <= bestQ) break;
+        }
+        if (q > bestQ) {
+          bestQ = q;
+          bestW = w;
+        }
+      }
+      if (bestW < 0) continue;
+      // Collapse u -> bestW.
+      const int32_t w = bestW;
+      std::vector<int32_t> moved;
+      for (int32_t f : fu) {
+        bool hasW = false;
+        for (int k = 0; k < 3; ++k) hasW = hasW || t[f][k] == w;
+        if (hasW) {
+          alive[f] = 0;
+          for (int k = 0; k < 3; ++k) {
+            const int32_t v = t[f][k];
+            if (v == u) continue;
+            auto& iv = inc[v];
+            iv.erase(std::find(iv.begin(), iv.end(), f));
+          }
+        } else {
+          for (int k = 0; k < 3; ++k)
+            if (t[f][k] == u) t[f][k] = w;
+          moved.push_back(f);
+        }
+      }
+      inc[u].clear();
+      for (int32_t f : moved) inc[w].push_back(f);
+      ++collapses;
+    }
+    if (collapses == before) break;
+  }
+  TriangleList out;
+  out.reserve(t.size());
+  for (size_t f = 0; f < t.size(); ++f)
+    if (alive[f]) out.push_back(t[f]);
+  t = std::move(out);
+  return collapses;
+}
+
+std::vector<int32_t> compactPoints(TriangleList* tris, size_t num_points) {
+  std::vector<int32_t> remap(num_points, -1), old;
+  for (auto& t : *tris) {
+    for (int k = 0; k < 3; ++k) {
+      int32_t& r = remap[t[k]];
+      if (r < 0) {
+        r = int32_t(old.size());
+        old.push_back(t[k]);
+      }
+      t[k] = r;
+    }
+  }
+  return old;
+}
+
+}  // namespace sfcarve

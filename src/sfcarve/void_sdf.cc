@@ -1,0 +1,370 @@
+// Void SDF: boxes, exact union SDF fill, edge crossings, sharp-feature snapping, extraction.
+#include "sfcarve/void_sdf.h"
+
+#include <openvdb/tools/Prune.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace sfcarve {
+
+bool VoidContext::gather(const Ijk& c, int filter, std::vector<IndexBox>* boxes,
+                         std::vector<IndexBox>* walls) const {
+  boxes->clear();
+  walls->clear();
+  for (int dz = -ring; dz <= ring; ++dz)
+    for (int dy = -ring; dy <= ring; ++dy)
+      for (int dx = -ring; dx <= ring; ++dx) {
+        const Ijk m = c + Ijk(dx, dy, dz);
+        const int32_t id = grid->find(m);
+        IndexBox cell;
+        for (int a = 0; a < 3; ++a) {
+          cell.lo[a] = double(n) * m[a];
+          cell.hi[a] = double(n) * (m[a] + 1);
+        }
+        const bool in = id >= 0 && hollow[id] && (filter < 0 || colour[id] == filter);
+        if (!in) {
+          walls->push_back(cell);
+          continue;
+        }
+        const IndexBox& b = box[id];
+        boxes->push_back(b);
+        for (int a = 0; a < 3; ++a) {  // the wall slabs of this cell: cell minus box
+          if (b.lo[a] > cell.lo[a]) {
+            IndexBox w = cell;
+            w.hi[a] = b.lo[a];
+            walls->push_back(w);
+          }
+          if (b.hi[a] < cell.hi[a]) {
+            IndexBox w = cell;
+            w.lo[a] = b.hi[a];
+            walls->push_back(w);
+          }
+        }
+      }
+  return !boxes->empty();
+}
+
+double VoidContext::sdf(const double x[3], const std::vector<IndexBox>& boxes,
+                        const std::vector<IndexBox>& walls) {
+  double out = std::numeric_limits<double>::infinity();
+  for (const IndexBox& b : boxes) out = std::min(out, sqDist(x, b));
+  if (out > 0.0) return std::sqrt(out);
+  double in = std::numeric_limits<double>::infinity();
+  for (const IndexBox& w : walls) {
+    in = std::min(in, sqDist(x, w));
+    if (in == 0.0) break;
+  }
+  return -std::sqrt(in);
+}
+
+VoidContext makeVoidContext(const Structure& s, int n, double band_samples) {
+  VoidContext ctx;
+  ctx.grid = s.grid.get();
+  ctx.n = n;
+  ctx.band = band_samples;
+  ctx.ring = int(std::ceil(band_samples / n));
+  const size_t nc = s.grid->size();
+  ctx.hollow.assign(nc, 0);
+  ctx.box.resize(nc);
+  ctx.colour.assign(nc, -1);
+  for (size_t id = 0; id < nc; ++id) {
+    if (!s.hasVoid(id)) continue;
+    ctx.hollow[id] = 1;
+    const auto& o = s.off[id];
+    const Ijk& c = s.grid->cells[id];
+    for (int a = 0; a < 3; ++a) {
+      const double lo = c[a] + o[2 * a], hi = c[a] + 1.0 - o[2 * a + 1];
+      ctx.box[id].lo[a] = n * lo;
+      ctx.box[id].hi[a] = n * hi;
+    }
+  }
+  return ctx;
+}
+
+bool insideSample(const VoidContext& ctx, int filter, const int v[3]) {
+  const int n = ctx.n;
+  Ijk c;
+  for (int a = 0; a < 3; ++a) c[a] = floorDiv(v[a], n);
+  const int32_t id = ctx.grid->find(c);
+  if (id < 0 || !ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) return false;
+  const IndexBox& b = ctx.box[id];
+  for (int a = 0; a < 3; ++a) {
+    const double x = v[a] + kSampleShift;
+    if (!(b.lo[a] < x && x < b.hi[a])) return false;
+  }
+  return true;
+}
+
+double edgeCrossing(const VoidContext& ctx, int filter, const int in[3], int a, int dir) {
+  const int n = ctx.n;
+  Ijk c;
+  for (int k = 0; k < 3; ++k) c[k] = floorDiv(in[k], n);
+  const double x0 = in[a] + kSampleShift, x1 = x0 + dir;
+  auto clampT = [&](double t) { return dir > 0 ? std::min(std::max(t, x0), x1)
+                                               : std::max(std::min(t, x0), x1); };
+  const int32_t id = ctx.grid->find(c);
+  if (id < 0) return x0;
+  const IndexBox& b = ctx.box[id];
+  const double exitT = dir > 0 ? b.hi[a] : b.lo[a];
+  const double bnd = dir > 0 ? double(n) * (c[a] + 1) : double(n) * c[a];
+  const bool reaches = dir > 0 ? exitT >= bnd : exitT <= bnd;
+  if (!reaches || (dir > 0 ? x1 <= bnd : x1 >= bnd)) return clampT(exitT);
+  Ijk d = c;
+  d[a] += dir;
+  const int32_t nid = ctx.grid->find(d);
+  if (nid < 0 || !ctx.hollow[nid] || (filter >= 0 && ctx.colour[nid] != filter)) {
+    return clampT(bnd);
+  }
+  const IndexBox& nb = ctx.box[nid];
+  for (int k = 0; k < 3; ++k) {
+    if (k == a) continue;
+    const double x = in[k] + kSampleShift;
+    if (!(nb.lo[k] < x && x < nb.hi[k])) return clampT(bnd);
+  }
+  const bool joins = dir > 0 ? nb.lo[a] <= bnd : nb.hi[a] >= bnd;
+  if (!joins) return clampT(bnd);
+  return clampT(dir > 0 ? nb.hi[a] : nb.lo[a]);
+}
+
+Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
+                           int dmax, SnapInfo* info) {
+  bool flags[9 * 9 * 9];
+  for (int d = dmax; d >= 1; d /= 2) {
+    int base[3];
+    for (int a = 0; a < 3; ++a) base[a] = floorDiv(int(std::floor(x[a] - kSampleShift)), d) * d;
+    const int m = d + 1;
+    if (d > 1) {  // a merged region's coarse cube has a sign change at its corners
+      int insideCorners = 0;
+      for (int o = 0; o < 8; ++o) {
+        const int p[3] = {base[0] + (o & 1) * d, base[1] + ((o >> 1) & 1) * d,
+                          base[2] + ((o >> 2) & 1) * d};
+        insideCorners += insideSample(ctx, filter, p);
+      }
+      if (insideCorners == 0 || insideCorners == 8) continue;
+    }
+    for (int k = 0; k < m; ++k)
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          const int p[3] = {base[0] + i, base[1] + j, base[2] + k};
+          flags[(k * m + j) * m + i] = insideSample(ctx, filter, p);
+        }
+    double sum[3] = {0, 0, 0}, lo[3], hi[3];
+    int cnt[3] = {0, 0, 0};
+    for (int k = 0; k < m; ++k)
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          const int idx[3] = {i, j, k};
+          const bool f0 = flags[(k * m + j) * m + i];
+          for (int a = 0; a < 3; ++a) {
+            if (idx[a] + 1 >= m) continue;
+            int id2[3] = {i, j, k};
+            id2[a] += 1;
+            const bool f1 = flags[(id2[2] * m + id2[1]) * m + id2[0]];
+            if (f0 == f1) continue;
+            int in[3] = {base[0] + i, base[1] + j, base[2] + k};
+            int dir = 1;
+            if (!f0) {
+              in[a] += 1;
+              dir = -1;
+            }
+            const double t = edgeCrossing(ctx, filter, in, a, dir);
+            if (cnt[a] == 0) lo[a] = hi[a] = t;
+            lo[a] = std::min(lo[a], t);
+            hi[a] = std::max(hi[a], t);
+            sum[a] += t;
+            ++cnt[a];
+          }
+        }
+    if (cnt[0] + cnt[1] + cnt[2] == 0) continue;
+    // All crossings on one plane: that plane exactly (a mean would round differently in
+    // neighbouring regions and leave near-duplicate points). Several planes: their mean.
+    Eigen::Vector3d y = x;
+    for (int a = 0; a < 3; ++a) {
+      if (cnt[a] == 0) continue;
+      if (lo[a] == hi[a]) {
+        y[a] = lo[a];
+      } else {
+        y[a] = sum[a] / cnt[a];
+        info->step = true;
+      }
+    }
+    for (int a = 0; a < 3; ++a) info->base[a] = base[a];
+    info->d = d;
+    return y;
+  }
+  return x;
+}
+
+double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
+                           std::vector<IndexBox>* boxes, std::vector<IndexBox>* walls) {
+  const double p[3] = {x.x(), x.y(), x.z()};
+  const int n = ctx.n;
+  const Ijk c(floorDiv(int(std::floor(p[0])), n), floorDiv(int(std::floor(p[1])), n),
+              floorDiv(int(std::floor(p[2])), n));
+  if (!ctx.gather(c, filter, boxes, walls)) return std::numeric_limits<double>::infinity();
+  return std::abs(VoidContext::sdf(p, *boxes, *walls));
+}
+
+openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter) {
+  using openvdb::Coord;
+  using LeafT = openvdb::FloatTree::LeafNodeType;
+  const float bg = float(ctx.band);
+  auto grid = openvdb::FloatGrid::create(bg);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+
+  // Leaves touched by the band of some box.
+  std::vector<std::array<int, 3>> origins;
+  for (size_t id = 0; id < ctx.box.size(); ++id) {
+    if (!ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) continue;
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = floorDiv(int(std::ceil(ctx.box[id].lo[a] - ctx.band - kSampleShift)), 8);
+      hi[a] = floorDiv(int(std::floor(ctx.box[id].hi[a] + ctx.band - kSampleShift)), 8);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) origins.push_back({8 * x, 8 * y, 8 * z});
+  }
+  std::sort(origins.begin(), origins.end());
+  origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+  std::vector<LeafT*> leaves(origins.size());
+  auto& tree = grid->tree();
+  for (size_t i = 0; i < origins.size(); ++i) {
+    leaves[i] = tree.touchLeaf(Coord(origins[i][0], origins[i][1], origins[i][2]));
+  }
+
+  const int n = ctx.n;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 8),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    std::vector<IndexBox> boxes, walls;
+    for (size_t li = r.begin(); li != r.end(); ++li) {
+      LeafT* leaf = leaves[li];
+      const Coord o = leaf->origin();
+      int clo[3], chi[3];
+      for (int a = 0; a < 3; ++a) {
+        clo[a] = floorDiv(o[a], n);
+        chi[a] = floorDiv(o[a] + 7, n);
+      }
+      for (int cz = clo[2]; cz <= chi[2]; ++cz)
+        for (int cy = clo[1]; cy <= chi[1]; ++cy)
+          for (int cx = clo[0]; cx <= chi[0]; ++cx) {
+            const Ijk c(cx, cy, cz);
+            if (!ctx.gather(c, filter, &boxes, &walls)) continue;
+            int vlo[3], vhi[3];
+            for (int a = 0; a < 3; ++a) {
+              vlo[a] = std::max(o[a], n * c[a]);
+              vhi[a] = std::min(o[a] + 7, n * c[a] + n - 1);
+            }
+            // The cell's own box (when in this colour): a sample deeper than the band inside it
+            // is deeper than the band inside the union (the complement lies outside the box).
+            const int32_t cid = ctx.grid->find(c);
+            const bool own = cid >= 0 && ctx.hollow[cid] &&
+                             (filter < 0 || ctx.colour[cid] == filter);
+            double x[3];
+            for (int vx = vlo[0]; vx <= vhi[0]; ++vx) {
+              x[0] = vx + kSampleShift;
+              for (int vy = vlo[1]; vy <= vhi[1]; ++vy) {
+                x[1] = vy + kSampleShift;
+                for (int vz = vlo[2]; vz <= vhi[2]; ++vz) {
+                  x[2] = vz + kSampleShift;
+                  if (own) {
+                    const IndexBox& b = ctx.box[cid];
+                    double depth = std::numeric_limits<double>::infinity();
+                    for (int a = 0; a < 3; ++a) {
+                      depth = std::min(depth, std::min(x[a] - b.lo[a], b.hi[a] - x[a]));
+                    }
+                    if (depth >= ctx.band) {
+                      leaf->setValueOff(LeafT::coordToOffset(Coord(vx, vy, vz)), -bg);
+                      continue;
+                    }
+                  }
+                  const double d = VoidContext::sdf(x, boxes, walls);
+                  if (d >= ctx.band) continue;  // background
+                  const openvdb::Index off = LeafT::coordToOffset(Coord(vx, vy, vz));
+                  if (d <= -ctx.band) {
+                    leaf->setValueOff(off, -bg);
+                  } else {
+                    leaf->setValueOn(off, float(d));
+                  }
+                }
+              }
+            }
+          }
+    }
+  });
+  openvdb::tools::pruneLevelSet(tree);
+  return grid;
+}
+
+IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,
+                           const openvdb::BoolTree::ConstPtr& no_merge) {
+  openvdb::tools::VolumeToMesh mesher(0.0, adaptivity, true);
+  if (no_merge) mesher.setAdaptivityMask(no_merge);
+  mesher(grid);
+  std::vector<openvdb::Vec3s> pts(mesher.pointListSize());
+  for (size_t i = 0; i < pts.size(); ++i) pts[i] = mesher.pointList()[i];
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> quads;
+  for (size_t pi = 0; pi < mesher.polygonPoolListSize(); ++pi) {
+    const openvdb::tools::PolygonPool& pool = mesher.polygonPoolList()[pi];
+    for (size_t i = 0; i < pool.numQuads(); ++i) quads.push_back(pool.quad(i));
+    for (size_t i = 0; i < pool.numTriangles(); ++i) tris.push_back(pool.triangle(i));
+  }
+
+  // Exact-duplicate points -> representative (lowest index with that position).
+  std::vector<uint32_t> order(pts.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto less = [&](uint32_t a, uint32_t b) {
+    const auto &p = pts[a], &q = pts[b];
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    if (p[2] != q[2]) return p[2] < q[2];
+    return a < b;
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<uint32_t> rep(pts.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    if (i > 0 && pts[order[i]] == pts[order[i - 1]]) {
+      rep[order[i]] = rep[order[i - 1]];
+    } else {
+      rep[order[i]] = order[i];
+    }
+  }
+
+  IndexMesh m;
+  std::vector<int32_t> newIndex(pts.size(), -1);
+  auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
+    a = rep[a];
+    b = rep[b];
+    c = rep[c];
+    if (a == b || b == c || c == a) return;
+    std::array<int32_t, 3> t;
+    const uint32_t v[3] = {a, b, c};  // volumeToMesh (level set) already faces into the void
+    for (int k = 0; k < 3; ++k) {
+      int32_t& ni = newIndex[v[k]];
+      if (ni < 0) {
+        ni = int32_t(m.xs.size());
+        m.xs.emplace_back(pts[v[k]][0] + kSampleShift, pts[v[k]][1] + kSampleShift,
+                          pts[v[k]][2] + kSampleShift);
+      }
+      t[k] = ni;
+    }
+    m.tris.push_back(t);
+  };
+  m.tris.reserve(2 * quads.size() + tris.size());
+  for (const auto& q : quads) {
+    emit(q[0], q[1], q[2]);
+    emit(q[0], q[2], q[3]);
+  }
+  for (const auto& t : tris) emit(t[0], t[1], t[2]);
+  return m;
+}
+
+}  // namespace sfcarve
