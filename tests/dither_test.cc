@@ -408,5 +408,42 @@ TEST(Dither, MemoryOfAnotherGridThrows) {
   EXPECT_THROW(dither(g2, std::vector<double>(g2->size(), 0.0), opts(), &r1), Error);
 }
 
+TEST(Dither, RelabelCavitiesRecomputesFacesAndCavitiesFromTheStructure) {
+  // Row of three cells (ids 0, 1, 2) plus a lone cell (id 3); stale labels to start with.
+  const auto grid = makeGrid({Ijk(0, 0, 0), Ijk(1, 0, 0), Ijk(2, 0, 0), Ijk(4, 2, 0)});
+  DitherResult d;
+  d.structure = Structure::uniform(grid, 0.2);
+  d.cavity = {5, 5, 5, 5};
+  d.opened_faces = {Face{2, Ijk(0, 0, 0)}};
+  d.num_ghosts = 7;
+  d.structure.off[0][1] = d.structure.off[1][0] = 0.0;  // face 0|1 opened
+  d.structure.off[2][0] = 0.0;                          // 1|2 only half open: material 0.2
+  relabelCavities(&d);
+  EXPECT_EQ(d.opened_faces, (std::vector<Face>{Face{0, Ijk(1, 0, 0)}}));
+  EXPECT_EQ(d.num_opened_faces, 1);
+  EXPECT_EQ(d.cavity, (std::vector<int32_t>{0, 0, -1, -1}));
+  EXPECT_EQ(d.num_cavities, 1);
+  EXPECT_EQ(d.num_ghosts, 7);  // other fields are left alone
+  d.structure.off[1][1] = 0.0;  // now 1|2 is open too: one cavity of three cells
+  relabelCavities(&d);
+  EXPECT_EQ(d.opened_faces, (std::vector<Face>{Face{0, Ijk(1, 0, 0)}, Face{0, Ijk(2, 0, 0)}}));
+  EXPECT_EQ(d.cavity, (std::vector<int32_t>{0, 0, 0, -1}));
+  EXPECT_EQ(d.num_cavities, 1);
+}
+
+TEST(Dither, RelabelCavitiesAgreesWithDither) {
+  std::mt19937 rng(21);
+  const auto grid = randomGrid(&rng, 9, 0);
+  const auto tau = randomTau(&rng, *grid, 0);
+  const DitherResult r = dither(grid, tau, opts());
+  ASSERT_GT(r.num_cavities, 1);
+  DitherResult d = r;
+  relabelCavities(&d);
+  EXPECT_EQ(d.opened_faces, r.opened_faces);
+  EXPECT_EQ(d.num_opened_faces, r.num_opened_faces);
+  EXPECT_EQ(d.cavity, r.cavity);
+  EXPECT_EQ(d.num_cavities, r.num_cavities);
+}
+
 }  // namespace
 }  // namespace sfcarve

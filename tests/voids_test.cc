@@ -1,6 +1,7 @@
 #include "sfcarve/voids.h"
 
 #include <gtest/gtest.h>
+#include <openvdb/tools/Diagnostics.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
@@ -8,7 +9,6 @@
 #include <random>
 
 #include "sfcarve/body.h"
-#include "sfcarve/carve.h"
 #include "sfcarve/dither.h"
 #include "sfcarve/error.h"
 #include "sfcarve/topology.h"
@@ -158,25 +158,45 @@ TEST(Voids, TransformMapsIndexToLattice) {
   }
 }
 
-TEST(Voids, GridIsLevelSetWithShearedTransform) {
+TEST(Voids, ViewingGridIsNotALevelSetAndSaysWhatItHolds) {
   Structure s = Structure::uniform(makeGrid({Ijk(0, 0, 0)}), 0.2);
   const auto r = meshVoids(s);
   ASSERT_TRUE(r.grid);
   EXPECT_EQ(r.grid->getName(), "voids");
-  EXPECT_EQ(r.grid->getGridClass(), openvdb::GRID_LEVEL_SET);
+  // Distances in samples on a sheared map: not a level set in OpenVDB's sense.
+  EXPECT_EQ(r.grid->getGridClass(), openvdb::GRID_UNKNOWN);
+  EXPECT_FALSE(openvdb::tools::checkLevelSet(*r.grid).empty());
   EXPECT_FLOAT_EQ(r.grid->background(), 3.0f);
   const openvdb::Vec3d p = r.grid->transform().indexToWorld(openvdb::Vec3d(-0.5, 3.5, -0.5));
   const Eigen::Vector3d want = s.grid->geom.origin + s.grid->geom.A.col(1);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(p[c], want[c], 1e-12);
-  // Box [0.8, 3.2]^3 in index space; sample v sits at x = v + 1/2: (1,1,1) at 1.5 is 0.7 deep,
-  // (2,1,1) at (2.5, 1.5, 1.5) too, (0,1,1) is 0.3 out, (-1,1,1) 1.3, (3,3,3) 0.3 out on each axis.
+  // The values are the union SDF in samples (box [0.8, 3.2]^3, sample v at x = v + 1/2).
   auto acc = r.grid->getConstAccessor();
   EXPECT_NEAR(acc.getValue(openvdb::Coord(1, 1, 1)), -0.7, 1e-5);
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(2, 1, 1)), -0.7, 1e-5);
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(0, 1, 1)), 0.3, 1e-5);
   EXPECT_NEAR(acc.getValue(openvdb::Coord(-1, 1, 1)), 1.3, 1e-5);
-  EXPECT_NEAR(acc.getValue(openvdb::Coord(3, 3, 3)), std::sqrt(3 * 0.3 * 0.3), 1e-5);
-  EXPECT_FLOAT_EQ(acc.getValue(openvdb::Coord(20, 2, 2)), 3.0f);
+  // Metadata that says so.
+  for (const char* key : {"value", "sfcarve_sdf_units", "index_to_world", "grid_class_note"}) {
+    const auto m = r.grid->getMetadata<openvdb::StringMetadata>(key);
+    ASSERT_TRUE(m) << key;
+    EXPECT_FALSE(m->value().empty()) << key;
+  }
+  const std::string value = r.grid->metaValue<std::string>("value");
+  EXPECT_NE(value.find("samples"), std::string::npos) << value;
+  EXPECT_NE(value.find("negative inside"), std::string::npos) << value;
+  EXPECT_NE(r.grid->metaValue<std::string>("index_to_world").find("(v + 1/2) / N"),
+            std::string::npos);
+  EXPECT_NE(r.grid->metaValue<std::string>("grid_class_note").find("not an OpenVDB level set"),
+            std::string::npos);
+  EXPECT_EQ(r.grid->metaValue<int32_t>("sfcarve_samples_per_cell"), 4);
+  EXPECT_EQ(r.grid->metaValue<double>("sfcarve_band_samples"), 3.0);
+  const openvdb::Vec3d o = r.grid->metaValue<openvdb::Vec3d>("lattice_origin_mm");
+  const openvdb::Vec3d a2 = r.grid->metaValue<openvdb::Vec3d>("lattice_a2_mm");
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(o[c], s.grid->geom.origin[c]);
+    EXPECT_EQ(a2[c], s.grid->geom.A(c, 1));
+  }
+  // The rhombohedral lattice map is sheared: no uniform voxels (one reason it is no level set).
+  EXPECT_FALSE(r.grid->hasUniformVoxels());
 }
 
 TEST(Voids, SingleBox) {
@@ -539,6 +559,39 @@ TEST(Voids, CombFinsAreIntactAtTauMin) {
                 c.r.triangles, double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
                 c.r.max_deviation_samples, c.volume, c.r.predicted.v);
   }
+}
+
+TEST(Voids, SnapSmallVoidsRoundsNarrowBoxes) {
+  const double tauMin = 0.1, minWidth = 0.25;  // e.g. 2 samples at N = 8
+  Structure s = Structure::uniform(makeGrid(block(6, 1, 1)), 0.2);
+  s.off[0] = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2};     // 0.6 wide: kept
+  s.off[1] = {0.3, 0.5, 0.2, 0.2, 0.2, 0.2};     // 0.2 wide in x (>= 0.125): widened to 0.25
+  s.off[2] = {0.45, 0.45, 0.2, 0.2, 0.2, 0.2};   // 0.1 wide (< 0.125): solid
+  s.off[3] = {0.05, 0.5, 0.2, 0.2, 0.2, 0.2};    // a ghost (wall 0.05 <= tau_min): kept
+  s.off[4] = {0.5, 0.5, 0.2, 0.2, 0.2, 0.2};     // already solid: kept
+  s.off[5] = {0.2, 0.2, 0.4, 0.45, 0.2, 0.3};    // 0.15 wide in y: widened to 0.25
+  EXPECT_EQ(snapSmallVoids(&s, tauMin, minWidth), 3u);
+  EXPECT_EQ(s.off[0], (FaceOffsets{0.2, 0.2, 0.2, 0.2, 0.2, 0.2}));
+  EXPECT_EQ(s.off[1], (FaceOffsets{0.375, 0.375, 0.2, 0.2, 0.2, 0.2}));
+  EXPECT_EQ(s.off[2], (FaceOffsets{0.5, 0.5, 0.5, 0.5, 0.5, 0.5}));
+  EXPECT_EQ(s.off[3], (FaceOffsets{0.05, 0.5, 0.2, 0.2, 0.2, 0.2}));
+  EXPECT_EQ(s.off[4], (FaceOffsets{0.5, 0.5, 0.2, 0.2, 0.2, 0.2}));
+  EXPECT_EQ(s.off[5], (FaceOffsets{0.2, 0.2, 0.375, 0.375, 0.2, 0.3}));
+  // Widening would leave walls of 0.5 (1 - 0.25) = 0.375 <= tau_min 0.4: solid instead.
+  Structure t = Structure::uniform(makeGrid({Ijk(0, 0, 0)}), 0.2);
+  t.off[0] = {0.41, 0.42, 0.41, 0.41, 0.41, 0.41};  // 0.17 wide, all walls > 0.4
+  EXPECT_EQ(snapSmallVoids(&t, 0.4, minWidth), 1u);
+  EXPECT_EQ(t.off[0], (FaceOffsets{0.5, 0.5, 0.5, 0.5, 0.5, 0.5}));
+  EXPECT_EQ(snapSmallVoids(&s, tauMin, minWidth), 0u);  // idempotent
+}
+
+TEST(Voids, AutoSamplesPerCellGivesTheThinnestWallOneAndAHalfSamples) {
+  EXPECT_EQ(autoSamplesPerCell(0.2), 4);      // 2 tau N = 1.6 at N = 4
+  EXPECT_EQ(autoSamplesPerCell(0.1875), 4);   // exactly 1.5
+  EXPECT_EQ(autoSamplesPerCell(0.18), 8);     // 1.44 at 4, 2.88 at 8
+  EXPECT_EQ(autoSamplesPerCell(0.09375), 8);  // exactly 1.5 at 8
+  EXPECT_EQ(autoSamplesPerCell(0.09), 16);
+  EXPECT_EQ(autoSamplesPerCell(0.01), 16);    // 16 even when it gives less than 1.5
 }
 
 TEST(Voids, EmptyAndInvalid) {

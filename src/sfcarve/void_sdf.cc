@@ -88,6 +88,39 @@ VoidContext makeVoidContext(const Structure& s, int n, double band_samples) {
   return ctx;
 }
 
+Moments voidBoxMoments(const Structure& s) {
+  const CellGrid& grid = *s.grid;
+  const LatticeGeometry& geom = grid.geom;
+  const double detA = std::abs(geom.det());
+  Eigen::Vector3d ref = Eigen::Vector3d::Zero();
+  if (grid.size() > 0) {
+    ref = geom.toWorld((grid.box_lo.cast<double>() + 0.5 * grid.box_dims.cast<double>()));
+  }
+  Moments q;  // moments of p - ref
+  for (size_t id = 0; id < grid.size(); ++id) {
+    if (!s.hasVoid(id)) continue;
+    const auto& o = s.off[id];
+    const Ijk& c = grid.cells[id];
+    Eigen::Vector3d w, mid;
+    for (int a = 0; a < 3; ++a) {
+      const double lo = c[a] + o[2 * a], hi = c[a] + 1.0 - o[2 * a + 1];
+      w[a] = hi - lo;
+      mid[a] = 0.5 * (lo + hi);
+    }
+    const double v = detA * w.prod();
+    const Eigen::Vector3d cq = geom.toWorld(mid) - ref;
+    q.v += v;
+    q.p += v * cq;
+    q.pp += v * (cq * cq.transpose() +
+                 geom.A * (w.cwiseProduct(w) / 12.0).asDiagonal() * geom.A.transpose());
+  }
+  Moments m;
+  m.v = q.v;
+  m.p = q.p + q.v * ref;
+  m.pp = q.pp + q.p * ref.transpose() + ref * q.p.transpose() + q.v * ref * ref.transpose();
+  return m;
+}
+
 bool insideSample(const VoidContext& ctx, int filter, const int v[3]) {
   const int n = ctx.n;
   Ijk c;

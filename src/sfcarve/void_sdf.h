@@ -32,6 +32,7 @@
 
 #include "sfcarve/cell_grid.h"
 #include "sfcarve/mesh_cleanup.h"
+#include "sfcarve/moments.h"
 #include "sfcarve/structure.h"
 
 namespace sfcarve {
@@ -60,7 +61,7 @@ inline double sqDist(const double x[3], const IndexBox& b) {
 // Everything derived from the structure that the fills, snapping and checks need. A `filter`
 // argument below selects the boxes of one colour (>= 0) or all boxes (< 0).
 struct VoidContext {
-  const CellGrid* grid = nullptr;
+  const CellGrid* grid = nullptr;  // not owned
   int n = 4;            // samples per cell
   double band = 3.0;    // narrow-band half width, index units
   int ring = 1;         // neighbourhood radius in cells covering the band: ceil(band / n)
@@ -81,8 +82,14 @@ struct VoidContext {
 };
 
 // The boxes of s at N = samples_per_cell (box = N * ([c + lo, c + 1 - hi] per axis)), hollow
-// = s.hasVoid; colours all -1. The caller checks s (grid present, offsets sized).
+// = s.hasVoid; colours all -1. The caller checks s (grid present, offsets sized). The context
+// points to *s.grid, which must outlive it.
 VoidContext makeVoidContext(const Structure& s, int samples_per_cell, double band_samples);
+
+// Exact moments (world mm) of the union of the hollow boxes of s (one box per hollow cell,
+// disjoint), accumulated about the centre of the grid's bounding box for accuracy: the
+// quantity integrals.h calls voidMoments, computed here without that module.
+Moments voidBoxMoments(const Structure& s);
 
 // True when sample v (grid index) lies in the interior of the union of the boxes of colour
 // `filter`. The sample is strictly inside one cell, so that is its own cell's box.

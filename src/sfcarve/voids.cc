@@ -37,40 +37,6 @@ constexpr double kWeldSamples = 1e-3;
 // a 0.125 mm sample is 2.5e-3 mm), far below the 0.5-sample accuracy.
 constexpr double kPinchSamples = 0.02;
 
-// Exact moments (world mm) of the union of the hollow boxes of s (disjoint: one per cell).
-Moments boxMoments(const Structure& s) {
-  const CellGrid& grid = *s.grid;
-  const LatticeGeometry& geom = grid.geom;
-  const double detA = std::abs(geom.det());
-  Eigen::Vector3d ref = Eigen::Vector3d::Zero();
-  if (grid.size() > 0) {
-    ref = geom.toWorld((grid.box_lo.cast<double>() + 0.5 * grid.box_dims.cast<double>()));
-  }
-  Moments q;  // moments of p - ref
-  for (size_t id = 0; id < grid.size(); ++id) {
-    if (!s.hasVoid(id)) continue;
-    const auto& o = s.off[id];
-    const Ijk& c = grid.cells[id];
-    Eigen::Vector3d w, mid;
-    for (int a = 0; a < 3; ++a) {
-      const double lo = c[a] + o[2 * a], hi = c[a] + 1.0 - o[2 * a + 1];
-      w[a] = hi - lo;
-      mid[a] = 0.5 * (lo + hi);
-    }
-    const double v = detA * w.prod();
-    const Eigen::Vector3d cq = geom.toWorld(mid) - ref;
-    q.v += v;
-    q.p += v * cq;
-    q.pp += v * (cq * cq.transpose() +
-                 geom.A * (w.cwiseProduct(w) / 12.0).asDiagonal() * geom.A.transpose());
-  }
-  Moments m;
-  m.v = q.v;
-  m.p = q.p + q.v * ref;
-  m.pp = q.pp + q.p * ref.transpose() + ref * q.p.transpose() + q.v * ref * ref.transpose();
-  return m;
-}
-
 // Cavities: hollow cells united through open faces whose cross-sections overlap with positive
 // area. Returns the cells of every cavity (ascending ids; cavities in order of their lowest
 // cell id) and sets (*cavity)[id] (-1 when not hollow).
@@ -441,7 +407,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   const Clock::time_point t0 = Clock::now();
   VoidContext ctx = makeVoidContext(s, options.samples_per_cell, options.band_samples);
   for (uint8_t h : ctx.hollow) res.carved_cells += h;
-  res.predicted = boxMoments(s);
+  res.predicted = voidBoxMoments(s);
   std::vector<int32_t> cavity;
   const std::vector<std::vector<int32_t>> cavityCells = findCavities(s, ctx, &cavity);
   res.cavities = cavityCells.size();

@@ -35,9 +35,9 @@
 //     non-degenerate one with the smallest deviation; else the closed, oriented, inward one
 //     with the smallest deviation; else the last.
 //   * Sharp features (snap): volumeToMesh places a vertex at the mean of the edge crossings of
-//     its voxel (or merged region, up to 8^3), cutting box corners by up to 2/3 sample (a
-//     2.4-sample box loses ~60% of its volume at adaptivity 1); snapping restores exact
-//     corners, edges and face planes.
+//     its voxel (or merged region, up to 8^3), cutting box corners by up to 2/3 sample (the
+//     2.4-sample box [0.8, 3.2]^3 keeps ~42% of its volume at adaptivity 0, ~13% at
+//     adaptivity 1); snapping restores exact corners, edges and face planes.
 #pragma once
 #include <openvdb/openvdb.h>
 
@@ -55,7 +55,8 @@ struct VoidMeshOptions {
   double band_samples = 3.0;    // narrow-band half width (= grid background), index units, in
                                 // [2, 8]
   // volumeToMesh adaptivity in [0, 1]. 1.0 merges a flat box face into one quad (6 quads per
-  // isolated box, METHOD.md section 8); 0 gives ~54 quads per box at N = 4.
+  // isolated box, METHOD.md section 8); 0 gives one quad per sample square (24 for a tau = 0.2
+  // box at N = 4, two samples across).
   double adaptivity = 1.0;
   // A colour is re-meshed down the ladder when a vertex lies farther than this from the
   // surface of its union of boxes (index units), in (0, 2].
@@ -108,9 +109,9 @@ struct VoidMeshResult {
 openvdb::math::Transform::Ptr shearedTransform(const LatticeGeometry& geom, int samples_per_cell);
 
 // Builds the void grid and mesh. Throws Error(kBadOptions) for invalid options and
-// Error(kBadInput) when s has no grid, s.off does not match the grid or an offset is outside
-// [0, 1] (NaN included; the Structure convention is [0, 1/2], larger offsets are meshed as
-// given). Deterministic: identical output for any TBB thread count.
+// Error(kBadInput) when s has no grid, s.off does not match the grid or an offset is not in
+// [0, 1] (e.g. NaN; the Structure convention is [0, 1/2], larger offsets are meshed as given).
+// Deterministic: identical output for any TBB thread count.
 VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options = {});
 
 // Rounds the hollow box of every non-ghost cell (all six offsets > tau_min) that is narrower

@@ -2,7 +2,7 @@
 //   BM_MeshVoidsIsolated/threads/N : isolated hollow cells, tau = 0.2.
 //   BM_MeshVoidsDithered/threads/N : a random tau field dithered at tau_min = 0.127 (40% of the
 //     cells dither seeds, 10% more in the ghost range): merged cavities with steps and internal
-//     fins of 2 tau_min, the case carve meets with N = max(4, ceil(1 / tau_min)) = 8.
+//     fins of 2 tau_min, the case carve meets with N = autoSamplesPerCell(0.127) = 8.
 // Counters: fill_s / mesh_s (seconds per call, from VoidMeshResult), triangles, tris_per_cell
 // (per carved cell), fallbacks, dev (max deviation, samples).
 #include <benchmark/benchmark.h>
