@@ -30,7 +30,7 @@ sfcarve_module(objectives SOURCES objectives.cc DEPS sfcarve_core sfcarve_integr
 sfcarve_module(solve     SOURCES solve.cc DEPS sfcarve_objectives Ceres::ceres)
 sfcarve_module(support   SOURCES support.cc DEPS sfcarve_core)
 sfcarve_module(dither    SOURCES dither.cc DEPS sfcarve_support)
-sfcarve_module(refine    SOURCES refine.cc DEPS sfcarve_dither sfcarve_objectives TBB::tbb)
+sfcarve_module(refine    SOURCES refine.cc refine_repair.cc DEPS sfcarve_dither sfcarve_objectives TBB::tbb)
 sfcarve_module(voids     SOURCES voids.cc void_sdf.cc DEPS sfcarve_core sfcarve_mesh_cleanup sfcarve_topology OpenVDB::openvdb TBB::tbb)
 sfcarve_module(verify    SOURCES verify.cc DEPS sfcarve_core sfcarve_body sfcarve_topology TBB::tbb nlohmann_json::nlohmann_json)
 sfcarve_module(carve     SOURCES carve.cc DEPS sfcarve_prepare sfcarve_solve sfcarve_dither sfcarve_refine sfcarve_voids sfcarve_vdb_io sfcarve_body nlohmann_json::nlohmann_json)

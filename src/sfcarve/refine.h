@@ -31,7 +31,7 @@
 // (2) restores support bottom-up: the lowest present, unsupported face has, for each lower
 // edge that no present, supported face holds, one of the edge's two (absent) holders closed
 // again (tau_min both sides): the one needing fewer closings below it (bounded search of
-// 2..16 levels, see refine.cc), ties to the coplanar holder; a closed holder that is itself
+// 2..16 levels, see refine_search.h), ties to the coplanar holder; a closed holder that is itself
 // unsupported is repaired when reached (it is lower); (3) runs single-move passes again.
 // The round is kept only if the exact energy is then lower than before it (else everything is
 // restored) and the state is support-free; rounds repeat up to compound_rounds. So compound

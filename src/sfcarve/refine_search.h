@@ -1,0 +1,134 @@
+// The refine search state (refine.h), internal to the refine module: split over refine.cc
+// (single-move passes, move construction, exact energies) and refine_repair.cc (the compound
+// move "open all, repair"). Not a public API: use refine() (refine.h).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "sfcarve/refine.h"
+#include "sfcarve/support.h"
+
+namespace sfcarve {
+namespace refine_internal {
+
+constexpr double kRelTol = 1e-13;  // a move must gain more than this fraction of the energy
+constexpr int kMaxCandidates = 14;  // per cell: 3 open + 3 close + solidify + hollow + 6 thin
+
+struct Move {
+  double energy;  // energy after the move (scored)
+  int32_t cell;
+  uint8_t kind;  // RefineMove
+  uint8_t arg;   // axis (open/close) or side 0..5 (thin)
+};
+
+// The offsets a move writes (up to the cell and its six neighbours) and its presence change.
+struct Change {
+  int n = 0;
+  std::array<int32_t, 7> cell{};
+  std::array<FaceOffsets, 7> off{};
+  int32_t open_slot = -1;
+  int nclose = 0;
+  std::array<int32_t, 6> close_slots{};
+};
+
+class Refiner {
+ public:
+  Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+          const RefineOptions& o);
+
+  bool supportFree() const { return st_.allSupported(); }
+  int64_t evaluations() const { return st_.evaluations(); }
+
+  // One pass; returns the number of accepted moves.
+  int64_t pass(RefineResult* r);
+
+  // Everything a compound round changes, for restoring it when it does not pay.
+  struct Snapshot {
+    std::vector<FaceOffsets> off;
+    std::vector<Moments> box;
+    SupportState st;
+    double energy;
+  };
+  Snapshot snapshot() const { return Snapshot{s_.off, box_, st_, energy_}; }
+  void restore(const Snapshot& sn);
+  double currentEnergy();
+
+  // The compound move "open all, repair" (refine.h). Returns false when some lower edge had no
+  // closable holder (the state is then partly changed: the caller restores its snapshot).
+  bool openAllAndRepair(RefineResult* r);
+
+ private:
+  static constexpr double kInfCost = 1e30;
+  static constexpr int kRepairMaxDepth = 16;  // levels searched below a holder
+
+  // Which of two absent holders (tracked slots) of an edge to close: the one with the lower
+  // closeCost() at the smallest search depth 2, 4, 8, 16 at which either is finite; on equal
+  // costs (or both infinite) the first, F_a(v - e_c), which continues the face's own plane.
+  // (Breaking ties by the energy of the closing instead was measured worse on all three
+  // samples: consistent planes let later repairs reuse the walls.) -1 when neither is closable.
+  int chooseHolder(const std::array<int32_t, 2>& h);
+  // Tracked slots of the two holders of lower edge t (0: (v, e_b), 1: (v, e_c)) of the face of
+  // tracked slot sl (support.h); -1 = a shell face (always holds). Tabulated on first use.
+  std::array<int32_t, 2> holdersOf(int32_t sl, int t);
+  bool ok(int32_t sl) const { return sl < 0 || (st_.present(sl) && st_.supported(sl)); }
+  // An absent interior face that can get tau_min on both sides (widthOk() of both boxes).
+  bool closable(int32_t sl) const;
+  // Closings needed so that face sl is present and supported, searching `depth` levels down:
+  // 0 when it already is; else 1 (if closable, else kInfCost) plus, per lower edge, the smaller
+  // cost of its two holders (a tree bound: faces shared below are counted per path). kInfCost
+  // when support is not reached within `depth` levels. Memoized per newMemo().
+  double closeCost(int32_t sl, int depth);
+  void newMemo();
+  void closeFace(int32_t sl);
+
+  Moments boxOf(int32_t c, const FaceOffsets& o) const;
+  // Heap order: the move with the lowest scored energy first; ties by cell, kind, arg.
+  static bool worse(const Move& a, const Move& b) {
+    if (a.energy != b.energy) return a.energy > b.energy;
+    if (a.cell != b.cell) return a.cell > b.cell;
+    if (a.kind != b.kind) return a.kind > b.kind;
+    return a.arg > b.arg;
+  }
+  void pushIfImproving(const Move& m);
+  // Moves that an accepted change can make applicable within the same pass: opening the faces
+  // of every changed cell (a hollowed cell can now be opened) and opening the holders of an
+  // opened face (a wall that only held the opened face is free now).
+  void pushFollowUps(const Change& ch);
+  static bool hollow(const FaceOffsets& o) {
+    return o[0] + o[1] < 1.0 && o[2] + o[3] < 1.0 && o[4] + o[5] < 1.0;
+  }
+  bool widthOk(const FaceOffsets& o) const;
+  double energyOf(const Moments& m) const;
+  void recomputeTotal();
+  double energyAfter(const Change& ch) const;
+  void commit(const Change& ch);
+  void add(Change* ch, int32_t c, const FaceOffsets& o) const;
+  // Fills *ch for move m at the current state; false when the move does not apply.
+  bool build(const Move& m, Change* ch) const;
+
+  Structure& s_;
+  const CellGrid& g_;
+  SupportState st_;
+  RefineOptions opt_;
+  ObjectiveSpec spec_;  // target / spin point relative to ref_
+  Eigen::Vector3d ref_ = Eigen::Vector3d::Zero();
+  Moments body_ref_;
+  double tau_min_ = 0.0, w_req_ = 0.0;
+  std::vector<Moments> box_;  // per cell: void box about ref_
+  std::vector<Move> heap_;    // candidate moves of the current pass (heap by `worse`)
+  // Per interior slot: its opening was refused by the support rule and nothing that could
+  // change that verdict has happened since (a face it holds opened, or any face closed).
+  // Presence alone decides support, so skipping these is exact, not a heuristic.
+  std::vector<uint8_t> refused_;
+  Moments total_;             // carved object about ref_
+  double energy_ = 0.0;
+  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries)
+  // closeCost() memo, valid where memo_stamp_ == memo_epoch_.
+  std::vector<uint32_t> memo_stamp_;
+  std::vector<double> memo_val_;
+  uint32_t memo_epoch_ = 0;
+};
+
+}  // namespace refine_internal
+}  // namespace sfcarve
