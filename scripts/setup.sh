@@ -23,6 +23,9 @@ shift || true
 # log goes inside the build directory, so the checkout stays clean (git status).
 mkdir -p "$BUILD"
 LOG="$BUILD/cmake-configure.log"
-cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCMAKE_COMPILE_WARNING_AS_ERROR=ON "$@" > "$LOG" 2>&1 ||
+# ccache, when installed, makes rebuilds in a second build dir or clone cheap (not required).
+LAUNCHER=()
+if command -v ccache > /dev/null; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCMAKE_COMPILE_WARNING_AS_ERROR=ON "${LAUNCHER[@]}" "$@" > "$LOG" 2>&1 ||
   { cat "$LOG"; exit 1; }
 cmake --build "$BUILD" -j"$(nproc)"
