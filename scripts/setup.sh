@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 PKGS=(cmake g++ make pkg-config
       libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libceres-dev libeigen3-dev
       libboost-program-options-dev libgtest-dev libassimp-dev libbenchmark-dev nlohmann-json3-dev
-      libgoogle-glog-dev)
+      libgoogle-glog-dev libpng-dev)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -3,9 +3,10 @@
 # ASan+UBSan build of the suite. Exit code non-zero when any test fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The slicer the suite checks prints against (tests/prusa_slicer_test.cc); not in setup.sh,
-# to keep the first build light. Same dpkg check as setup.sh: installed only when missing.
-TEST_PKGS=(prusa-slicer)
+# The slicer the suite checks prints against (tests/prusa_slicer_test.cc) and Blender with
+# OpenVDB's Python module (ctest Blender.inspect, tests/blender/); not in setup.sh, to keep the
+# first build light. Same dpkg check as setup.sh: installed only when missing.
+TEST_PKGS=(prusa-slicer blender python3-openvdb)
 missing=()
 for p in "${TEST_PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -23,7 +24,8 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # there, and it covers the same code paths); spheres and ellipsoid (44 s and 40 s sanitized)
 # run in the Release suite above only, to keep the whole command under 15 minutes on 2 cores.
 # The slicer tests (PrusaSlicer.*: a tower carve and two PrusaSlicer runs) run in the Release
-# suite only; the G-code reader they use is covered sanitized by gcode_test.
+# suite only; the G-code reader they use is covered sanitized by gcode_test. Blender.inspect
+# (Blender headless on a coarse carve) runs in the Release suite only.
 # Every other test, including the carve pipeline tests on smaller models, runs sanitized.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-   ctest --output-on-failure -j"$(nproc)" -E 'CarveSample.*(spheres|ellipsoid)|PrusaSlicer\.')
+   ctest --output-on-failure -j"$(nproc)" -E 'CarveSample.*(spheres|ellipsoid)|PrusaSlicer\.|Blender\.')

@@ -37,3 +37,5 @@ sfcarve_module(slicer    SOURCES span_raster.cc slicer.cc layer_check.cc DEPS sf
 sfcarve_module(verify    SOURCES verify.cc verify_print.cc verify_report.cc DEPS sfcarve_core sfcarve_body sfcarve_topology sfcarve_slicer TBB::tbb nlohmann_json::nlohmann_json)
 sfcarve_module(carve     SOURCES carve.cc report.cc DEPS sfcarve_prepare sfcarve_solve sfcarve_dither sfcarve_refine sfcarve_voids sfcarve_vdb_io sfcarve_body nlohmann_json::nlohmann_json)
 sfcarve_module(gcode     SOURCES gcode.cc gcode_compare.cc DEPS sfcarve_core sfcarve_body nlohmann_json::nlohmann_json)
+find_package(PNG REQUIRED)  # section pictures (section.cc)
+sfcarve_module(section   SOURCES section.cc DEPS sfcarve_slicer sfcarve_mesh_io sfcarve_topology OpenVDB::openvdb PNG::PNG nlohmann_json::nlohmann_json)

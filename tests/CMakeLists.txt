@@ -46,4 +46,16 @@ sfcarve_test(verify    DEPS sfcarve_verify)
 sfcarve_test(carve     DEPS sfcarve_carve sfcarve_mesh_io sfcarve_verify)
 sfcarve_test(cli       DEPS sfcarve_core sfcarve_cli OpenVDB::openvdb)
 sfcarve_test(gcode     DEPS sfcarve_gcode sfcarve_body)
+sfcarve_test(section   DEPS sfcarve_section OpenVDB::openvdb)
 sfcarve_test(prusa_slicer DEPS sfcarve_gcode sfcarve_mesh_io sfcarve_body)
+
+# Blender (tools/blender/sfcarve_inspect.py) on a coarse tower carve; the assertions run inside
+# Blender (tests/blender/check_inspect.py). Fails, not skips, when blender is missing.
+if(TARGET sfcarve_vdb_io)
+  add_executable(grid_facts blender/grid_facts.cc)
+  target_link_libraries(grid_facts PRIVATE OpenVDB::openvdb Eigen3::Eigen nlohmann_json::nlohmann_json sfcarve_warnings)
+  add_test(NAME Blender.inspect
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/blender_test.sh $<TARGET_FILE:sfcarve>
+                   $<TARGET_FILE:grid_facts> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
+  set_tests_properties(Blender.inspect PROPERTIES TIMEOUT 900)
+endif()

@@ -4,8 +4,8 @@ add_library(sfcarve_cli STATIC cli_run.cc)
 target_include_directories(sfcarve_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sfcarve_cli PUBLIC sfcarve_core PRIVATE sfcarve_warnings)
 
-add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc cmd_verify.cc)
+add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc cmd_verify.cc cmd_section.cc)
 target_link_libraries(sfcarve PRIVATE sfcarve_cli sfcarve_prepare sfcarve_vdb_io sfcarve_carve
-                      sfcarve_mesh_io sfcarve_verify sfcarve_gcode Boost::program_options TBB::tbb glog::glog
+                      sfcarve_mesh_io sfcarve_verify sfcarve_gcode sfcarve_section Boost::program_options TBB::tbb glog::glog
                       sfcarve_warnings)
 install(TARGETS sfcarve RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

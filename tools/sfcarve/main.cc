@@ -11,6 +11,7 @@ namespace sfcarve::cli {
 int runVoxelize(int argc, char** argv);
 int runCarve(int argc, char** argv);
 int runVerify(int argc, char** argv);
+int runSection(int argc, char** argv);
 }  // namespace sfcarve::cli
 
 static void usage(std::FILE* f) {
@@ -24,6 +25,7 @@ static void usage(std::FILE* f) {
                "  voxelize IN -o OUT.vdb        shell level set + carvable lattice cells\n"
                "  carve IN --goal stand -o DIR  optimise voids; writes DIR/NAME.{stl,vdb,json}\n"
                "  verify MESH [--stand|--spin]  independent printability and mass check\n"
+               "  section REPORT.json -o F.png  cross-section picture of a carve (voids, shell)\n"
                "\n"
                "%s",
                sfcarve::cli::kExitCodesHelp);
@@ -35,6 +37,7 @@ static int dispatch(const std::string& cmd, int argc, char** argv) {
   if (cmd == "voxelize") return sfcarve::cli::runVoxelize(argc, argv);
   if (cmd == "carve") return sfcarve::cli::runCarve(argc, argv);
   if (cmd == "verify") return sfcarve::cli::runVerify(argc, argv);
+  if (cmd == "section") return sfcarve::cli::runSection(argc, argv);
   throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions,
                        "unknown command '" + cmd + "' (try sfcarve --help)");
 }

@@ -1,0 +1,230 @@
+// Tests of section.{h,cc}: pixel classes on hand-made meshes with known sections, the PNG
+// writer, and `sfcarve section` on a carved sample compared with the carve's grids.
+#include "sfcarve/section.h"
+
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
+#include <png.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "sfcarve/error.h"
+#include "test_meshes.h"
+
+namespace sfcarve {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path work() {
+  const fs::path d = fs::temp_directory_path() / "sfcarve_section_test" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::create_directories(d);
+  return d;
+}
+
+// A 10 mm cube [0,10]^3 with an inward-facing box void [vlo, vhi].
+TriMesh cubeWithVoid(const Eigen::Vector3d& vlo, const Eigen::Vector3d& vhi) {
+  TriMesh m = testing::makeBox({0, 0, 0}, {10, 10, 10});
+  m.append(testing::makeBox(vlo, vhi), /*flip=*/true);
+  return m;
+}
+
+TEST(Section, CubeWithCentredVoidCounts) {
+  SectionOptions o;
+  o.axis = 2;
+  o.at_mm = 5.0;
+  o.pixel_mm = 0.1;
+  const SectionResult r = sectionMesh(cubeWithVoid({3, 3, 3}, {7, 7, 7}), {}, "", o);
+  // Void 4 x 4 mm = 40 x 40 pixels, material 100^2 - 40^2 (one row/column of slack each).
+  EXPECT_GE(r.counts[int(PixelClass::kVoid)], 39 * 39);
+  EXPECT_LE(r.counts[int(PixelClass::kVoid)], 41 * 41);
+  EXPECT_GE(r.counts[int(PixelClass::kInterior)], 99 * 99 - 41 * 41);
+  EXPECT_LE(r.counts[int(PixelClass::kInterior)], 101 * 101 - 39 * 39);
+  EXPECT_EQ(r.counts[int(PixelClass::kShell)], 0);  // no grid
+  EXPECT_FALSE(r.has_shell_grid);
+  EXPECT_EQ(int64_t(r.width) * r.height,
+            r.counts[0] + r.counts[1] + r.counts[2] + r.counts[3]);
+  EXPECT_EQ(r.rgb.size(), size_t(r.width) * r.height * 3);
+}
+
+// Off-centre void; every axis: a void pixel's world point lies in the void box, a material
+// pixel's in the cube but not in the box (checks the plane frames and worldOf).
+TEST(Section, FramesMapPixelsToWorld) {
+  const Eigen::Vector3d vlo(1, 2, 6), vhi(3, 5, 8.5);
+  const TriMesh m = cubeWithVoid(vlo, vhi);
+  for (int axis = 0; axis < 3; ++axis) {
+    SectionOptions o;
+    o.axis = axis;
+    o.at_mm = (vlo[axis] + vhi[axis]) / 2;
+    o.pixel_mm = 0.1;
+    const SectionResult r = sectionMesh(m, {}, "", o);
+    int64_t voids = 0, bad = 0;
+    for (int j = 0; j < r.height; ++j)
+      for (int i = 0; i < r.width; ++i) {
+        const Eigen::Vector3d w = r.worldOf(i, j);
+        EXPECT_NEAR(w[axis], o.at_mm, 1e-12);
+        const bool in_box = (w.array() > vlo.array()).all() && (w.array() < vhi.array()).all();
+        const bool in_cube = (w.array() > 0).all() && (w.array() < 10).all();
+        const PixelClass c = r.at(i, j);
+        if (c == PixelClass::kVoid) ++voids;
+        const PixelClass want =
+            in_box ? PixelClass::kVoid : in_cube ? PixelClass::kInterior : PixelClass::kOutside;
+        bad += c != want;
+      }
+    const int64_t expect = int64_t(std::llround(
+        ((vhi - vlo).prod() / (vhi[axis] - vlo[axis])) / (o.pixel_mm * o.pixel_mm)));
+    EXPECT_NEAR(double(voids), double(expect), 0.1 * double(expect)) << "axis " << axis;
+    // Only pixels whose centre is within rounding of a boundary may disagree.
+    EXPECT_LT(bad, 2 * (r.width + r.height)) << "axis " << axis;
+  }
+}
+
+TEST(Section, PlaneMissingTheModelIsBadInput) {
+  SectionOptions o;
+  o.axis = 0;
+  o.at_mm = 12.0;
+  try {
+    sectionMesh(cubeWithVoid({3, 3, 3}, {7, 7, 7}), {}, "", o);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("misses the model"), std::string::npos) << e.what();
+  }
+  o.at_mm = 5.0;
+  o.max_pixels = 3;
+  EXPECT_FALSE(o.IsValid(nullptr));
+}
+
+// Reads an RGB PNG back with libpng.
+bool readPng(const std::string& path, int* w, int* h, std::vector<uint8_t>* rgb) {
+  std::FILE* fp = std::fopen(path.c_str(), "rb");
+  if (!fp) return false;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    std::fclose(fp);
+    return false;
+  }
+  png_init_io(png, fp);
+  png_read_info(png, info);
+  *w = int(png_get_image_width(png, info));
+  *h = int(png_get_image_height(png, info));
+  const bool ok = png_get_color_type(png, info) == PNG_COLOR_TYPE_RGB &&
+                  png_get_bit_depth(png, info) == 8;
+  rgb->assign(size_t(*w) * *h * 3, 0);
+  for (int r = 0; r < *h; ++r) png_read_row(png, &(*rgb)[size_t(r) * *w * 3], nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::fclose(fp);
+  return ok;
+}
+
+TEST(Section, PngRoundTrip) {
+  SectionOptions o;
+  o.at_mm = 5.0;
+  o.max_pixels = 64;
+  const SectionResult r = sectionMesh(cubeWithVoid({3, 3, 3}, {7, 7, 7}), {}, "", o);
+  const std::string p = (work() / "cube.png").string();
+  writeSectionPng(p, r);
+  int w = 0, h = 0;
+  std::vector<uint8_t> rgb;
+  ASSERT_TRUE(readPng(p, &w, &h, &rgb));
+  EXPECT_EQ(w, r.width);
+  EXPECT_EQ(h, r.height);
+  EXPECT_EQ(rgb, r.rgb);
+  // The centre pixel is void red.
+  const size_t c = (size_t(h / 2) * w + w / 2) * 3;
+  EXPECT_EQ(int(rgb[c]), 220);
+  EXPECT_EQ(int(rgb[c + 1]), 40);
+  EXPECT_EQ(int(rgb[c + 2]), 40);
+}
+
+int runCli(const std::string& args) {
+  const std::string cmd = std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args +
+                          " > " + (work() / "stdout.txt").string() + " 2>&1";
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+openvdb::FloatGrid::Ptr readGrid(const std::string& path, const std::string& name) {
+  openvdb::initialize();
+  openvdb::io::File f(path);
+  f.open(false);
+  auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid(name));
+  f.close();
+  return g;
+}
+
+// A coarse tower carve: the section through the measured centre of mass shows voids exactly
+// where the grids have them (voids grid < 0) and only in carved cells (cells grid < 0.5).
+TEST(SectionCli, TowerVoidsMatchTheGrids) {
+  const fs::path d = work();
+  const std::string tower = std::string(SFCARVE_SOURCE_DIR) + "/vdb_samples/tower.obj";
+  ASSERT_EQ(runCli("carve " + tower + " --goal stand --cell 2.5 --threads 2 -o " +
+                   (d / "out").string()), 0);
+  const std::string json = (d / "out" / "tower.json").string();
+  const std::string png = (d / "tower_y.png").string();
+  std::ifstream jf(json);
+  const nlohmann::json rep = nlohmann::json::parse(jf);
+  ASSERT_GT(rep["mesh"]["carved_cells"].get<int>(), 0);
+  const double at = rep["measured_on_mesh"]["com_mm"][1].get<double>();
+  ASSERT_EQ(runCli("section " + json + " --axis y --at " + std::to_string(at) + " -o " + png), 0);
+  int w = 0, h = 0;
+  std::vector<uint8_t> rgb;
+  ASSERT_TRUE(readPng(png, &w, &h, &rgb));
+
+  SectionOptions o;
+  o.axis = 1;
+  o.at_mm = at;
+  const SectionResult r = sectionCarve(json, o);
+  EXPECT_TRUE(r.has_shell_grid);
+  ASSERT_EQ(w, r.width);
+  ASSERT_EQ(h, r.height);
+  EXPECT_EQ(rgb, r.rgb);  // the CLI wrote the library's picture
+
+  const std::string vdb = (d / "out" / "tower.vdb").string();
+  auto voids = readGrid(vdb, "voids");
+  auto cells = readGrid(vdb, "cells");
+  ASSERT_TRUE(voids && cells);
+  auto vacc = voids->getConstAccessor();
+  auto cacc = cells->getConstAccessor();
+  int64_t void_px = 0, void_in_grid = 0, void_in_carved_cell = 0;
+  int64_t deep_void = 0, deep_void_px = 0, shell_px = 0;
+  for (int j = 0; j < r.height; ++j)
+    for (int i = 0; i < r.width; ++i) {
+      const Eigen::Vector3d w3 = r.worldOf(i, j);
+      const openvdb::Vec3d p(w3.x(), w3.y(), w3.z());
+      const float sv = vacc.getValue(voids->transform().worldToIndexCellCentered(p));
+      const openvdb::Coord cc = cells->transform().worldToIndexCellCentered(p);
+      const bool carved_cell = cacc.isValueOn(cc) && cacc.getValue(cc) < 0.5f;
+      const PixelClass c = r.at(i, j);
+      if (c == PixelClass::kVoid) {
+        ++void_px;
+        void_in_grid += sv < 0.5f;
+        void_in_carved_cell += carved_cell;
+      }
+      if (sv < -1.0f) {
+        ++deep_void;
+        deep_void_px += c == PixelClass::kVoid;
+      }
+      shell_px += c == PixelClass::kShell;
+    }
+  std::printf("section y = %.3f: %lld void pixels, %lld deep-void grid points, %lld shell px\n",
+              at, static_cast<long long>(void_px), static_cast<long long>(deep_void),
+              static_cast<long long>(shell_px));
+  ASSERT_GT(void_px, 200);
+  ASSERT_GT(deep_void, 100);
+  EXPECT_GT(double(void_in_grid), 0.97 * double(void_px));
+  EXPECT_GT(double(void_in_carved_cell), 0.97 * double(void_px));
+  EXPECT_GT(double(deep_void_px), 0.99 * double(deep_void));
+  EXPECT_GT(shell_px, 100);
+}
+
+}  // namespace
+}  // namespace sfcarve
