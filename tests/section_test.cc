@@ -7,6 +7,7 @@
 #include <png.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -73,6 +74,10 @@ TEST(Section, FramesMapPixelsToWorld) {
         const bool in_cube = (w.array() > 0).all() && (w.array() < 10).all();
         const PixelClass c = r.at(i, j);
         if (c == PixelClass::kVoid) ++voids;
+        bool on_plane = false;  // a centre on a face plane may go either way
+        for (int k = 0; k < 3; ++k)
+          for (double b : {0.0, 10.0, vlo[k], vhi[k]}) on_plane |= std::abs(w[k] - b) < 1e-6;
+        if (on_plane) continue;
         const PixelClass want =
             in_box ? PixelClass::kVoid : in_cube ? PixelClass::kInterior : PixelClass::kOutside;
         bad += c != want;
@@ -80,8 +85,7 @@ TEST(Section, FramesMapPixelsToWorld) {
     const int64_t expect = int64_t(std::llround(
         ((vhi - vlo).prod() / (vhi[axis] - vlo[axis])) / (o.pixel_mm * o.pixel_mm)));
     EXPECT_NEAR(double(voids), double(expect), 0.1 * double(expect)) << "axis " << axis;
-    // Only pixels whose centre is within rounding of a boundary may disagree.
-    EXPECT_LT(bad, 2 * (r.width + r.height)) << "axis " << axis;
+    EXPECT_EQ(bad, 0) << "axis " << axis;
   }
 }
 
