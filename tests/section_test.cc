@@ -219,9 +219,11 @@ TEST(SectionCli, TowerVoidsMatchTheGrids) {
       }
       shell_px += c == PixelClass::kShell;
     }
-  std::printf("section y = %.3f: %lld void pixels, %lld deep-void grid points, %lld shell px\n",
-              at, static_cast<long long>(void_px), static_cast<long long>(deep_void),
-              static_cast<long long>(shell_px));
+  std::printf("section y = %.3f: %lld void pixels (%.4f with voids grid < 0.5 sample, %.4f in "
+              "carved cells), %lld deep-void grid points (%.4f void pixels), %lld shell px\n",
+              at, static_cast<long long>(void_px), double(void_in_grid) / double(void_px),
+              double(void_in_carved_cell) / double(void_px), static_cast<long long>(deep_void),
+              double(deep_void_px) / double(deep_void), static_cast<long long>(shell_px));
   ASSERT_GT(void_px, 200);
   ASSERT_GT(deep_void, 100);
   EXPECT_GT(double(void_in_grid), 0.97 * double(void_px));
