@@ -50,7 +50,7 @@ constexpr Rgb kSupport{0, 160, 0}, kPredicted{0, 70, 230}, kMeasured{200, 0, 200
 
 class Canvas {
  public:
-  Canvas(SectionResult* r) : r_(r) {}
+  explicit Canvas(SectionResult* r) : r_(r) {}
   // Pixel (i, j), j from the bottom.
   void set(int i, int j, Rgb c) {
     if (i < 0 || j < 0 || i >= r_->width || j >= r_->height) return;
@@ -199,7 +199,8 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
   r.rgb.resize(size_t(r.width) * r.height * 3);
   Canvas cv(&r);
   for (int j = 0; j < r.height; ++j)
-    for (int i = 0; i < r.width; ++i) cv.set(i, j, kClassColour[r.classes[size_t(j) * r.width + i]]);
+    for (int i = 0; i < r.width; ++i)
+      cv.set(i, j, kClassColour[r.classes[size_t(j) * r.width + i]]);
   auto toPix = [&](const Eigen::Vector3d& w) {
     const Eigen::Vector3d q = R * w;
     return Eigen::Vector2d((q.x() - r.u0_mm) / r.pixel_mm, (q.y() - r.v0_mm) / r.pixel_mm);
