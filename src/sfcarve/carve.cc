@@ -7,6 +7,8 @@
 
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
+#include "sfcarve/print_body.h"
+#include "sfcarve/print_model.h"
 #include "sfcarve/solve.h"
 #include "sfcarve/support.h"
 
@@ -46,6 +48,7 @@ bool CarveOptions::IsValid(std::string* error) const {
   if (refine_max_passes < 1) return fail("refine_max_passes must be >= 1");
   if (num_threads < 1) return fail("threads must be >= 1");
   if (!(min_void_samples >= 0)) return fail("min_void_samples must be >= 0");
+  if (!print.IsValid(error)) return false;
   if (target && !(std::isfinite(target->x()) && std::isfinite(target->y())))
     return fail("CarveOptions::target must be two finite numbers X,Y in mm");
   if (voids.samples_per_cell == 0) {
@@ -93,9 +96,22 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   if (vopt.samples_per_cell <= 0) vopt.samples_per_cell = autoSamplesPerCell(tau_min);
   r.samples_per_cell = vopt.samples_per_cell;
   const double min_width = opt.min_void_samples / vopt.samples_per_cell;
-  auto evaluate = [&](const Structure& s) { return figureOf(model.body - voidMoments(s), spec, r.target); };
+  // Mass model: solid (the body, minus voids) or the print as sliced (print_model.h).
+  const PrintModel pm = PrintModel::make(opt.print, grid->geom);
+  r.print_model = pm;
+  r.print = opt.print;
+  Moments body = model.body;
+  if (!pm.solid()) {
+    PrintBodyOptions pbo;
+    pbo.print = opt.print;
+    pbo.ground_z = r.contact.ground_z;
+    say("print model: outer perimeters and skins");
+    r.print_body = printBody(model.body, *model.shell.surface, pbo);
+    body = r.print_body.base;
+  }
+  auto evaluate = [&](const Structure& s) { return figureOf(body - removedMoments(s, pm), spec, r.target); };
 
-  r.input = figureOf(model.body, spec, r.target);
+  r.input = figureOf(body, spec, r.target);
   std::vector<double> tau;
   DitherResult prev;
   bool have_prev = false;
@@ -106,8 +122,9 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     IterationRecord rec;
     rec.iteration = it;
     SolveInput in;
-    in.body = model.body;
+    in.body = body;
     in.grid = grid;
+    in.print = pm;
     if (have_prev) {
       in.free.assign(n, 1);
       for (size_t c = 0; c < n; ++c) in.free[c] = prev.cavity[c] < 0;
@@ -156,7 +173,8 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       ro.tau_min = tau_min;
       ro.min_void_width = min_width;
       ro.max_passes = opt.refine_max_passes;
-      rec.refine = refine(model.body, spec, &dr, ro);  // also recomputes dr.cavity
+      ro.print = pm;
+      rec.refine = refine(body, spec, &dr, ro);  // also recomputes dr.cavity
       rec.refined = true;
       rec.refine_seconds = rec.refine.seconds;
       r.refine_seconds += rec.refine.seconds;
@@ -192,9 +210,10 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.support_free = isSupportFree(r.structure);
   if (!r.support_free) throwError(ErrorCode::kInternal, "internal error: the carved structure is not support-free");
   const Moments voids = voidMoments(r.structure);
-  r.predicted = model.body - voids;
+  r.solid_predicted = model.body - voids;
+  r.predicted = pm.solid() ? r.solid_predicted : body - removedMoments(r.structure, pm);
   r.void_volume_mm3 = voids.v;
-  r.mass_saved = voids.v / model.body.v;
+  r.mass_saved = pm.solid() ? voids.v / model.body.v : 1.0 - r.predicted.v / body.v;
   r.margin_mm = signedMargin(r.contact.hull, r.predicted.centreOfMass().head<2>());
   r.goal_reached = opt.goal == Goal::kStand ? r.margin_mm > 0 : true;
 
@@ -204,7 +223,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.mesh = model.outer;
   r.mesh.append(r.voids.mesh);
   r.measured = meshMoments(r.mesh);
-  r.com_difference_mm = (r.measured.centreOfMass() - r.predicted.centreOfMass()).norm();
+  r.com_difference_mm = (r.measured.centreOfMass() - r.solid_predicted.centreOfMass()).norm();
   r.measured_margin_mm = signedMargin(r.contact.hull, r.measured.centreOfMass().head<2>());
   r.mesh_seconds = since(t_mesh);
   r.total_seconds = since(t_total);

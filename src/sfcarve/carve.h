@@ -34,6 +34,9 @@
 #include "sfcarve/dither.h"
 #include "sfcarve/objectives.h"
 #include "sfcarve/prepare.h"
+#include "sfcarve/print_body.h"
+#include "sfcarve/print_model.h"
+#include "sfcarve/print_settings.h"
 #include "sfcarve/refine.h"
 #include "sfcarve/structure.h"
 #include "sfcarve/voids.h"
@@ -61,6 +64,12 @@ struct CarveOptions {
   VoidMeshOptions voids = autoVoidOptions();  // samples_per_cell 0 = autoSamplesPerCell()
   bool refine = true;                     // post-dither refinement (refine.h); --no-refine
   int refine_max_passes = 30;             // RefineOptions::max_passes
+  // How the model will be printed (print_model.h). infill_fraction 1 (default) = solid: the
+  // model of the paper, outputs as before. < 1: every moment, energy and reported prediction is
+  // that of the print as sliced (perimeters around every void, skins, sparse infill); the
+  // prepared model's shell should be >= minShellForPrintMm (the CLI raises it).
+  PrintSettings print;
+  std::vector<std::string> print_notes;   // adjustments made for the print model (report)
   bool IsValid(std::string* error) const;
 };
 
@@ -97,16 +106,22 @@ struct CarveResult {
   size_t snapped_small_voids = 0;
   int samples_per_cell = 0;      // N used for the voids
   bool support_free = false;     // isSupportFree(structure), checked independently
-  Moments predicted;             // exact model: body - hollow boxes, world mm
+  Moments predicted;             // exact model: body - hollow boxes, world mm (print model:
+                                 // uncarved print - removed moments, print_model.h)
+  PrintSettings print;           // options.print: what the prediction assumes (3MF carries it)
+  PrintModel print_model;        // the model used (solid unless options.print is sparse)
+  PrintBodyResult print_body;    // uncarved print (only when the model is not solid)
+  Moments solid_predicted;       // body - hollow boxes (= predicted when solid), world mm
   double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon
   bool goal_reached = false;     // stand: margin > 0
   VoidMeshResult voids;          // grid + inward void surfaces
   TriMesh mesh;                  // outer surface + void surfaces: the printable mesh
   Moments measured;              // moments of `mesh` (divergence theorem)
-  double com_difference_mm = 0.0;   // |predicted com - measured com|
+  double com_difference_mm = 0.0;   // |solid_predicted com - measured com| (the mesh is solid)
   double measured_margin_mm = 0.0;  // margin of the measured com
   double void_volume_mm3 = 0.0;     // predicted
-  double mass_saved = 0.0;          // void volume / body volume
+  double mass_saved = 0.0;          // void volume / body volume (print model: printed volume
+                                    // saved / uncarved print volume)
   double solve_seconds = 0.0, dither_seconds = 0.0, mesh_seconds = 0.0, total_seconds = 0.0;
   double refine_seconds = 0.0;  // all refine() calls
 };

@@ -5,6 +5,7 @@
 
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
+#include "sfcarve/print_model.h"
 
 namespace sfcarve {
 
@@ -83,14 +84,24 @@ double energy(const Moments& body, const Structure& s, const ObjectiveSpec& spec
   return energy(shiftMoments(rel, ref, Eigen::Vector3d::Zero()), spec);
 }
 
+double energy(const Moments& body, const Structure& s, const ObjectiveSpec& spec,
+              const PrintModel& print) {
+  if (print.solid()) return energy(body, s, spec);
+  const Eigen::Vector3d ref = referencePoint(spec, body);
+  const Moments rel =
+      shiftMoments(body, Eigen::Vector3d::Zero(), ref) - removedMoments(s, print, ref);
+  return energy(shiftMoments(rel, ref, Eigen::Vector3d::Zero()), spec);
+}
+
 double comDistance(const Moments& m, const Eigen::Vector2d& target) {
   const Eigen::Vector3d c = m.centreOfMass();
   return (Eigen::Vector2d(c.x(), c.y()) - target).norm();
 }
 
 UniformTauObjective::UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom,
-                                         const Moments& base, const std::vector<Ijk>& free_cells)
-    : spec_(spec), num_residuals_(sfcarve::numResiduals(spec.goal)) {
+                                         const Moments& base, const std::vector<Ijk>& free_cells,
+                                         const PrintModel& print)
+    : spec_(spec), num_residuals_(sfcarve::numResiduals(spec.goal)), print_(print) {
   std::string why;
   if (!spec.IsValid(&why)) throwError(ErrorCode::kBadOptions, "objective: " + why);
   ref_ = referencePoint(spec, base);
@@ -113,15 +124,18 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
   double s1[3] = {0.0, 0.0, 0.0};
   double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // xx yy zz xy yz zx
   for (size_t i = 0; i < n; ++i) {
-    const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
-    const double w3 = w * w * w;
+    const double t = tau_at(i);
+    const double w = std::max(0.0, 1.0 - 2.0 * t);
+    // Removed-volume factors (print_model.h); the solid model keeps its original expressions.
+    const CellFactors cf = print_.solid() ? CellFactors() : cellFactors(t, print_);
+    const double w3 = print_.solid() ? w * w * w : cf.g3;
     const auto& c = centres_[i];
     s0 += w3;
     s1[0] += w3 * c[0];
     s1[1] += w3 * c[1];
     s1[2] += w3 * c[2];
     if (spin) {
-      s5 += w3 * w * w;
+      s5 += print_.solid() ? w3 * w * w : cf.g5;
       s2[0] += w3 * c[0] * c[0];
       s2[1] += w3 * c[1] * c[1];
       s2[2] += w3 * c[2] * c[2];
@@ -139,13 +153,13 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
   if (!spin) {
     residuals[0] = com.x() + ref_.x() - spec_.target.x();
     residuals[1] = com.y() + ref_.y() - spec_.target.y();
-    // dc/dtau_i = 6 D w_i^2 (c_i - c) / V.
+    // dc/dtau_i = 6 D w_i^2 (c_i - c) / V (print model: -D dg3_i (c_i - c) / V).
     const double k = 6.0 * det_ / v;
     for (size_t i = 0; i < n; ++i) {
       double* j = jac_at(i);
       if (!j) continue;
       const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
-      const double a = k * w * w;
+      const double a = print_.solid() ? k * w * w : -det_ * cellFactors(tau_at(i), print_).dg3 / v;
       j[0] = a * (centres_[i][0] - com.x());
       j[1] = a * (centres_[i][1] - com.y());
     }
@@ -175,8 +189,14 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
     if (!j) continue;
     const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
     const double w2 = w * w;
-    // dC/dtau_i = alpha d d^T + beta A A^T, d = c_i - c, alpha = 6 D w^2, beta = (10/12) D w^4.
-    const double alpha = 6.0 * det_ * w2, beta = (10.0 / 12.0) * det_ * w2 * w2;
+    // dC/dtau_i = alpha d d^T + beta A A^T, d = c_i - c, alpha = 6 D w^2, beta = (10/12) D w^4
+    // (print model: alpha = -D dg3, beta = -D dg5 / 12).
+    double alpha = 6.0 * det_ * w2, beta = (10.0 / 12.0) * det_ * w2 * w2;
+    if (!print_.solid()) {
+      const CellFactors cf = cellFactors(tau_at(i), print_);
+      alpha = -det_ * cf.dg3;
+      beta = -det_ * cf.dg5 / 12.0;
+    }
     const double dx = centres_[i][0] - com.x(), dy = centres_[i][1] - com.y(),
                  dz = centres_[i][2] - com.z();
     const double c00 = alpha * dx * dx + beta * aat_(0, 0);
@@ -218,11 +238,13 @@ Moments UniformTauObjective::moments(const double* tau) const {
   Moments rel = base_ref_;
   for (size_t i = 0; i < centres_.size(); ++i) {
     const double w = std::max(0.0, 1.0 - 2.0 * tau[i]);
-    const double w3 = w * w * w;
+    const CellFactors cf = print_.solid() ? CellFactors() : cellFactors(tau[i], print_);
+    const double w3 = print_.solid() ? w * w * w : cf.g3;
+    const double w5 = print_.solid() ? w3 * w * w : cf.g5;
     const Eigen::Vector3d c(centres_[i][0], centres_[i][1], centres_[i][2]);
     rel.v -= det_ * w3;
     rel.p -= det_ * w3 * c;
-    rel.pp -= det_ * w3 * c * c.transpose() + (det_ * w3 * w * w / 12.0) * aat_;
+    rel.pp -= det_ * w3 * c * c.transpose() + (det_ * w5 / 12.0) * aat_;
   }
   return shiftMoments(rel, ref_, Eigen::Vector3d::Zero());
 }

@@ -23,6 +23,7 @@
 #include "sfcarve/cell_grid.h"
 #include "sfcarve/lattice_geometry.h"
 #include "sfcarve/moments.h"
+#include "sfcarve/print_model.h"
 #include "sfcarve/structure.h"
 
 namespace sfcarve {
@@ -57,6 +58,12 @@ double energy(const Moments& m, const ObjectiveSpec& spec);
 // reference point near the object (the spin point / the body's centre of mass) for precision.
 double energy(const Moments& body, const Structure& s, const ObjectiveSpec& spec);
 
+// Energy of the structure as printed with sparse infill (print_model.h): M = base -
+// removedMoments(s, print), base = the uncarved print's moments (print_body.h). For
+// print.solid() this is energy(base, s, spec) exactly.
+double energy(const Moments& base, const Structure& s, const ObjectiveSpec& spec,
+              const PrintModel& print);
+
 // Distance (mm) in xy from `target` (world xy mm) to the centre of mass of `m`.
 double comDistance(const Moments& m, const Eigen::Vector2d& target);
 
@@ -66,8 +73,11 @@ class UniformTauObjective {
  public:
   // base: WORLD moments of body minus fixed voids; free_cells: lattice cells whose uniform tau
   // is variable, in parameter order. Throws Error(kBadOptions) when !spec.IsValid().
+  // `print` (print_model.h): the free cells remove R = V - (1 - f) E instead of V (their
+  // volume factors are cellFactors(): the continuous extension up to tau = 1/2); the default
+  // (solid) is the model above, evaluated with the original expressions.
   UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom, const Moments& base,
-                      const std::vector<Ijk>& free_cells);
+                      const std::vector<Ijk>& free_cells, const PrintModel& print = PrintModel());
 
   int numResiduals() const { return num_residuals_; }
   size_t numCells() const { return centres_.size(); }
@@ -97,6 +107,7 @@ class UniformTauObjective {
   double det_ = 0.0;                               // |det A|, mm^3 per lattice unit^3
   Eigen::Matrix3d aat_ = Eigen::Matrix3d::Zero();  // A A^T, mm^2
   std::vector<std::array<double, 3>> centres_;     // free cell centres about ref_, mm
+  PrintModel print_;                               // mass model of the free cells
 };
 
 }  // namespace sfcarve

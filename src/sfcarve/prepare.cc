@@ -13,6 +13,10 @@ namespace sfcarve {
 
 bool PrepareOptions::IsValid(std::string* error) const {
   if (!read.IsValid(error) || !shell.IsValid(error) || !lattice.IsValid(error)) return false;
+  if (!(min_auto_cell_mm >= 0) || !std::isfinite(min_auto_cell_mm)) {
+    if (error) *error = "minimum automatic cell must be >= 0 mm";
+    return false;
+  }
   if (!(target_cells >= 1)) {
     if (error) *error = "target cell count must be >= 1";
     return false;
@@ -57,6 +61,7 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
 
   r.cell_mm = o.lattice.cell_mm > 0 ? o.lattice.cell_mm
                                      : autoCellSize(r.body.v, o.lattice.alpha_deg, o.target_cells);
+  if (!(o.lattice.cell_mm > 0) && r.cell_mm < o.min_auto_cell_mm) r.cell_mm = o.min_auto_cell_mm;
   const LatticeGeometry g = LatticeGeometry::make(r.cell_mm, o.lattice.alpha_deg);
   ShellOptions so = o.shell;
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();

@@ -19,6 +19,7 @@ struct PrepareOptions {
   ShellOptions shell;      // --voxel --shell
   LatticeOptions lattice;  // --cell --alpha
   double target_cells = 30000;  // used when lattice.cell_mm == 0
+  double min_auto_cell_mm = 0;  // the automatic cell is at least this, mm (0 = no bound)
   bool IsValid(std::string* error) const;
 };
 

@@ -56,6 +56,8 @@ Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
   refused_.assign(3 * g_.size(), 0);
   box_.resize(g_.size());
   for (size_t c = 0; c < g_.size(); ++c) box_[c] = boxOf(int32_t(c), s_.off[c]);
+  if (!opt_.print.solid())  // neighbour-aware model (print_model.h)
+    for (size_t c = 0; c < g_.size(); ++c) box_[c] = cellRemoved(int32_t(c), nullptr);
 }
 
 int64_t Refiner::pass(RefineResult* r) {
@@ -142,6 +144,32 @@ Moments Refiner::boxOf(int32_t c, const FaceOffsets& o) const {
   return hollowBoxMoments(g_.geom, g_.cells[size_t(c)], o, ref_);
 }
 
+Moments Refiner::cellRemoved(int32_t c, const Change* ch) const {
+  auto offsets = [&](int32_t id) -> const FaceOffsets& {
+    if (ch)
+      for (int i = 0; i < ch->n; ++i)
+        if (ch->cell[size_t(i)] == id) return ch->off[size_t(i)];
+    return s_.off[size_t(id)];
+  };
+  std::array<const FaceOffsets*, 6> nb{};
+  const auto& ids = st_.neighbors(c);
+  for (int k = 0; k < 6; ++k)
+    nb[size_t(k)] = ids[size_t(k)] >= 0 ? &offsets(ids[size_t(k)]) : nullptr;
+  return removedMoments(g_.geom, g_.cells[size_t(c)], offsets(c), nb, opt_.print, ref_);
+}
+
+int Refiner::affected(const Change& ch, std::array<int32_t, 49>* out) const {
+  int n = 0;
+  for (int i = 0; i < ch.n; ++i) {
+    const int32_t c = ch.cell[size_t(i)];
+    (*out)[size_t(n++)] = c;
+    for (const int32_t d : st_.neighbors(c))
+      if (d >= 0) (*out)[size_t(n++)] = d;
+  }
+  std::sort(out->begin(), out->begin() + n);
+  return int(std::unique(out->begin(), out->begin() + n) - out->begin());
+}
+
 void Refiner::pushIfImproving(const Move& m) {
   if (!opt_.moves[m.kind]) return;
   Change ch;
@@ -207,6 +235,15 @@ void Refiner::recomputeTotal() {
 
 double Refiner::energyAfter(const Change& ch) const {
   Moments m = total_;
+  if (!opt_.print.solid()) {
+    std::array<int32_t, 49> aff;
+    const int na = affected(ch, &aff);
+    for (int i = 0; i < na; ++i) {
+      m += box_[size_t(aff[size_t(i)])];
+      m -= cellRemoved(aff[size_t(i)], &ch);
+    }
+    return energyOf(m);
+  }
   for (int i = 0; i < ch.n; ++i) {
     m += box_[size_t(ch.cell[size_t(i)])];
     m -= boxOf(ch.cell[size_t(i)], ch.off[size_t(i)]);
@@ -215,6 +252,19 @@ double Refiner::energyAfter(const Change& ch) const {
 }
 
 void Refiner::commit(const Change& ch) {
+  if (!opt_.print.solid()) {
+    std::array<int32_t, 49> aff;
+    const int na = affected(ch, &aff);
+    for (int i = 0; i < ch.n; ++i) s_.off[size_t(ch.cell[size_t(i)])] = ch.off[size_t(i)];
+    for (int i = 0; i < na; ++i) {
+      const size_t c = size_t(aff[size_t(i)]);
+      const Moments nb = cellRemoved(int32_t(c), nullptr);
+      total_ += box_[c];
+      total_ -= nb;
+      box_[c] = nb;
+    }
+    return;
+  }
   for (int i = 0; i < ch.n; ++i) {
     const size_t c = size_t(ch.cell[size_t(i)]);
     const Moments nb = boxOf(int32_t(c), ch.off[size_t(i)]);
@@ -322,7 +372,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   if (!s || !s->grid || s->off.size() != s->grid->size())
     throwError(ErrorCode::kBadInput, "refine: structure without grid or of another grid");
   RefineResult r;
-  r.energy_before = energy(body, *s, spec);
+  r.energy_before = energy(body, *s, spec, options.print);
   const Structure original = *s;
   {
     Refiner rf(body, spec, s, options);
@@ -354,7 +404,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
     r.moves_tried += r.tried[size_t(k)];
     r.moves_accepted += r.accepted[size_t(k)];
   }
-  r.energy_after = energy(body, *s, spec);
+  r.energy_after = energy(body, *s, spec, options.print);
   if (r.energy_after > r.energy_before) {  // rounding only; keep the promise
     *s = original;
     r.energy_after = r.energy_before;

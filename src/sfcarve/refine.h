@@ -50,6 +50,7 @@
 #include "sfcarve/dither.h"
 #include "sfcarve/moments.h"
 #include "sfcarve/objectives.h"
+#include "sfcarve/print_model.h"
 #include "sfcarve/structure.h"
 
 namespace sfcarve {
@@ -72,6 +73,9 @@ struct RefineOptions {
   // passes and kept only if the energy dropped (the first round that does not pay ends them);
   // >= 0, 0 = single moves only. Needs kOpenFace and kCloseFace enabled.
   int compound_rounds = 2;
+  // Mass model (print_model.h): every box a move changes is scored by its removed moments
+  // R = V - (1 - f) E, `body` is then the uncarved print. Default solid: R = V, as above.
+  PrintModel print;
 
   bool IsValid(std::string* error) const;
 };

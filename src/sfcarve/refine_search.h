@@ -83,6 +83,13 @@ class Refiner {
   void closeFace(int32_t sl);
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
+  // Print model (RefineOptions::print not solid): removed moments of cell c with its face
+  // neighbours (print_model.h), the offsets of the cells of `ch` (may be null) replaced by the
+  // changed ones; box_ then holds these instead of the void boxes.
+  Moments cellRemoved(int32_t c, const Change* ch) const;
+  // The cells whose removed moments a change affects under the print model: its cells and
+  // their face neighbours, sorted and unique. Returns their number.
+  int affected(const Change& ch, std::array<int32_t, 49>* out) const;
   // Heap order: the move with the lowest scored energy first; ties by cell, kind, arg.
   static bool worse(const Move& a, const Move& b) {
     if (a.energy != b.energy) return a.energy > b.energy;

@@ -7,6 +7,7 @@
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_io.h"
+#include "sfcarve/print_model.h"
 #include "sfcarve/vdb_io.h"
 #include "sfcarve/version.h"
 
@@ -24,6 +25,42 @@ nlohmann::ordered_json stageJson(const StageFigure& f) {
   j["distance_mm"] = f.distance_mm;
   j["energy"] = f.energy;
   j["com_mm"] = vec(f.com);
+  return j;
+}
+
+// What the predictions assume when the print model is not solid (print_model.h).
+nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult& r) {
+  using J = nlohmann::ordered_json;
+  const PrintSettings& ps = opt.print;
+  J j;
+  j["assumes"] = "FDM print as sliced by PrusaSlicer 2.5: perimeters around every contour (outer "
+                 "surface and void walls), top/bottom skins under/over the outer surface, sparse "
+                 "infill elsewhere";
+  j["infill_fraction"] = ps.infill_fraction;
+  j["perimeters"] = ps.perimeters;
+  j["extrusion_width_mm"] = ps.extrusion_width_mm;
+  j["layer_height_mm"] = ps.layer_height_mm;
+  j["top_solid_layers"] = ps.top_solid_layers;
+  j["bottom_solid_layers"] = ps.bottom_solid_layers;
+  j["fill_pattern"] = ps.fill_pattern;
+  j["perimeter_thickness_mm"] = perimeterThicknessMm(ps);
+  j["void_wall_solid_mm"] = r.print_model.wall_mm;
+  j["void_wall_solid_lattice"] = r.print_model.wall_lat;
+  j["skin_top_mm"] = topSkinMm(ps);
+  j["skin_bottom_mm"] = bottomSkinMm(ps);
+  j["sample_mm"] = r.print_body.sample_mm;
+  j["uncarved_print"] = {{"volume_mm3", r.print_body.base.v},
+                         {"com_mm", vec(r.print_body.base.centreOfMass())},
+                         {"solid_layer_volume_mm3", r.print_body.solid_layer.v},
+                         {"perimeter_volume_mm3", r.print_body.perimeters.v}};
+  j["printed_volume_mm3"] = r.predicted.v;
+  j["solid_model"] = {{"com_mm", vec(r.solid_predicted.centreOfMass())},
+                      {"volume_mm3", r.solid_predicted.v},
+                      {"support_margin_mm",
+                       signedMargin(r.contact.hull, r.solid_predicted.centreOfMass().head<2>())}};
+  J notes = J::array();
+  for (const auto& n : opt.print_notes) notes.push_back(n);
+  j["notes"] = notes;
   return j;
 }
 
@@ -129,6 +166,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                     {"lattice", model.lattice.seconds}, {"solve", r.solve_seconds},
                     {"dither", r.dither_seconds}, {"refine", r.refine_seconds}, {"voids_fill", r.voids.fill_seconds},
                     {"voids_mesh", r.voids.mesh_seconds}, {"carve_total", r.total_seconds}};
+  if (!r.print_model.solid()) j["print_model"] = printModelJson(opt, r);
   J warn = J::array();
   for (const auto& w : model.warnings) warn.push_back(w);
   j["warnings"] = warn;
@@ -153,7 +191,8 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
     for (const auto& f : finals) fs::remove(f + part, ec);
   };
   try {
-    writeMesh(out.mesh_path + part, r.mesh, fmt);
+    // A 3MF carries the print settings the sparse-infill prediction assumes (solid: as before).
+    writeMesh(out.mesh_path + part, r.mesh, fmt, r.print_model.solid() ? PrintSettings() : r.print);
     openvdb::GridPtrVec grids;
     grids.push_back(model.shell.interior);
     grids.push_back(makeCellsGrid(r.structure));

@@ -10,6 +10,7 @@
 
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
+#include "sfcarve/print_model.h"
 
 namespace sfcarve {
 
@@ -111,13 +112,22 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
       free_cells.push_back(grid.cells[c]);
       free_ids.push_back(c);
     } else if (have_fixed) {
-      base_rel -= hollowBoxMoments(grid.geom, grid.cells[c], input.fixed.off[c], ref);
+      // Print model: with the perimeters of its face neighbours as they are in `fixed`.
+      std::array<const FaceOffsets*, 6> nb{};
+      for (int k = 0; k < 6; ++k) {
+        Ijk d = grid.cells[c];
+        d[k / 2] += (k & 1) ? 1 : -1;
+        const int32_t id = grid.find(d);
+        nb[size_t(k)] = id >= 0 ? &input.fixed.off[size_t(id)] : nullptr;
+      }
+      base_rel -= removedMoments(grid.geom, grid.cells[c], input.fixed.off[c], nb, input.print, ref);
     }
   }
   const Moments base = shiftMoments(base_rel, ref, Eigen::Vector3d::Zero());
   if (!(base.v > 0.0)) throwError(ErrorCode::kBadInput, "solve: volume after fixed voids <= 0");
 
-  const UniformTauObjective objective(options.objective(), grid.geom, base, free_cells);
+  const UniformTauObjective objective(options.objective(), grid.geom, base, free_cells,
+                                      input.print);
   const size_t m = free_cells.size();
   std::vector<double> x(m);
   for (size_t i = 0; i < m; ++i) {

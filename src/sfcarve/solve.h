@@ -21,6 +21,7 @@
 #include "sfcarve/cell_grid.h"
 #include "sfcarve/moments.h"
 #include "sfcarve/objectives.h"
+#include "sfcarve/print_model.h"
 #include "sfcarve/structure.h"
 
 namespace sfcarve {
@@ -73,6 +74,9 @@ struct SolveInput {
   Structure fixed;
   // Per grid cell start tau for free cells (entries of fixed cells ignored); empty = tau_start.
   std::vector<double> tau_init;
+  // Mass model (print_model.h): with sparse infill `body` is the uncarved print's moments and
+  // every cell removes R = V - (1 - f) E. Default: solid (R = V).
+  PrintModel print;
 };
 
 struct SolveResult {

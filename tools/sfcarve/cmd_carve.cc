@@ -9,10 +9,12 @@
 #include "cli_common.h"
 #include "cli_run.h"
 #include "model_options.h"
+#include "print_options.h"
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_io.h"
+#include "sfcarve/print_model.h"
 #include "sfcarve/report.h"
 
 namespace sfcarve::cli {
@@ -31,6 +33,7 @@ int runCarve(int argc, char** argv) {
   CarveOptions co;
   std::string in, outdir, goal = "stand", format = "stl", target;
   bool no_refine = false;
+  PrintFlags pf;
   po::options_description main(
       std::string("usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
                   "Carves support-free voids so the printed model stands (or spins). Writes\n"
@@ -50,7 +53,7 @@ int runCarve(int argc, char** argv) {
       ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: 4 or 8 when that puts at least 1.5 samples across the thinnest wall, 2 tmin, else 16)")
       ("adaptivity", po::value(&co.voids.adaptivity)->default_value(1.0), "volumeToMesh adaptivity of the voids, [0, 1]");
   po::options_description all;
-  all.add(main).add(modelOptions(f));
+  all.add(main).add(modelOptions(f)).add(printOptions(pf));
   auto vm = parseArgs(argc, argv, all);
   if (vm.count("help")) {
     std::cout << all << "\n";
@@ -65,6 +68,8 @@ int runCarve(int argc, char** argv) {
   co.refine = !no_refine;
   parseMeshFormat(format);
   checkModelFlags(f, vm);
+  co.print = resolvePrintSettings(pf, vm);
+  adaptToPrint(co.print, co.t_min_mm, f.prepare.lattice.alpha_deg, vm, &f.prepare, &co.print_notes);
   co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   std::string err;
   if (!co.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
@@ -108,7 +113,12 @@ int runCarve(int argc, char** argv) {
               r.com_difference_mm);
   std::printf("support margin %.3f mm (measured %.3f mm)\n", r.margin_mm, r.measured_margin_mm);
   std::printf("voids          %.6g mm^3 (%.1f%% of the body), %zu cavities, %zu void triangles\n",
-              r.void_volume_mm3, 100 * r.mass_saved, r.voids.cavities, r.voids.triangles);
+              r.void_volume_mm3, 100 * r.void_volume_mm3 / model.body.v, r.voids.cavities, r.voids.triangles);
+  if (!r.print_model.solid())
+    std::printf("print model    infill %.3g, %d perimeters: printed %.6g mm^3 (uncarved %.6g mm^3), "
+                "solid-model margin %.3f mm\n",
+                co.print.infill_fraction, co.print.perimeters, r.predicted.v, r.print_body.base.v,
+                signedMargin(r.contact.hull, r.solid_predicted.centreOfMass().head<2>()));
   std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
   std::printf("time           %.2f s\n", total.seconds());
   std::printf("wrote          %s\n               %s\n               %s\n", out.mesh_path.c_str(),

@@ -1,0 +1,334 @@
+// The print mass model (print_model.h) against brute-force integration of the density field,
+// defined independently of the closed forms: in world mm, by distances to the void's face
+// planes (a point is in the solid layer when it is within the perpendicular perimeter
+// thickness of every face plane of the void, i.e. inside the void grown by it).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "sfcarve/error.h"
+#include "sfcarve/integrals.h"
+#include "sfcarve/objectives.h"
+#include "sfcarve/print_model.h"
+
+namespace sfcarve {
+namespace {
+
+PrintSettings sparse(double f) {
+  PrintSettings ps = prusaSlicerDefaults(f);
+  return ps;
+}
+
+// World-space unit normals of the three face pairs and the perpendicular distance of a point
+// to the plane u_a = value (mm, signed, positive towards +u_a).
+struct Planes {
+  explicit Planes(const LatticeGeometry& g) : geom(g) {
+    for (int a = 0; a < 3; ++a) {
+      n[a] = g.A.col((a + 1) % 3).cross(g.A.col((a + 2) % 3)).normalized();
+      if (n[a].dot(g.A.col(a)) < 0) n[a] = -n[a];
+    }
+  }
+  double distance(int a, const Eigen::Vector3d& x, double u_plane) const {
+    const Eigen::Vector3d on = geom.toWorld(Eigen::Vector3d::Unit(a) * u_plane);
+    return n[a].dot(x - on);
+  }
+  const LatticeGeometry& geom;
+  Eigen::Vector3d n[3];
+};
+
+// (The midpoint rule puts each face within half a sample of its place: <= 0.3% of the cell
+// per face at N = 160; the tests allow 2% of the cell volume.)
+// Moments of (rho - f) over the cell (lattice cell `cell`), by the midpoint rule on N^3
+// sub-boxes in lattice space (each a parallelepiped of volume D / N^3 whose moments are
+// taken as a point mass plus its own second moment), where rho is the slicer's density:
+// 0 in the void, 1 within `wall_mm` (perpendicular) of the void (inside its grown box), or
+// within a neighbour's slab, f elsewhere. The void is [lo, hi] (lattice units within the cell).
+// slab_mm[k]: solid reaching in from face k of the cell, mm perpendicular.
+Moments bruteForce(const LatticeGeometry& g, const Ijk& cell, const Eigen::Vector3d& lo,
+                   const Eigen::Vector3d& hi, bool has_void, double wall_mm, double f,
+                   const std::array<double, 6>& slab_mm, int N) {
+  const Planes pl(g);
+  const double dv = std::abs(g.det()) / (double(N) * N * N);
+  const Eigen::Matrix3d own = g.A * g.A.transpose() / (12.0 * N * N);
+  Moments m;
+  const Eigen::Vector3d base = cell.cast<double>();
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j)
+      for (int k = 0; k < N; ++k) {
+        const Eigen::Vector3d u = base + (Eigen::Vector3d(i, j, k) + Eigen::Vector3d::Constant(0.5)) / N;
+        const Eigen::Vector3d x = g.toWorld(u);
+        bool in_void = has_void, in_grown = has_void;
+        for (int a = 0; a < 3; ++a) {
+          const double dlo = pl.distance(a, x, base[a] + lo[a]);  // > 0 above the lower plane
+          const double dhi = pl.distance(a, x, base[a] + hi[a]);  // < 0 below the upper plane
+          in_void = in_void && dlo > 0 && dhi < 0;
+          in_grown = in_grown && dlo > -wall_mm && dhi < wall_mm;
+        }
+        bool in_slab = false;
+        for (int kf = 0; kf < 6; ++kf) {
+          const int a = kf / 2;
+          const double d = (kf & 1) ? -pl.distance(a, x, base[a] + 1.0) : pl.distance(a, x, base[a]);
+          in_slab = in_slab || d < slab_mm[size_t(kf)];
+        }
+        const double rho = in_void ? 0.0 : (in_grown || in_slab) ? 1.0 : f;
+        const double w = (rho - f) * dv;
+        m.v += w;
+        m.p += w * x;
+        m.pp += w * (x * x.transpose() + own);
+      }
+  return m;
+}
+
+// |a - b| within tol_v (mm^3) on the volume and the same relative to the length scale L (mm:
+// the cell size plus the distance from the origin) on the first and second moments.
+void expectNear(const Moments& a, const Moments& b, double tol_v, double L, const std::string& what) {
+  EXPECT_NEAR(a.v, b.v, tol_v) << what;
+  EXPECT_LT((a.p - b.p).norm(), tol_v * L) << what;
+  EXPECT_LT((a.pp - b.pp).norm(), tol_v * L * L) << what;
+}
+
+TEST(PrintModel, PerimeterThicknessAndWallFollowTheSlicerFlow) {
+  const PrintSettings ps = sparse(0.2);
+  // 3 loops of 0.45 mm lines at 0.3 mm layers: 3 (0.45 - 0.3 (1 - pi/4)) mm of solid.
+  EXPECT_NEAR(perimeterThicknessMm(ps), 3 * (0.45 - 0.3 * 0.21460183660255172), 1e-12);
+  const LatticeGeometry g = LatticeGeometry::make(4.0, 30.0);
+  const PrintModel pm = PrintModel::make(ps, g);
+  // Faces are 30 deg from vertical: the horizontal thickness is cos(30) of it perpendicular.
+  EXPECT_NEAR(pm.wall_mm, perimeterThicknessMm(ps) * std::cos(M_PI / 6), 1e-9);
+  EXPECT_NEAR(pm.wall_lat * g.delta(), pm.wall_mm, 1e-12);
+  EXPECT_DOUBLE_EQ(minShellForPrintMm(ps), 3 * 0.45);
+}
+
+// Closed form (1 - f) E - V against the brute-force density integral, below and above the
+// kink (walls thinner and thicker than p'), including per-face offsets.
+TEST(PrintModel, ClosedFormMatchesBruteForceDensityIntegral) {
+  const LatticeGeometry g = LatticeGeometry::make(6.0, 30.0, Eigen::Vector3d(1.0, -2.0, 0.5));
+  const PrintModel pm = PrintModel::make(sparse(0.2), g);
+  ASSERT_GT(pm.wall_lat, 0.1);
+  ASSERT_LT(pm.wall_lat, 0.3);
+  const Ijk cell(1, -1, 2);
+  const std::vector<FaceOffsets> cases = {
+      {0.3, 0.3, 0.3, 0.3, 0.3, 0.3},     // all walls thicker than p'
+      {0.05, 0.05, 0.05, 0.05, 0.05, 0.05},  // all thinner: E = the cell
+      {0.0, 0.35, 0.1, 0.25, 0.4, 0.02},  // mixed, one opened side
+  };
+  for (const FaceOffsets& o : cases) {
+    const Moments closed = removedMoments(g, cell, o, pm);
+    const Eigen::Vector3d lo(o[0], o[2], o[4]), hi(1 - o[1], 1 - o[3], 1 - o[5]);
+    const Moments brute = bruteForce(g, cell, lo, hi, true, pm.wall_mm, pm.infill, {}, 160);
+    // removed = -(rho - f) integral.
+    Moments neg;
+    neg -= brute;
+    const double D = std::abs(g.det());
+    expectNear(closed, neg, 0.02 * D, 20.0, "offsets " + std::to_string(o[0]) + "..");
+  }
+}
+
+TEST(PrintModel, NeighbourSlabsMatchBruteForce) {
+  const LatticeGeometry g = LatticeGeometry::make(3.0, 30.0);
+  const PrintModel pm = PrintModel::make(sparse(0.2), g);
+  ASSERT_GT(pm.wall_lat, 0.2);  // reaches into the neighbours
+  const Ijk cell(0, 0, 0);
+  // Own void with walls 0.1 and 0.35; neighbour below on axis 0 has a void with wall 0.08
+  // towards us, neighbour above on axis 2 has a void with an opened face (no perimeter),
+  // neighbour +1 without void (no slab).
+  const FaceOffsets own{0.1, 0.35, 0.35, 0.1, 0.1, 0.1};
+  const FaceOffsets below0{0.1, 0.08, 0.1, 0.1, 0.1, 0.1};
+  FaceOffsets above2{0.1, 0.1, 0.1, 0.1, 0.1, 0.1};
+  above2[4] = 0.0;
+  FaceOffsets own_open = own;
+  own_open[5] = 0.0;
+  const FaceOffsets solid{0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
+  std::array<const FaceOffsets*, 6> nb{&below0, nullptr, &solid, nullptr, nullptr, &above2};
+  const Moments closed = removedMoments(g, cell, own_open, nb, pm);
+  const double delta = g.delta();
+  std::array<double, 6> slab{};
+  slab[0] = (pm.wall_lat - 0.08) * delta;  // from the void below, mm
+  const Eigen::Vector3d lo(own_open[0], own_open[2], own_open[4]);
+  const Eigen::Vector3d hi(1 - own_open[1], 1 - own_open[3], 1 - own_open[5]);
+  Moments neg;
+  neg -= bruteForce(g, cell, lo, hi, true, pm.wall_mm, pm.infill, slab, 160);
+  expectNear(closed, neg, 0.02 * std::abs(g.det()), 6.0, "own void with slabs");
+
+  // A cell without a void gets solid only from its neighbours' slabs; the face to the void
+  // above is now present (this side is solid), so that void's perimeters reach in too.
+  const Moments closed_solid = removedMoments(g, cell, solid, nb, pm);
+  slab[5] = pm.wall_mm;
+  Moments neg2;
+  neg2 -= bruteForce(g, cell, lo, hi, false, pm.wall_mm, pm.infill, slab, 160);
+  expectNear(closed_solid, neg2, 0.02 * std::abs(g.det()), 6.0, "solid cell with a slab");
+  EXPECT_LT(closed_solid.v, 0.0);  // it adds mass
+}
+
+TEST(PrintModel, DerivativeMatchesFiniteDifferencesAroundTheKink) {
+  const LatticeGeometry g = LatticeGeometry::make(5.0, 30.0, Eigen::Vector3d(3, 4, 5));
+  const PrintModel pm = PrintModel::make(sparse(0.3), g);
+  const Ijk cell(2, 1, 0);
+  const double kink = pm.wall_lat;
+  const double h = 1e-6;
+  for (double tau : {0.02, kink - 1e-3, kink + 1e-3, 0.3, 0.45}) {
+    const Moments d = removedMomentsDerivative(g, cell, tau, pm);
+    const Moments a = removedMoments(g, cell, tau + h, pm), b = removedMoments(g, cell, tau - h, pm);
+    const double fd_v = (a.v - b.v) / (2 * h);
+    EXPECT_NEAR(d.v, fd_v, 1e-5 * std::max(1.0, std::abs(fd_v))) << "tau " << tau;
+    EXPECT_LT((d.p - (a.p - b.p) / (2 * h)).norm(), 1e-4 * std::max(1.0, d.p.norm())) << tau;
+    EXPECT_LT((d.pp - (a.pp - b.pp) / (2 * h)).norm(), 1e-4 * std::max(1.0, d.pp.norm())) << tau;
+  }
+  // One-sided at the kink itself: the left derivative is that of the tau <= p' branch.
+  const Moments dl = removedMomentsDerivative(g, cell, kink, pm);
+  const Moments a = removedMoments(g, cell, kink, pm), b = removedMoments(g, cell, kink - h, pm);
+  EXPECT_NEAR(dl.v, (a.v - b.v) / h, 1e-4 * std::abs(dl.v));
+  const Moments c = removedMoments(g, cell, kink + h, pm);
+  const Moments dr = removedMomentsDerivative(g, cell, kink + 2 * h, pm);
+  EXPECT_NEAR(dr.v, (c.v - a.v) / h, 1e-4 * std::abs(dr.v));
+  EXPECT_GT(std::abs(dr.v - dl.v), 0.1 * std::abs(dl.v));  // a real kink
+}
+
+TEST(PrintModel, ObjectiveJacobianMatchesFiniteDifferences) {
+  const LatticeGeometry g = LatticeGeometry::make(5.0, 30.0);
+  const PrintModel pm = PrintModel::make(sparse(0.2), g);
+  std::vector<Ijk> cells;
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 3; ++k) cells.emplace_back(i, i % 2, k);
+  Moments base = boxMoments(g, Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(5, 3, 4));
+  base.v *= 0.2;
+  base.p *= 0.2;
+  base.pp *= 0.2;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.01, 0.49);
+  std::vector<double> tau(cells.size());
+  for (auto& t : tau) t = u(rng);
+  tau[0] = pm.wall_lat + 0.01;
+  tau[1] = pm.wall_lat - 0.01;
+  for (Goal goal : {Goal::kStand, Goal::kSpin}) {
+    ObjectiveSpec spec;
+    spec.goal = goal;
+    spec.target = Eigen::Vector2d(1.0, 2.0);
+    spec.spin_point = Eigen::Vector3d(1.0, 2.0, -3.0);
+    const UniformTauObjective obj(spec, g, base, cells, pm);
+    const int m = obj.numResiduals();
+    std::vector<double> r(m), jac(size_t(m) * cells.size());
+    ASSERT_TRUE(obj.Evaluate(tau.data(), r.data(), jac.data()));
+    // Moments are those of the closed form.
+    Moments expect = base;
+    for (size_t i = 0; i < cells.size(); ++i) expect -= removedMoments(g, cells[i], tau[i], pm);
+    const Moments got = obj.moments(tau.data());
+    EXPECT_NEAR(got.v, expect.v, 1e-9 * std::abs(expect.v));
+    EXPECT_LT((got.p - expect.p).norm(), 1e-9 * expect.p.norm());
+    for (size_t i = 0; i < cells.size(); ++i) {
+      const double h = 1e-7;
+      std::vector<double> tp = tau, tm = tau, rp(m), rm(m);
+      tp[i] += h;
+      tm[i] -= h;
+      ASSERT_TRUE(obj.Evaluate(tp.data(), rp.data(), nullptr));
+      ASSERT_TRUE(obj.Evaluate(tm.data(), rm.data(), nullptr));
+      for (int k = 0; k < m; ++k) {
+        const double fd = (rp[size_t(k)] - rm[size_t(k)]) / (2 * h);
+        EXPECT_NEAR(jac[i * size_t(m) + size_t(k)], fd, 1e-5 * std::max(1.0, std::abs(fd)))
+            << "goal " << int(goal) << " cell " << i << " residual " << k;
+      }
+    }
+  }
+}
+
+// f = 1 is the solid model bit for bit: removed moments, objective and energy.
+TEST(PrintModel, SolidInfillReproducesTheSolidModelExactly) {
+  const LatticeGeometry g = LatticeGeometry::make(2.0, 30.0, Eigen::Vector3d(0.3, 0.1, -0.2));
+  const PrintModel pm = PrintModel::make(sparse(1.0), g);
+  ASSERT_TRUE(pm.solid());
+  auto grid = std::make_shared<CellGrid>();
+  grid->geom = g;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 2; ++k) grid->cells.emplace_back(i, j, k);
+  grid->rebuildLookup();
+  Structure s = Structure::uniform(grid, 0.2);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 0.5);
+  for (auto& o : s.off)
+    for (auto& x : o) x = u(rng);
+  s.off[3].fill(0.5);
+  const Eigen::Vector3d ref(1, 2, 3);
+  const Moments a = voidMoments(s, ref), b = removedMoments(s, pm, ref);
+  EXPECT_EQ(a.v, b.v);
+  EXPECT_TRUE(a.p == b.p);
+  EXPECT_TRUE(a.pp == b.pp);
+  for (size_t c = 0; c < s.off.size(); ++c) {
+    const Moments x = hollowBoxMoments(g, grid->cells[c], s.off[c]);
+    const Moments y = removedMoments(g, grid->cells[c], s.off[c], pm);
+    EXPECT_EQ(x.v, y.v);
+    EXPECT_TRUE(x.pp == y.pp);
+  }
+  const Moments body = boxMoments(g, Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(4, 4, 3));
+  ObjectiveSpec spec;
+  spec.target = Eigen::Vector2d(0.5, 0.5);
+  EXPECT_EQ(energy(body, s, spec), energy(body, s, spec, pm));
+  std::vector<double> tau(grid->size());
+  for (auto& t : tau) t = u(rng);
+  for (Goal goal : {Goal::kStand, Goal::kSpin}) {
+    spec.goal = goal;
+    const UniformTauObjective o1(spec, g, body, grid->cells), o2(spec, g, body, grid->cells, pm);
+    const int m = o1.numResiduals();
+    std::vector<double> r1(m), r2(m), j1(m * tau.size()), j2(m * tau.size());
+    ASSERT_TRUE(o1.Evaluate(tau.data(), r1.data(), j1.data()));
+    ASSERT_TRUE(o2.Evaluate(tau.data(), r2.data(), j2.data()));
+    EXPECT_EQ(r1, r2);
+    EXPECT_EQ(j1, j2);
+  }
+}
+
+// With sparse infill a small void adds mass, a large one removes it.
+TEST(PrintModel, SmallVoidsAddMassLargeVoidsRemoveIt) {
+  const PrintSettings ps = sparse(0.2);
+  const LatticeGeometry small = LatticeGeometry::make(2.0, 30.0);
+  const LatticeGeometry large = LatticeGeometry::make(40.0, 30.0);
+  const double tmin = 0.25;
+  const Ijk c(0, 0, 0);
+  EXPECT_LT(removedMoments(small, c, tmin / small.delta(), PrintModel::make(ps, small)).v, 0.0);
+  EXPECT_GT(removedMoments(large, c, tmin / large.delta(), PrintModel::make(ps, large)).v, 0.0);
+  // The automatic minimum cell: its void at tmin walls is 2 perimeter thicknesses wide.
+  const double cell = minCellForPrintMm(ps, tmin, 30.0);
+  const LatticeGeometry gm = LatticeGeometry::make(cell, 30.0);
+  EXPECT_GE(gm.delta() - 2 * tmin, 2 * perimeterThicknessMm(ps) - 1e-9);
+  const LatticeGeometry gl = LatticeGeometry::make(cell * 0.97, 30.0);
+  EXPECT_LT(gl.delta() - 2 * tmin, 2 * perimeterThicknessMm(ps));
+  EXPECT_EQ(minCellForPrintMm(sparse(1.0), tmin, 30.0), 0.0);
+}
+
+TEST(PrintModel, ReadsPrusaSlicerConfig) {
+  const std::string path = ::testing::TempDir() + "/print_model_test.ini";
+  {
+    std::ofstream f(path);
+    f << "# generated by PrusaSlicer 2.5.0\n; comment\nfill_density = 15%\nperimeters = 2\n"
+         "extrusion_width = 0.5\nperimeter_extrusion_width = 0\n"
+         "top_solid_layers = 5\nbottom_solid_layers = 4\nlayer_height = 0.2\n"
+         "fill_pattern = gyroid\nunrelated = 3\n";
+  }
+  PrintSettings ps = prusaSlicerDefaults();
+  readSlicerConfig(path, &ps);
+  EXPECT_DOUBLE_EQ(ps.infill_fraction, 0.15);
+  EXPECT_EQ(ps.perimeters, 2);
+  EXPECT_DOUBLE_EQ(ps.extrusion_width_mm, 0.5);  // perimeter width 0 = use extrusion_width
+  EXPECT_EQ(ps.top_solid_layers, 5);
+  EXPECT_EQ(ps.bottom_solid_layers, 4);
+  EXPECT_DOUBLE_EQ(ps.layer_height_mm, 0.2);
+  EXPECT_EQ(ps.fill_pattern, "gyroid");
+  {
+    std::ofstream f(path);
+    f << "layer_height = 0.2\nperimeter_extrusion_width = 225%\nfill_density = 0.3\n";
+  }
+  readSlicerConfig(path, &ps);
+  EXPECT_NEAR(ps.extrusion_width_mm, 0.45, 1e-12);  // percent of the layer height
+  EXPECT_DOUBLE_EQ(ps.infill_fraction, 0.3);
+  {
+    std::ofstream f(path);
+    f << "perimeters = two\n";
+  }
+  EXPECT_THROW(readSlicerConfig(path, &ps), Error);
+  EXPECT_THROW(readSlicerConfig(path + ".missing", &ps), Error);
+}
+
+}  // namespace
+}  // namespace sfcarve
