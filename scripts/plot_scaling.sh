@@ -11,8 +11,11 @@ mkdir -p "$(dirname "$out")"
 # Column numbers from the header, so the CSV may gain columns.
 col() { head -1 "$csv" | tr ',' '\n' | grep -nx "$1" | cut -d: -f1; }
 cells=$(col cells); thr=$(col threads); total=$(col total_s)
-refine=$(col refine_s); solve=$(col solve_s); voids=$(col voids_s)
+refine=$(col refine_s); solve=$(col solve_s); voids=$(col voids_s); shell=$(col shell_s)
 [ -n "$cells" ] && [ -n "$thr" ] && [ -n "$total" ] || { echo "plot_scaling.sh: $csv is not a bench_scaling CSV" >&2; exit 2; }
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+# One file per thread count (gnuplot breaks a line at every filtered-out point).
+for t in 1 2; do awk -F, -v c="$thr" -v t="$t" 'NR > 1 && $c == t' "$csv" > "$tmp/t$t.csv"; done
 gnuplot <<GP
 set datafile separator ","
 set terminal pngcairo size 900,620 noenhanced font ",11"
@@ -23,14 +26,15 @@ set key top left
 set xlabel "carvable cells"
 set ylabel "wall time, s (median)"
 set title "sfcarve carve: time vs cells (bench_scaling)"
-f(t, want, v) = (t == want) ? v : 1/0
-plot "$csv" every ::1 using $cells:(f(column($thr), 1, column($total))) with linespoints lw 2 pt 7 title "total, 1 thread", \
-     "$csv" every ::1 using $cells:(f(column($thr), 2, column($total))) with linespoints lw 2 pt 5 title "total, 2 threads", \
-     "$csv" every ::1 using $cells:(f(column($thr), 1, column($refine))) with linespoints dt 2 pt 6 title "refine, 1 thread", \
-     "$csv" every ::1 using $cells:(f(column($thr), 2, column($refine))) with linespoints dt 2 pt 4 title "refine, 2 threads", \
-     "$csv" every ::1 using $cells:(f(column($thr), 1, column($solve))) with linespoints dt 3 pt 6 title "solve, 1 thread", \
-     "$csv" every ::1 using $cells:(f(column($thr), 2, column($solve))) with linespoints dt 3 pt 4 title "solve, 2 threads", \
-     "$csv" every ::1 using $cells:(f(column($thr), 1, column($voids))) with linespoints dt 4 pt 6 title "voids, 1 thread", \
-     "$csv" every ::1 using $cells:(f(column($thr), 2, column($voids))) with linespoints dt 4 pt 4 title "voids, 2 threads"
+plot "$tmp/t1.csv" using $cells:$total with linespoints lw 2 pt 7 title "total, 1 thread", \\
+     "$tmp/t2.csv" using $cells:$total with linespoints lw 2 pt 5 title "total, 2 threads", \\
+     "$tmp/t1.csv" using $cells:$voids with linespoints dt 4 pt 6 title "voids, 1 thread", \\
+     "$tmp/t2.csv" using $cells:$voids with linespoints dt 4 pt 4 title "voids, 2 threads", \\
+     "$tmp/t1.csv" using $cells:$refine with linespoints dt 2 pt 6 title "refine, 1 thread", \\
+     "$tmp/t2.csv" using $cells:$refine with linespoints dt 2 pt 4 title "refine, 2 threads", \\
+     "$tmp/t1.csv" using $cells:$solve with linespoints dt 3 pt 6 title "solve, 1 thread", \\
+     "$tmp/t2.csv" using $cells:$solve with linespoints dt 3 pt 4 title "solve, 2 threads", \\
+     "$tmp/t1.csv" using $cells:$shell with linespoints dt 5 pt 6 title "shell, 1 thread", \\
+     "$tmp/t2.csv" using $cells:$shell with linespoints dt 5 pt 4 title "shell, 2 threads"
 GP
 echo "wrote $out"

@@ -80,7 +80,8 @@ double vmHwmMb() {
 }
 
 // One run inside the child.
-RunRecord runOnce(const std::string& model_path, double cell_mm, int threads, const std::string& dir) {
+RunRecord runOnce(const std::string& model_path, double cell_mm, int threads,
+                  const std::string& dir) {
   RunRecord rec;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
   const auto t0 = Clock::now();
@@ -379,7 +380,8 @@ int main(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, "%s\"%s\": %.4f", s ? ", " : "", kStages[s], row.stage[s]);
         out << buf;
       }
-      std::snprintf(buf, sizeof buf, "}, \"peak_mb\": %.1f,\n     \"runs_total_s\": [", row.peak_mb);
+      std::snprintf(buf, sizeof buf, "}, \"peak_mb\": %.1f,\n     \"runs_total_s\": [",
+                    row.peak_mb);
       out << buf;
       for (size_t k = 0; k < row.runs.size(); ++k) {
         std::snprintf(buf, sizeof buf, "%s%.4f", k ? ", " : "", row.runs[k].stage[kNumStages - 1]);
