@@ -245,6 +245,38 @@ double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vect
   return std::abs(VoidContext::sdf(p, *boxes, *walls));
 }
 
+namespace {
+
+// Squared distance between two closed boxes (0 when they touch or overlap).
+double sqDistBoxes(const IndexBox& p, const IndexBox& q) {
+  double s = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double d = std::max(q.lo[a] - p.hi[a], p.lo[a] - q.hi[a]);
+    if (d > 0.0) s += d * d;
+  }
+  return s;
+}
+
+// The pieces of `in` (in order) that may be nearer than the band to some sample in the box
+// `samples`: a piece is left out only when sqDistBoxes(samples, piece) > band2, the squared band
+// with a relative margin. Exactness: for a sample x in `samples` each axis term of sqDist(x, piece)
+// is >= the same term of sqDistBoxes (one rounded subtraction each, rounding is monotone), so a
+// left-out piece is farther than the band from x. VoidContext::sdf over the kept pieces then
+// returns the same double when |sdf| < band (the minimiser is kept) and a value beyond the band
+// on the same side otherwise (a min over fewer pieces is not smaller; an empty list gives
+// +inf outside / -inf inside), which the fill stores identically (background / -band).
+void keepNear(const IndexBox& samples, double band2, const std::vector<IndexBox>& in,
+              std::vector<IndexBox>* out) {
+  out->clear();
+  for (const IndexBox& b : in)
+    if (sqDistBoxes(samples, b) <= band2) out->push_back(b);
+}
+
+// Sub-block edge (samples) of the fill's distance-test pruning.
+constexpr int kSub = 4;
+
+}  // namespace
+
 openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter) {
   using openvdb::Coord;
   using LeafT = openvdb::FloatTree::LeafNodeType;
@@ -274,9 +306,10 @@ openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter) {
   }
 
   const int n = ctx.n;
+  const double band2 = ctx.band * ctx.band * (1.0 + 1e-9);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 8),
                     [&](const tbb::blocked_range<size_t>& r) {
-    std::vector<IndexBox> boxes, walls;
+    std::vector<IndexBox> boxes, walls, near_boxes, near_walls;
     for (size_t li = r.begin(); li != r.end(); ++li) {
       LeafT* leaf = leaves[li];
       const Coord o = leaf->origin();
@@ -300,35 +333,51 @@ openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter) {
             const int32_t cid = ctx.grid->find(c);
             const bool own = cid >= 0 && ctx.hollow[cid] &&
                              (filter < 0 || ctx.colour[cid] == filter);
-            double x[3];
-            for (int vx = vlo[0]; vx <= vhi[0]; ++vx) {
-              x[0] = vx + kSampleShift;
-              for (int vy = vlo[1]; vy <= vhi[1]; ++vy) {
-                x[1] = vy + kSampleShift;
-                for (int vz = vlo[2]; vz <= vhi[2]; ++vz) {
-                  x[2] = vz + kSampleShift;
-                  if (own) {
-                    const IndexBox& b = ctx.box[cid];
-                    double depth = std::numeric_limits<double>::infinity();
-                    for (int a = 0; a < 3; ++a) {
-                      depth = std::min(depth, std::min(x[a] - b.lo[a], b.hi[a] - x[a]));
-                    }
-                    if (depth >= ctx.band) {
-                      leaf->setValueOff(LeafT::coordToOffset(Coord(vx, vy, vz)), -bg);
-                      continue;
-                    }
+            // Sub-blocks of up to kSub^3 samples, each with only the boxes and walls nearer
+            // than the band to its samples (see keepNear): same values, fewer distance tests.
+            int blo[3];
+            for (blo[0] = vlo[0]; blo[0] <= vhi[0]; blo[0] += kSub)
+              for (blo[1] = vlo[1]; blo[1] <= vhi[1]; blo[1] += kSub)
+                for (blo[2] = vlo[2]; blo[2] <= vhi[2]; blo[2] += kSub) {
+                  int bhi[3];
+                  IndexBox sb;
+                  for (int a = 0; a < 3; ++a) {
+                    bhi[a] = std::min(vhi[a], blo[a] + kSub - 1);
+                    sb.lo[a] = blo[a] + kSampleShift;
+                    sb.hi[a] = bhi[a] + kSampleShift;
                   }
-                  const double d = VoidContext::sdf(x, boxes, walls);
-                  if (d >= ctx.band) continue;  // background
-                  const openvdb::Index off = LeafT::coordToOffset(Coord(vx, vy, vz));
-                  if (d <= -ctx.band) {
-                    leaf->setValueOff(off, -bg);
-                  } else {
-                    leaf->setValueOn(off, float(d));
+                  keepNear(sb, band2, boxes, &near_boxes);
+                  keepNear(sb, band2, walls, &near_walls);
+                  double x[3];
+                  for (int vx = blo[0]; vx <= bhi[0]; ++vx) {
+                    x[0] = vx + kSampleShift;
+                    for (int vy = blo[1]; vy <= bhi[1]; ++vy) {
+                      x[1] = vy + kSampleShift;
+                      for (int vz = blo[2]; vz <= bhi[2]; ++vz) {
+                        x[2] = vz + kSampleShift;
+                        if (own) {
+                          const IndexBox& b = ctx.box[cid];
+                          double depth = std::numeric_limits<double>::infinity();
+                          for (int a = 0; a < 3; ++a) {
+                            depth = std::min(depth, std::min(x[a] - b.lo[a], b.hi[a] - x[a]));
+                          }
+                          if (depth >= ctx.band) {
+                            leaf->setValueOff(LeafT::coordToOffset(Coord(vx, vy, vz)), -bg);
+                            continue;
+                          }
+                        }
+                        const double d = VoidContext::sdf(x, near_boxes, near_walls);
+                        if (d >= ctx.band) continue;  // background
+                        const openvdb::Index off = LeafT::coordToOffset(Coord(vx, vy, vz));
+                        if (d <= -ctx.band) {
+                          leaf->setValueOff(off, -bg);
+                        } else {
+                          leaf->setValueOn(off, float(d));
+                        }
+                      }
+                    }
                   }
                 }
-              }
-            }
           }
     }
   });
