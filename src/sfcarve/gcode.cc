@@ -7,7 +7,6 @@
 #include <charconv>
 #include <cctype>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -19,6 +18,7 @@
 
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
+#include "sfcarve/format_text.h"
 
 namespace sfcarve {
 namespace {
@@ -26,16 +26,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kDiscPoints = 32;       // the footprint's disc polygon
 constexpr double kLayerTol = 1e-4;    // nozzle heights closer than this are one layer, mm
-
-std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
-std::string fmt(const char* f, ...) {
-  char buf[512];
-  va_list ap;
-  va_start(ap, f);
-  std::vsnprintf(buf, sizeof buf, f, ap);
-  va_end(ap);
-  return buf;
-}
 
 std::string lower(std::string s) {
   for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -152,7 +142,7 @@ class Parser {
     auto letterAt = [&](size_t i) {
       return i < code.size() && std::isalpha(static_cast<unsigned char>(code[i]));
     };
-    if (!letterAt(0)) fail(fmt("unexpected character '%s' where a command should start",
+    if (!letterAt(0)) fail(formatText("unexpected character '%s' where a command should start",
                                printable(code[0]).c_str()));
     // Firmware macros and extended commands (Klipper's EXCLUDE_OBJECT_START NAME=...,
     // PRINT_START, ...): an upper-case name of two or more characters [A-Z0-9_] starting
@@ -164,21 +154,21 @@ class Parser {
                                  code[k] == '_'))
         ++k;
       if (k == code.size() || std::isspace(static_cast<unsigned char>(code[k]))) return;
-      fail(fmt("unknown command '%s'", code.substr(0, std::min<size_t>(k + 1, 40)).c_str()));
+      fail(formatText("unknown command '%s'", code.substr(0, std::min<size_t>(k + 1, 40)).c_str()));
     }
     std::vector<Word> words;
     while (at < code.size()) {
       while (at < code.size() && std::isspace(static_cast<unsigned char>(code[at]))) ++at;
       if (at >= code.size()) break;
       if (!letterAt(at))
-        fail(fmt("unexpected character '%s' in '%s'", printable(code[at]).c_str(),
+        fail(formatText("unexpected character '%s' in '%s'", printable(code[at]).c_str(),
                  code.c_str()));
       const char letter = static_cast<char>(std::toupper(static_cast<unsigned char>(code[at])));
       ++at;
       while (at < code.size() && code[at] == ' ') ++at;  // "G1 X 10" is accepted
       const auto v = parseNumber(code, &at);
-      if (!v) fail(fmt("word '%c' has no number in '%s'", letter, code.c_str()));
-      if (!std::isfinite(*v)) fail(fmt("word '%c' is not finite in '%s'", letter, code.c_str()));
+      if (!v) fail(formatText("word '%c' has no number in '%s'", letter, code.c_str()));
+      if (!std::isfinite(*v)) fail(formatText("word '%c' is not finite in '%s'", letter, code.c_str()));
       words.push_back({letter, *v});
       // M and T commands take free text or parameters we do not need (M117 Printing...).
       if (words.size() == 1 && (letter == 'M' || letter == 'T')) break;
@@ -195,13 +185,13 @@ class Parser {
     }
     if (cmd.letter == 'T') return;
     if (cmd.letter != 'G')
-      fail(fmt("'%c%g' is not a command (G, M or T expected; modal moves without G are not "
+      fail(formatText("'%c%g' is not a command (G, M or T expected; modal moves without G are not "
                "supported)",
                cmd.letter, cmd.value));
     std::array<std::optional<double>, 26> p;
     for (const Word& w : words) {
       auto& slot = p[size_t(w.letter - 'A')];
-      if (slot) fail(fmt("word '%c' repeated in '%s'", w.letter, code.c_str()));
+      if (slot) fail(formatText("word '%c' repeated in '%s'", w.letter, code.c_str()));
       slot = w.value;
     }
     auto arg = [&](char c) -> const std::optional<double>& { return p[size_t(c - 'A')]; };
@@ -350,7 +340,7 @@ class Parser {
   static std::string printable(char c) {
     const auto u = static_cast<unsigned char>(c);
     if (u >= 0x20 && u < 0x7F) return std::string(1, c);
-    return fmt("\\x%02X", u);
+    return formatText("\\x%02X", u);
   }
 
   const GcodeOptions& opt_;
@@ -401,7 +391,7 @@ GcodeResult Parser::finish() {
   R.stats.layers = counted_levels_.size();
   if (segments_.empty())
     throwError(ErrorCode::kBadInput,
-               fmt("G-code '%s' has no extrusion that counts as the object (%zu extruding "
+               formatText("G-code '%s' has no extrusion that counts as the object (%zu extruding "
                    "moves left out as skirt/brim/wipe/custom)",
                    source_.c_str(), stats_.excluded_extrusions));
   R.filament_diameter_mm = opt_.filament_diameter_mm > 0.0 ? opt_.filament_diameter_mm
@@ -458,10 +448,10 @@ GcodeResult Parser::finish() {
     R.stands = R.margin_mm > 0.0;
     if (!R.stands) {
       R.failures.push_back(
-          fmt("centre of mass (%.3f, %.3f) is outside the first-layer footprint (margin %.3f mm)",
+          formatText("centre of mass (%.3f, %.3f) is outside the first-layer footprint (margin %.3f mm)",
               com_xy.x(), com_xy.y(), R.margin_mm));
     } else if (!(R.margin_mm > opt_.min_margin_mm)) {
-      R.failures.push_back(fmt("support margin %.3f mm is not above the minimum %.3f mm",
+      R.failures.push_back(formatText("support margin %.3f mm is not above the minimum %.3f mm",
                                R.margin_mm, opt_.min_margin_mm));
     }
   }
@@ -479,21 +469,13 @@ GcodeResult Parser::finish() {
       R.e_axis = (I(0, 2) * I(0, 2) + I(1, 2) * I(1, 2)) / (i33 * i33);
     }
     if (opt_.max_spin_energy > 0.0 && !(R.e_spin <= opt_.max_spin_energy))
-      R.failures.push_back(fmt("spin energy %.4f exceeds %.4f", R.e_spin, opt_.max_spin_energy));
+      R.failures.push_back(formatText("spin energy %.4f exceeds %.4f", R.e_spin, opt_.max_spin_energy));
     if (opt_.max_axis_angle_deg > 0.0 && !(R.axis_angle_deg <= opt_.max_axis_angle_deg))
-      R.failures.push_back(fmt("largest principal axis is %.3f deg from z (limit %.3f)",
+      R.failures.push_back(formatText("largest principal axis is %.3f deg from z (limit %.3f)",
                                R.axis_angle_deg, opt_.max_axis_angle_deg));
   }
   R.segments = std::move(segments_);
   return R;
-}
-
-nlohmann::json vec(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
-nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-nlohmann::json mat(const Eigen::Matrix3d& m) {
-  nlohmann::json j = nlohmann::json::array();
-  for (int r = 0; r < 3; ++r) j.push_back({m(r, 0), m(r, 1), m(r, 2)});
-  return j;
 }
 
 }  // namespace
@@ -558,73 +540,6 @@ GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& option
   if (text.compare(0, 4, "GCDE") == 0)
     bad("binary G-code (.bgcode) is not supported: export plain G-code");
   return analyzeGcode(text, options, path);
-}
-
-nlohmann::json GcodeResult::toJson() const {
-  nlohmann::json j;
-  j["filament_mm"] = filament_mm;
-  j["filament_diameter_mm"] = filament_diameter_mm;
-  j["volume_mm3"] = volume_mm3;
-  j["centre_of_mass_mm"] = vec(centre_of_mass);
-  j["inertia_mm5"] = mat(inertia);
-  j["principal_moments_mm5"] = vec(principal_moments);
-  j["principal_axes"] = mat(principal_axes);
-  j["bounds_mm"] = {vec(lo), vec(hi)};
-  j["stats"] = {{"lines", stats.lines},
-                {"moves", stats.moves},
-                {"arcs", stats.arcs},
-                {"extrusions", stats.extrusions},
-                {"excluded_extrusions", stats.excluded_extrusions},
-                {"excluded_filament_mm", stats.excluded_filament_mm},
-                {"retractions", stats.retractions},
-                {"retracted_filament_mm", stats.retracted_filament_mm},
-                {"layers", stats.layers}};
-  nlohmann::json poly = nlohmann::json::array();
-  for (const auto& q : footprint) poly.push_back(vec(q));
-  j["first_layer"] = {{"nozzle_z_mm", first_layer_nozzle_z_mm},
-                      {"segments", first_layer_segments},
-                      {"footprint_mm", poly},
-                      {"footprint_area_mm2", footprint_area_mm2},
-                      {"footprint_centroid_mm", vec(footprint_centroid)}};
-  if (has_stand) j["stand"] = {{"margin_mm", margin_mm}, {"stands", stands},
-                               {"min_margin_mm", options.min_margin_mm}};
-  if (has_spin)
-    j["spin"] = {{"pointed_bottom", pointed},        {"spin_point_mm", vec(spin_point)},
-                 {"axis_angle_deg", axis_angle_deg}, {"com_offset_mm", com_offset_mm},
-                 {"e_spin", e_spin},                 {"e_axis", e_axis}};
-  j["passed"] = passed();
-  j["failures"] = failures;
-  return j;
-}
-
-std::string GcodeResult::summary() const {
-  std::string s;
-  s += fmt("filament: %.2f mm (%.6g mm^3 at %.3g mm diameter), %zu extrusions in %zu layers; "
-           "left out %zu extrusions (%.2f mm: skirt/brim/wipe/custom), %zu retractions\n",
-           filament_mm, volume_mm3, filament_diameter_mm, stats.extrusions, stats.layers,
-           stats.excluded_extrusions, stats.excluded_filament_mm, stats.retractions);
-  s += fmt("mass: centre of mass (%.4f, %.4f, %.4f) mm, principal moments %.6g %.6g %.6g mm^5\n",
-           centre_of_mass.x(), centre_of_mass.y(), centre_of_mass.z(), principal_moments.x(),
-           principal_moments.y(), principal_moments.z());
-  s += fmt("first layer: nozzle z %.3f mm, %zu extrusions, footprint %zu points, %.4g mm^2, "
-           "centroid (%.3f, %.3f)\n",
-           first_layer_nozzle_z_mm, first_layer_segments, footprint.size(), footprint_area_mm2,
-           footprint_centroid.x(), footprint_centroid.y());
-  if (has_stand)
-    s += fmt("stand: com (%.3f, %.3f), margin %.3f mm: %s\n", centre_of_mass.x(),
-             centre_of_mass.y(), margin_mm, stands ? "stands" : "FALLS");
-  if (has_spin)
-    s += fmt("spin: spin point (%.3f, %.3f)%s, axis %.3f deg from z, com offset %.4f mm, "
-             "E_spin %.5f, E_axis %.3g\n",
-             spin_point.x(), spin_point.y(), pointed ? " (pointed)" : "", axis_angle_deg,
-             com_offset_mm, e_spin, e_axis);
-  if (passed()) {
-    s += "verdict: PASS\n";
-  } else {
-    s += "verdict: FAIL\n";
-    for (const auto& f : failures) s += "  - " + f + "\n";
-  }
-  return s;
 }
 
 }  // namespace sfcarve

@@ -1,19 +1,9 @@
 // The text and JSON forms of a VerifyReport.
 #include "sfcarve/verify_report.h"
 
-#include <cstdarg>
 #include <cstdio>
 
 namespace sfcarve {
-
-std::string formatText(const char* f, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, f);
-  std::vsnprintf(buf, sizeof buf, f, ap);
-  va_end(ap);
-  return buf;
-}
 
 std::string defectFailure(const char* name, const DefectStats& s) {
   std::string out = formatText("%s: %zu regions in %zu layers (%.4g mm^2)", name, s.regions,

@@ -3,12 +3,10 @@
 #pragma once
 #include <string>
 
+#include "sfcarve/format_text.h"
 #include "sfcarve/verify.h"
 
 namespace sfcarve {
-
-// printf-style formatting into a string; the result is cut at 1023 characters.
-std::string formatText(const char* format, ...) __attribute__((format(printf, 1, 2)));
 
 // The failure line of one defect kind, e.g.
 // "islands over voids: 2 regions in 1 layers (0.5 mm^2), worst layer 7 at z 1.500 mm, xy
