@@ -7,16 +7,7 @@ PKGS=(cmake g++ make pkg-config
       libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libceres-dev libeigen3-dev
       libboost-program-options-dev libgtest-dev libassimp-dev libbenchmark-dev nlohmann-json3-dev
       libgoogle-glog-dev libpng-dev)
-missing=()
-for p in "${PKGS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash scripts/install-missing.sh setup "${PKGS[@]}"
 BUILD=${1:-build}
 shift || true
 # Warnings are errors in these scripts (CMakeLists.txt: off for a build by hand). The configure

@@ -7,16 +7,7 @@ cd "$(dirname "$0")/.."
 # OpenVDB's Python module (ctest Blender.inspect, tests/blender/); not in setup.sh, to keep the
 # first build light. Same dpkg check as setup.sh: installed only when missing.
 TEST_PKGS=(prusa-slicer blender python3-openvdb)
-missing=()
-for p in "${TEST_PKGS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "test: installing ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get update -qq
-  apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash scripts/install-missing.sh test "${TEST_PKGS[@]}"
 bash scripts/setup.sh build
 (cd build && ctest --output-on-failure -j"$(nproc)")
 bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF

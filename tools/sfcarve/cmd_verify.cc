@@ -15,6 +15,19 @@
 #include "sfcarve/verify.h"
 
 namespace sfcarve::cli {
+
+namespace {
+// The --json report, written to a temporary name and renamed (atomic_file.h).
+void writeJsonFile(const std::string& path, const nlohmann::json& j) {
+  const std::string text = j.dump(2) + "\n";
+  writeAtomically(path, [&](const std::string& tmp) {
+    std::ofstream f(tmp, std::ios::binary);
+    f << text;
+    f.close();
+    if (!f) throw Error(ErrorCode::kIo, "cannot write " + tmp);
+  });
+}
+}  // namespace
 namespace po = boost::program_options;
 
 // verify --gcode: the analysis is gcode.h / gcode_compare.h; this prints and writes JSON.
@@ -36,13 +49,7 @@ static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
     compared = c.summary();
   }
   if (!json_path.empty()) {
-    const std::string text = j.dump(2) + "\n";
-    writeAtomically(json_path, [&](const std::string& tmp) {
-      std::ofstream f(tmp, std::ios::binary);
-      f << text;
-      f.close();
-      if (!f) throw Error(ErrorCode::kIo, "cannot write " + tmp);
-    });
+    writeJsonFile(json_path, j);
   }
   if (quiet) {
     std::printf("%s %s\n", r.passed() ? "PASS" : "FAIL", path.c_str());
@@ -163,13 +170,7 @@ int runVerify(int argc, char** argv) {
     nlohmann::json j = rep.toJson();
     j["input"] = mesh_path;
     j["warnings"] = in.warnings;
-    const std::string text = j.dump(2) + "\n";
-    writeAtomically(json_path, [&](const std::string& tmp) {
-      std::ofstream f(tmp, std::ios::binary);
-      f << text;
-      f.close();
-      if (!f) throw Error(ErrorCode::kIo, "cannot write " + tmp);
-    });
+    writeJsonFile(json_path, j);
   }
   if (quiet) {
     std::printf("%s %s\n", rep.passed() ? "PASS" : "FAIL", mesh_path.c_str());
