@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "sfcarve/body.h"
@@ -233,6 +234,124 @@ TEST(CarveCli, BadOptionsFailBeforeWork) {
   EXPECT_EQ(runCli("carve " + p.string() + " --cell 3 --tmin 2 -o " + out.string(), &err), 2);
   EXPECT_NE(err.find("--tmin is thicker than half a cell: use a larger --cell"), std::string::npos)
       << err;
+}
+
+// ---- spin and yo-yo ---------------------------------------------------------------------------
+
+nlohmann::json readJson(const fs::path& p) {
+  std::ifstream f(p);
+  return nlohmann::json::parse(f);
+}
+
+struct SpinCase {
+  const char* name;
+  const char* carve_args;   // goal and axis
+  const char* verify_args;  // axis
+};
+
+// Every shipped spin / yo-yo sample misses the goal solid, reaches it after carving (exit 0),
+// and `sfcarve verify --spin` on the written mesh finds: axis within 1 deg, com within 0.1 mm
+// of the axis, E_spin lower than the solid's, closed, oriented, no islands or overhang over
+// voids. The carve report's figures agree with verify's independent ones.
+class CarveSpinSample : public ::testing::TestWithParam<SpinCase> {};
+
+TEST_P(CarveSpinSample, SpinsAfterCarvingAndPassesVerify) {
+  const SpinCase k = GetParam();
+  const fs::path in = fs::path(SFCARVE_SOURCE_DIR) / "vdb_samples" / (std::string(k.name) + ".obj");
+  ASSERT_TRUE(fs::exists(in)) << in;
+  const fs::path out = work() / k.name;
+  fs::remove_all(out);
+  std::string err;
+  ASSERT_EQ(runCli("carve " + in.string() + " " + k.carve_args + " --threads 2 -o " + out.string(), &err), 0)
+      << err;
+  const fs::path stl = out / (std::string(k.name) + ".stl");
+  ASSERT_TRUE(fs::exists(stl));
+  const fs::path vj = out / "verify.json", sj = out / "solid.json";
+  EXPECT_EQ(runCli("verify " + stl.string() + " --spin " + k.verify_args +
+                       " --spin-tol-deg 1 --spin-tol-mm 0.1 --json " + vj.string(), &err), 0)
+      << err;
+  ASSERT_EQ(runCli("verify " + in.string() + " --spin " + k.verify_args + " --json " + sj.string(), &err), 0)
+      << err;
+  const nlohmann::json v = readJson(vj), solid = readJson(sj), rep = readJson(out / (std::string(k.name) + ".json"));
+  // The solid misses the goal; the carved mesh reaches it.
+  EXPECT_TRUE(solid["spin"]["axis_angle_deg"].get<double>() > 1.0 ||
+              solid["spin"]["com_offset_mm"].get<double>() > 0.1);
+  EXPECT_TRUE(v["passed"].get<bool>()) << v["failures"];
+  EXPECT_LE(v["spin"]["axis_angle_deg"].get<double>(), 1.0);
+  EXPECT_LE(v["spin"]["com_offset_mm"].get<double>(), 0.1);
+  EXPECT_LT(v["spin"]["e_spin"].get<double>(), solid["spin"]["e_spin"].get<double>());
+  EXPECT_TRUE(v["topology"]["closed"].get<bool>());
+  EXPECT_TRUE(v["topology"]["oriented"].get<bool>());
+  EXPECT_GT(v["topology"]["shells"].size(), 1u) << "no voids were carved";
+  // The report agrees with verify: input = the solid, measured_on_mesh = the written mesh.
+  const nlohmann::json& s = rep["spin"];
+  EXPECT_TRUE(s["goal_reached"].get<bool>());
+  EXPECT_TRUE(rep["goal_reached"].get<bool>());
+  EXPECT_NEAR(s["table3"]["input"]["e_spin"].get<double>(), solid["spin"]["e_spin"].get<double>(), 1e-6);
+  EXPECT_NEAR(s["table3"]["input"]["axis_angle_deg"].get<double>(),
+              solid["spin"]["axis_angle_deg"].get<double>(), 1e-4);
+  EXPECT_NEAR(s["table3"]["input"]["com_offset_mm"].get<double>(),
+              solid["spin"]["com_offset_mm"].get<double>(), 1e-4);
+  EXPECT_NEAR(s["measured_on_mesh"]["e_spin"].get<double>(), v["spin"]["e_spin"].get<double>(), 1e-5);
+  EXPECT_NEAR(s["measured_on_mesh"]["axis_angle_deg"].get<double>(),
+              v["spin"]["axis_angle_deg"].get<double>(), 1e-2);
+  EXPECT_NEAR(s["measured_on_mesh"]["com_offset_mm"].get<double>(),
+              v["spin"]["com_offset_mm"].get<double>(), 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, CarveSpinSample,
+                         ::testing::Values(SpinCase{"top_bump", "--goal spin", ""},
+                                           SpinCase{"top_tilted", "--goal spin", ""},
+                                           SpinCase{"yoyo", "--goal yoyo --axis x", "--axis x"}),
+                         [](const ::testing::TestParamInfo<SpinCase>& i) { return std::string(i.param.name); });
+
+// A block with a thin tab far out to one side: the tab is all shell (1 mm thick, nothing to
+// carve) and outweighs anything carving the block can move, so the centre of mass stays off
+// the spin axis: exit 3, a message naming the figure, the best result written and printable.
+fs::path writeTabbedBlock(const std::string& name) {
+  // Profile in the xz plane (CCW), extruded over y in [-10, 10].
+  const double px[8] = {-10, 10, 10, 70, 70, 10, 10, -10};
+  const double pz[8] = {0, 0, 10, 10, 11, 11, 20, 20};
+  TriMesh m;
+  for (double y : {-10.0, 10.0})
+    for (int i = 0; i < 8; ++i) m.vertices.emplace_back(px[i], y, pz[i]);
+  const int caps[6][3] = {{0, 1, 2}, {0, 2, 5}, {0, 5, 6}, {0, 6, 7}, {2, 3, 4}, {2, 4, 5}};
+  for (const auto& t : caps) {
+    m.triangles.push_back({t[0], t[1], t[2]});
+    m.triangles.push_back({8 + t[0], 8 + t[2], 8 + t[1]});
+  }
+  for (int i = 0; i < 8; ++i) {
+    const int j = (i + 1) % 8;
+    m.triangles.push_back({i, 8 + i, 8 + j});
+    m.triangles.push_back({i, 8 + j, j});
+  }
+  if (meshMoments(m).v < 0)
+    for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  const fs::path p = work() / (name + ".obj");
+  writeMesh(p.string(), m, MeshFormat::kObj);
+  return p;
+}
+
+TEST(CarveCli, UnspinnableModelExitsThreeAndWritesBest) {
+  const fs::path p = writeTabbedBlock("tabbed");
+  const MeshReadResult in = readMesh(p.string());
+  ASSERT_TRUE(in.topology.closed() && in.topology.oriented());
+  const fs::path out = work() / "tabbed_out";
+  fs::remove_all(out);
+  std::string err;
+  EXPECT_EQ(runCli("carve " + p.string() + " --goal spin --cell 2 -o " + out.string(), &err), 3) << err;
+  EXPECT_NE(err.find("cannot be made to spin by carving alone"), std::string::npos) << err;
+  EXPECT_NE(err.find("centre of mass"), std::string::npos) << err;
+  EXPECT_NE(err.find("missed by"), std::string::npos) << err;
+  ASSERT_TRUE(fs::exists(out / "tabbed.stl"));
+  EXPECT_TRUE(fs::exists(out / "tabbed.json"));
+  const nlohmann::json rep = readJson(out / "tabbed.json");
+  EXPECT_FALSE(rep["goal_reached"].get<bool>());
+  EXPECT_FALSE(rep["spin"]["goal_message"].get<std::string>().empty());
+  EXPECT_GT(rep["spin"]["measured_on_mesh"]["com_offset_mm"].get<double>(), 0.1);
+  const MeshReadResult best = readMesh((out / "tabbed.stl").string());
+  const VerifyReport vr = verifyMesh(best.mesh, VerifyOptions{});
+  EXPECT_TRUE(vr.passed()) << vr.summary();
 }
 
 }  // namespace

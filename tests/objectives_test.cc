@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -108,6 +109,18 @@ ObjectiveSpec spinSpec() {
   return s;
 }
 
+// Yo-yo about world x (axis 0) or y (axis 1).
+ObjectiveSpec yoyoSpec(int axis) {
+  ObjectiveSpec s;
+  s.goal = Goal::kYoyo;
+  s.spin_axis = axis;
+  s.spin_point = Eigen::Vector3d(15.5, -6.0, 4.0);
+  s.w_spin = 0.9;
+  s.w_com = 1.6;
+  s.w_axis = 2.7;
+  return s;
+}
+
 // Moments of the carved object computed independently through integrals.
 Moments carved(const Problem& pr, const std::vector<double>& tau) {
   Moments m = pr.body;
@@ -129,6 +142,10 @@ void checkAgainstMoments(const ObjectiveSpec& spec) {
 
 TEST(Objectives, StandResidualsMatchMoments) { checkAgainstMoments(standSpec()); }
 TEST(Objectives, SpinResidualsMatchMoments) { checkAgainstMoments(spinSpec()); }
+TEST(Objectives, YoyoResidualsMatchMoments) {
+  checkAgainstMoments(yoyoSpec(0));
+  checkAgainstMoments(yoyoSpec(1));
+}
 
 void checkJacobian(const ObjectiveSpec& spec) {
   const Problem pr = makeProblem(3, 5);
@@ -184,6 +201,8 @@ void checkJacobian(const ObjectiveSpec& spec) {
 
 TEST(Objectives, StandJacobianMatchesFiniteDifference) { checkJacobian(standSpec()); }
 TEST(Objectives, SpinJacobianMatchesFiniteDifference) { checkJacobian(spinSpec()); }
+TEST(Objectives, YoyoXJacobianMatchesFiniteDifference) { checkJacobian(yoyoSpec(0)); }
+TEST(Objectives, YoyoYJacobianMatchesFiniteDifference) { checkJacobian(yoyoSpec(1)); }
 
 TEST(Objectives, StandJacobianIsZeroForSolidCells) {
   const Problem pr = makeProblem(2, 3);
@@ -213,6 +232,108 @@ TEST(Objectives, SpinEnergyIsWeightedSumOfPaperTerms) {
   const double e_axis = (std::pow(inertia(0, 2), 2) + std::pow(inertia(1, 2), 2)) / (ic * ic);
   const double expect = 0.5 * (spec.w_spin * e_spin + spec.w_com * e_com + spec.w_axis * e_axis);
   EXPECT_NEAR(energy(m, spec), expect, 1e-10 * expect);
+}
+
+// Yo-yo: the spin terms with the axes permuted, written out per axis (not through SpinAxes).
+TEST(Objectives, YoyoEnergyIsWeightedSumOfPermutedTerms) {
+  const Problem pr = makeProblem(3, 13);
+  const Moments m = carved(pr, pr.tau);
+  const Eigen::Matrix3d I = m.inertia();
+  const Eigen::Vector3d c = m.centreOfMass();
+  for (int axis : {0, 1}) {
+    const ObjectiveSpec spec = yoyoSpec(axis);
+    const Eigen::Vector3d d = c - spec.spin_point;
+    double e_spin, e_com, e_axis;
+    if (axis == 0) {  // about x: the (y, z) block, com offset in y and z
+      e_spin = (I(1, 1) * I(1, 1) + I(2, 2) * I(2, 2) + 2 * I(1, 2) * I(1, 2)) / (I(0, 0) * I(0, 0));
+      e_com = d.y() * d.y() + d.z() * d.z();
+      e_axis = (I(0, 1) * I(0, 1) + I(0, 2) * I(0, 2)) / (I(0, 0) * I(0, 0));
+    } else {  // about y: the (z, x) block, com offset in z and x
+      e_spin = (I(2, 2) * I(2, 2) + I(0, 0) * I(0, 0) + 2 * I(0, 2) * I(0, 2)) / (I(1, 1) * I(1, 1));
+      e_com = d.z() * d.z() + d.x() * d.x();
+      e_axis = (I(1, 0) * I(1, 0) + I(1, 2) * I(1, 2)) / (I(1, 1) * I(1, 1));
+    }
+    const double expect = 0.5 * (spec.w_spin * e_spin + spec.w_com * e_com + spec.w_axis * e_axis);
+    EXPECT_NEAR(energy(m, spec), expect, 1e-10 * expect) << "axis " << axis;
+  }
+}
+
+// Moments with volume v, centre of mass c (world mm) and inertia tensor I about c.
+Moments momentsWithInertia(double v, const Eigen::Vector3d& c, const Eigen::Matrix3d& I) {
+  // I = tr(C) Id - C  =>  tr(I) = 2 tr(C)  =>  C = tr(I) / 2 Id - I.
+  const Eigen::Matrix3d central = 0.5 * I.trace() * Eigen::Matrix3d::Identity() - I;
+  Moments m;
+  m.v = v;
+  m.p = v * c;
+  m.pp = central + m.p * m.p.transpose() / v;
+  return m;
+}
+
+Eigen::Matrix3d randomRotation(std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized().toRotationMatrix();
+}
+
+// The identity behind the closed form: for the symmetric 2x2 block B of I across the spin axis
+// a, I_bb^2 + I_cc^2 + 2 I_bc^2 = ||B||_F^2 = lambda_1^2 + lambda_2^2 (B's eigenvalues), so
+// E_spin = (I_bb^2 + I_cc^2 + 2 I_bc^2) / I_aa^2 = (lambda_1^2 + lambda_2^2) / I_aa^2, and when
+// the spin axis is a principal axis the lambdas are the other two principal moments. Checked on
+// random inertia tensors two independent ways: (1) rotating about the spin axis by the angle
+// that diagonalises B (atan2 form) and summing the squared diagonal; (2) I = R diag(m) R^T
+// with R a random rotation about the spin axis, where E_spin must be (m_b^2 + m_c^2) / m_a^2.
+TEST(Objectives, SpinClosedFormEqualsEigenForm) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    // Random principal moments satisfying the triangle inequality of a real body.
+    Eigen::Vector3d pm;
+    do {
+      pm = Eigen::Vector3d(0.2 + u(rng), 0.2 + u(rng), 0.2 + u(rng)) * 1e6;
+    } while (pm[0] > pm[1] + pm[2] || pm[1] > pm[0] + pm[2] || pm[2] > pm[0] + pm[1]);
+    const Eigen::Matrix3d R = randomRotation(rng);
+    const Eigen::Matrix3d I = R * pm.asDiagonal() * R.transpose();
+    const Eigen::Vector3d c(u(rng) * 10, u(rng) * 10, u(rng) * 10);
+    const Moments m = momentsWithInertia(5000.0, c, I);
+    for (int axis = 0; axis < 3; ++axis) {
+      ObjectiveSpec spec;
+      spec.goal = axis == 2 ? Goal::kSpin : Goal::kYoyo;
+      spec.spin_axis = axis;
+      spec.spin_point = c;
+      spec.w_spin = 1.0;
+      spec.w_com = 0.0;
+      spec.w_axis = 0.0;
+      const Eigen::VectorXd r = residualsFromMoments(m, spec);
+      const double closed = r.head<3>().squaredNorm();
+      // (1) Rotate about the spin axis so that the block across it is diagonal.
+      const int b = (axis + 1) % 3, cc = (axis + 2) % 3;
+      const double theta = 0.5 * std::atan2(2.0 * I(b, cc), I(b, b) - I(cc, cc));
+      Eigen::Vector3d ax = Eigen::Vector3d::Zero();
+      ax[axis] = 1.0;
+      const Eigen::Matrix3d Q = Eigen::AngleAxisd(theta, ax).toRotationMatrix();
+      const Eigen::Matrix3d J = Q.transpose() * I * Q;
+      ASSERT_NEAR(J(b, cc), 0.0, 1e-9 * pm.maxCoeff()) << "not diagonalised";
+      const double rotated = (J(b, b) * J(b, b) + J(cc, cc) * J(cc, cc)) / (I(axis, axis) * I(axis, axis));
+      EXPECT_NEAR(closed, rotated, 1e-12 * rotated) << "trial " << trial << " axis " << axis;
+      // ... and the eigenvalues of the block, by Eigen.
+      Eigen::Matrix2d B;
+      B << I(b, b), I(b, cc), I(cc, b), I(cc, cc);
+      const Eigen::Vector2d lam = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(B).eigenvalues();
+      EXPECT_NEAR(closed, lam.squaredNorm() / (I(axis, axis) * I(axis, axis)), 1e-12 * closed);
+      // (2) The spin axis a principal axis: I = Rz diag(pm) Rz^T.
+      const Eigen::Matrix3d Rz = Eigen::AngleAxisd(2 * M_PI * u(rng), ax).toRotationMatrix();
+      const Eigen::Matrix3d P = Rz * pm.asDiagonal() * Rz.transpose();
+      const Eigen::VectorXd rp = residualsFromMoments(momentsWithInertia(5000.0, c, P), spec);
+      const double expect = (pm[b] * pm[b] + pm[cc] * pm[cc]) / (pm[axis] * pm[axis]);
+      EXPECT_NEAR(rp.head<3>().squaredNorm(), expect, 1e-10 * expect);
+      ObjectiveSpec with_axis = spec;
+      with_axis.w_axis = 1.0;
+      const Eigen::VectorXd ra = residualsFromMoments(momentsWithInertia(5000.0, c, P), with_axis);
+      EXPECT_NEAR(ra.tail<2>().norm(), 0.0, 1e-9);  // E_axis = 0: the spin axis is principal
+      // ... while the random frame is not (E_axis > 0 there).
+      EXPECT_GT(residualsFromMoments(m, with_axis).tail<2>().norm(), 1e-6);
+    }
+  }
 }
 
 TEST(Objectives, EnergyOfStructure) {
@@ -247,6 +368,13 @@ TEST(Objectives, OptionsValidation) {
   EXPECT_FALSE(why.empty());
   bad = spinSpec();
   bad.w_spin = bad.w_com = bad.w_axis = 0.0;
+  EXPECT_FALSE(bad.IsValid(&why));
+  bad = spinSpec();
+  bad.spin_axis = 0;  // a top spins about z
+  EXPECT_FALSE(bad.IsValid(&why));
+  bad = yoyoSpec(0);
+  EXPECT_TRUE(bad.IsValid(&why)) << why;
+  bad.spin_axis = 2;  // a yo-yo spins about x or y
   EXPECT_FALSE(bad.IsValid(&why));
   bad = standSpec();
   bad.target.x() = std::nan("");

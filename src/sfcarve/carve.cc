@@ -23,6 +23,10 @@ StageFigure figureOf(const Moments& m, const ObjectiveSpec& spec, const Eigen::V
   f.com = m.centreOfMass();
   f.distance_mm = (f.com.head<2>() - target).norm();
   f.energy = energy(m, spec);
+  if (isSpinGoal(spec.goal)) {
+    f.spin = spinFigures(m, spec.spin_point, spec.spin_axis);
+    f.distance_mm = f.spin.com_offset_mm;
+  }
   return f;
 }
 
@@ -51,6 +55,7 @@ bool CarveOptions::IsValid(std::string* error) const {
   if (!print.IsValid(error)) return false;
   if (target && !(std::isfinite(target->x()) && std::isfinite(target->y())))
     return fail("CarveOptions::target must be two finite numbers X,Y in mm");
+  if (!spinOptionsValid(*this, error)) return false;
   if (voids.samples_per_cell == 0) {
     VoidMeshOptions v = voids;
     v.samples_per_cell = 4;
@@ -72,11 +77,17 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.contact = contactRegion(model.outer, ContactOptions{opt.contact_eps_mm});
   r.target = opt.target ? *opt.target : r.contact.centroid;
   r.spin_point = Eigen::Vector3d(r.target.x(), r.target.y(), r.contact.ground_z);
+  if (isSpinGoal(opt.goal)) {
+    r.spin_point =
+        opt.spin_point ? *opt.spin_point : defaultSpinPoint(model.outer, r.contact, opt.spin_axis);
+    r.target = r.spin_point.head<2>();
+  }
 
   SolveOptions so;
   so.goal = opt.goal;
   so.target = r.target;
   so.spin_point = r.spin_point;
+  so.spin_axis = opt.goal == Goal::kStand ? 2 : opt.spin_axis;
   so.w_spin = opt.w_spin;
   so.w_com = opt.w_com;
   so.w_axis = opt.w_axis;
@@ -205,6 +216,19 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     have_prev = true;
     if (unchanged) break;
   }
+  if (isSpinGoal(opt.goal) && opt.refine) {
+    say("goal polish");
+    RefineOptions ro;
+    ro.tau_min = tau_min;
+    ro.min_void_width = min_width;
+    ro.max_passes = opt.refine_max_passes;
+    r.polish = polishSpinGoal(model.body, spec, opt.spin_tol, ro, &best);
+    r.refine_seconds += r.polish.refine.seconds;
+    if (r.polish.kept) {
+      best_fig = evaluate(best);
+      r.used_naive = false;
+    }
+  }
   r.structure = std::move(best);
   r.dithered = best_fig;
   r.support_free = isSupportFree(r.structure);
@@ -225,6 +249,12 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.measured = meshMoments(r.mesh);
   r.com_difference_mm = (r.measured.centreOfMass() - r.solid_predicted.centreOfMass()).norm();
   r.measured_margin_mm = signedMargin(r.contact.hull, r.measured.centreOfMass().head<2>());
+  if (isSpinGoal(opt.goal)) {
+    r.measured_spin = spinFigures(r.measured, r.spin_point, so.spin_axis);
+    const SpinGoalCheck check = checkSpinGoal(r.measured_spin, opt.spin_tol);
+    r.goal_reached = check.reached;
+    r.goal_message = check.message;
+  }
   r.mesh_seconds = since(t_mesh);
   r.total_seconds = since(t_total);
   return r;

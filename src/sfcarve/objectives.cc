@@ -13,36 +13,40 @@ namespace {
 
 bool finite(double x) { return std::isfinite(x); }
 
-// Spin residuals from the central second moment C and the com offset (xy, mm) from the spin
-// point. Returns false when I33 <= 0.
-bool spinResiduals(const ObjectiveSpec& spec, const Eigen::Matrix3d& c, double dx, double dy,
+// Spin residuals from the central second moment C and the com offset (mm) from the spin
+// point across the axis (d_b, d_c). Returns false when I_aa <= 0.
+bool spinResiduals(const ObjectiveSpec& spec, const Eigen::Matrix3d& c, double db, double dc,
                    double* r) {
+  const SpinAxes x(spec.spin_axis);
   const Eigen::Matrix3d inertia = c.trace() * Eigen::Matrix3d::Identity() - c;
-  const double i33 = inertia(2, 2);
-  if (!(i33 > 0.0)) return false;
+  const double iaa = inertia(x.a, x.a);
+  if (!(iaa > 0.0)) return false;
   const double ss = std::sqrt(spec.w_spin), sc = std::sqrt(spec.w_com), sa = std::sqrt(spec.w_axis);
-  r[0] = ss * inertia(0, 0) / i33;
-  r[1] = ss * inertia(1, 1) / i33;
-  r[2] = ss * std::sqrt(2.0) * inertia(0, 1) / i33;
-  r[3] = sc * dx;
-  r[4] = sc * dy;
-  r[5] = sa * inertia(0, 2) / i33;
-  r[6] = sa * inertia(1, 2) / i33;
+  r[0] = ss * inertia(x.b, x.b) / iaa;
+  r[1] = ss * inertia(x.c, x.c) / iaa;
+  r[2] = ss * std::sqrt(2.0) * inertia(x.b, x.c) / iaa;
+  r[3] = sc * db;
+  r[4] = sc * dc;
+  r[5] = sa * inertia(x.b, x.a) / iaa;
+  r[6] = sa * inertia(x.c, x.a) / iaa;
   return true;
 }
 
 Eigen::Vector3d referencePoint(const ObjectiveSpec& spec, const Moments& body) {
-  if (spec.goal == Goal::kSpin) return spec.spin_point;
+  if (isSpinGoal(spec.goal)) return spec.spin_point;
   return body.v > 0.0 ? body.centreOfMass() : Eigen::Vector3d::Zero();
 }
 
 }  // namespace
 
-int numResiduals(Goal goal) { return goal == Goal::kSpin ? 7 : 2; }
+int numResiduals(Goal goal) { return isSpinGoal(goal) ? 7 : 2; }
 
 bool ObjectiveSpec::IsValid(std::string* error) const {
   std::ostringstream why;
-  if (goal != Goal::kStand && goal != Goal::kSpin) why << "unknown goal; ";
+  if (goal != Goal::kStand && goal != Goal::kSpin && goal != Goal::kYoyo) why << "unknown goal; ";
+  if (goal == Goal::kSpin && spin_axis != 2) why << "spin: the spin axis must be z (2); ";
+  if (goal == Goal::kYoyo && spin_axis != 0 && spin_axis != 1)
+    why << "yoyo: the spin axis must be x (0) or y (1); ";
   if (!target.allFinite()) why << "target must be finite; ";
   if (!spin_point.allFinite()) why << "spin_point must be finite; ";
   for (double w : {w_spin, w_com, w_axis}) {
@@ -51,7 +55,7 @@ bool ObjectiveSpec::IsValid(std::string* error) const {
       break;
     }
   }
-  if (goal == Goal::kSpin && !(w_spin + w_com + w_axis > 0.0))
+  if (isSpinGoal(goal) && !(w_spin + w_com + w_axis > 0.0))
     why << "at least one spin weight must be > 0; ";
   const std::string s = why.str();
   if (error) *error = s;
@@ -67,10 +71,11 @@ Eigen::VectorXd residualsFromMoments(const Moments& m, const ObjectiveSpec& spec
     return r;
   }
   // Central second moment about the spin point for precision (translation invariant).
+  const SpinAxes x(spec.spin_axis);
   const Moments q = shiftMoments(m, Eigen::Vector3d::Zero(), spec.spin_point);
-  if (!spinResiduals(spec, q.centralSecond(), c.x() - spec.spin_point.x(),
-                     c.y() - spec.spin_point.y(), r.data()))
-    throwError(ErrorCode::kInternal, "objective: I33 is not positive");
+  if (!spinResiduals(spec, q.centralSecond(), c[x.b] - spec.spin_point[x.b],
+                     c[x.c] - spec.spin_point[x.c], r.data()))
+    throwError(ErrorCode::kInternal, "objective: the moment about the spin axis is not positive");
   return r;
 }
 
@@ -98,6 +103,12 @@ double comDistance(const Moments& m, const Eigen::Vector2d& target) {
   return (Eigen::Vector2d(c.x(), c.y()) - target).norm();
 }
 
+double comAxisDistance(const Moments& m, const Eigen::Vector3d& point, int axis) {
+  Eigen::Vector3d d = m.centreOfMass() - point;
+  d[axis] = 0.0;
+  return d.norm();
+}
+
 UniformTauObjective::UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom,
                                          const Moments& base, const std::vector<Ijk>& free_cells,
                                          const PrintModel& print)
@@ -118,7 +129,7 @@ UniformTauObjective::UniformTauObjective(const ObjectiveSpec& spec, const Lattic
 template <typename TauAt, typename JacAt>
 bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt jac_at) const {
   const size_t n = centres_.size();
-  const bool spin = spec_.goal == Goal::kSpin;
+  const bool spin = isSpinGoal(spec_.goal);
   // Pass 1: sums of w^3, w^3 c, (spin) w^3 c c^T and w^5 over the free cells.
   double s0 = 0.0, s5 = 0.0;
   double s1[3] = {0.0, 0.0, 0.0};
@@ -171,18 +182,20 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
   const Eigen::Matrix3d pp = base_ref_.pp - det_ * s2m - (det_ * s5 / 12.0) * aat_;
   const Eigen::Matrix3d cm = pp - p * p.transpose() / v;
   const Eigen::Vector3d sp = spec_.spin_point - ref_;
-  if (!spinResiduals(spec_, cm, com.x() - sp.x(), com.y() - sp.y(), residuals)) return false;
+  const SpinAxes x(spec_.spin_axis);
+  const int a = x.a, b = x.b, cc = x.c;
+  if (!spinResiduals(spec_, cm, com[b] - sp[b], com[cc] - sp[cc], residuals)) return false;
   for (int k = 0; k < 7; ++k)
     if (!finite(residuals[k])) return false;
 
   const Eigen::Matrix3d inertia = cm.trace() * Eigen::Matrix3d::Identity() - cm;
-  const double i33 = inertia(2, 2), inv33 = 1.0 / i33;
+  const double iaa = inertia(a, a), inv = 1.0 / iaa;
   const double ss = std::sqrt(spec_.w_spin), sc = std::sqrt(spec_.w_com),
                sa = std::sqrt(spec_.w_axis), r2 = std::sqrt(2.0);
-  // Ratios q = I_jk / I33 and their derivative (dI_jk - q dI33) / I33.
-  const double q00 = inertia(0, 0) * inv33, q11 = inertia(1, 1) * inv33,
-               q01 = inertia(0, 1) * inv33, q02 = inertia(0, 2) * inv33,
-               q12 = inertia(1, 2) * inv33;
+  // Ratios q = I_jk / I_aa and their derivative (dI_jk - q dI_aa) / I_aa.
+  const double qbb = inertia(b, b) * inv, qcc = inertia(cc, cc) * inv,
+               qbc = inertia(b, cc) * inv, qba = inertia(b, a) * inv,
+               qca = inertia(cc, a) * inv;
   const double ktr = aat_.trace();
   for (size_t i = 0; i < n; ++i) {
     double* j = jac_at(i);
@@ -197,25 +210,20 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
       alpha = -det_ * cf.dg3;
       beta = -det_ * cf.dg5 / 12.0;
     }
-    const double dx = centres_[i][0] - com.x(), dy = centres_[i][1] - com.y(),
-                 dz = centres_[i][2] - com.z();
-    const double c00 = alpha * dx * dx + beta * aat_(0, 0);
-    const double c11 = alpha * dy * dy + beta * aat_(1, 1);
-    const double c22 = alpha * dz * dz + beta * aat_(2, 2);
-    const double c01 = alpha * dx * dy + beta * aat_(0, 1);
-    const double c02 = alpha * dx * dz + beta * aat_(0, 2);
-    const double c12 = alpha * dy * dz + beta * aat_(1, 2);
-    const double tr = alpha * (dx * dx + dy * dy + dz * dz) + beta * ktr;
+    const double d[3] = {centres_[i][0] - com.x(), centres_[i][1] - com.y(),
+                         centres_[i][2] - com.z()};
+    const double tr = alpha * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + beta * ktr;
     // dI = tr(dC) Id - dC.
-    const double i00 = tr - c00, i11 = tr - c11, i22 = tr - c22;
-    const double i01 = -c01, i02 = -c02, i12 = -c12;
-    j[0] = ss * (i00 - q00 * i22) * inv33;
-    j[1] = ss * (i11 - q11 * i22) * inv33;
-    j[2] = ss * r2 * (i01 - q01 * i22) * inv33;
-    j[3] = sc * alpha * dx / v;
-    j[4] = sc * alpha * dy / v;
-    j[5] = sa * (i02 - q02 * i22) * inv33;
-    j[6] = sa * (i12 - q12 * i22) * inv33;
+    auto dc = [&](int p, int q) { return alpha * d[p] * d[q] + beta * aat_(p, q); };
+    const double iaa_d = tr - dc(a, a), ibb_d = tr - dc(b, b), icc_d = tr - dc(cc, cc);
+    const double ibc_d = -dc(b, cc), iba_d = -dc(b, a), ica_d = -dc(cc, a);
+    j[0] = ss * (ibb_d - qbb * iaa_d) * inv;
+    j[1] = ss * (icc_d - qcc * iaa_d) * inv;
+    j[2] = ss * r2 * (ibc_d - qbc * iaa_d) * inv;
+    j[3] = sc * alpha * d[b] / v;
+    j[4] = sc * alpha * d[cc] / v;
+    j[5] = sa * (iba_d - qba * iaa_d) * inv;
+    j[6] = sa * (ica_d - qca * iaa_d) * inv;
   }
   return true;
 }

@@ -14,6 +14,15 @@
 //              sqrt(w_axis) * (I13/I33, I23/I33)
 //              with I = tr(C) Id - C the inertia about the centre of mass, C = pp - p p^T / v.
 //   So 2 * energy = w_spin E_spin + w_com E_com + w_axis E_axis exactly as in docs/method.md 6.
+//   yoyo (7): the spin residuals with the axes permuted: spin axis a = spin_axis (world x = 0
+//              or y = 1), (b, c) = (a + 1, a + 2) mod 3, i.e. (y, z) for x and (z, x) for y
+//              (for a = z this is (x, y): exactly the spin residuals above):
+//              sqrt(w_spin) * (I_bb/I_aa, I_cc/I_aa, sqrt(2) I_bc/I_aa),
+//              sqrt(w_com)  * (c_b - s_b, c_c - s_c),
+//              sqrt(w_axis) * (I_ab/I_aa, I_ac/I_aa).
+//   E_spin = (I_bb^2 + I_cc^2 + 2 I_bc^2) / I_aa^2 is the sum of the squared eigenvalues of the
+//   (b, c) block of I over I_aa^2 (the squared Frobenius norm of a symmetric 2x2 matrix); when
+//   the spin axis is a principal axis it is (I_1^2 + I_2^2) / I_a^2 of the paper.
 #pragma once
 #include <Eigen/Core>
 #include <array>
@@ -28,18 +37,33 @@
 
 namespace sfcarve {
 
-enum class Goal { kStand, kSpin };
+// kSpin: a top spinning about the vertical (world z) axis through the spin point.
+// kYoyo: spinning about a horizontal axis (world x or y, ObjectiveSpec::spin_axis) through the
+// spin point; the model is still printed with +z up.
+enum class Goal { kStand, kSpin, kYoyo };
 
-// Number of residuals of a goal: 2 (stand) or 7 (spin).
+// True for the goals with a spin axis (kSpin, kYoyo).
+inline bool isSpinGoal(Goal goal) { return goal == Goal::kSpin || goal == Goal::kYoyo; }
+
+// Number of residuals of a goal: 2 (stand) or 7 (spin, yoyo).
 int numResiduals(Goal goal);
+
+// The spin axis (0 = x, 1 = y, 2 = z) and the two other axes (b, c) = (a + 1, a + 2) mod 3.
+struct SpinAxes {
+  int a = 2, b = 0, c = 1;
+  explicit SpinAxes(int axis) : a(axis), b((axis + 1) % 3), c((axis + 2) % 3) {}
+};
 
 // What to optimise. Defaults: stand over the world origin.
 struct ObjectiveSpec {
   Goal goal = Goal::kStand;
   Eigen::Vector2d target = Eigen::Vector2d::Zero();  // stand: target xy, world mm
-  // Spin: the spin point (world mm), on the z axis through the contact point. Only its x, y
-  // enter the residuals; all three are used as the numerical reference point.
+  // Spin / yoyo: a point of the spin axis (world mm); spin: on the z axis through the contact
+  // point. Only its two coordinates across the axis enter the residuals; all three are used as
+  // the numerical reference point.
   Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();
+  // The spin axis: 2 (z) for kSpin (required), 0 (x) or 1 (y) for kYoyo.
+  int spin_axis = 2;
   double w_spin = 1.0;  // weight of E_spin (dimensionless)
   double w_com = 1.0;   // weight of E_com (per mm^2)
   double w_axis = 1.0;  // weight of E_axis (dimensionless)
@@ -66,6 +90,10 @@ double energy(const Moments& base, const Structure& s, const ObjectiveSpec& spec
 
 // Distance (mm) in xy from `target` (world xy mm) to the centre of mass of `m`.
 double comDistance(const Moments& m, const Eigen::Vector2d& target);
+
+// Distance (mm) of the centre of mass of `m` from the line through `point` (world mm) along
+// world axis `axis` (0 = x, 1 = y, 2 = z).
+double comAxisDistance(const Moments& m, const Eigen::Vector3d& point, int axis);
 
 // The fast path used by the solver: residuals and exact Jacobians of M(tau) wrt the uniform
 // tau of every free cell. Evaluation is O(#cells), allocation free and deterministic.

@@ -46,8 +46,8 @@ Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
                  const RefineOptions& o)
     : s_(*s), g_(*s->grid), st_(*s), opt_(o) {
   spec_ = spec;
-  ref_ = spec.goal == Goal::kSpin ? spec.spin_point
-                                  : (body.v > 0 ? body.centreOfMass() : Eigen::Vector3d::Zero());
+  ref_ = isSpinGoal(spec.goal) ? spec.spin_point
+                               : (body.v > 0 ? body.centreOfMass() : Eigen::Vector3d::Zero());
   spec_.target -= ref_.head<2>();
   spec_.spin_point -= ref_;
   body_ref_ = shiftMoments(body, Eigen::Vector3d::Zero(), ref_);

@@ -72,7 +72,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   J j;
   j["sfcarve_version"] = kVersion;
   j["input"] = input_path;
-  j["goal"] = opt.goal == Goal::kStand ? "stand" : "spin";
+  j["goal"] = opt.goal == Goal::kStand ? "stand" : opt.goal == Goal::kSpin ? "spin" : "yoyo";
   j["units"] = "mm";
   const auto& g = model.lattice.grid->geom;
   j["lattice"] = {{"cell_mm", g.edge_mm}, {"alpha_deg", g.alpha_deg}, {"delta_mm", g.delta()},
@@ -136,6 +136,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   j["table2"] = {{"input", stageJson(r.input)}, {"idealized", stageJson(r.idealized)},
                  {"naive", stageJson(r.naive)}, {"dithered", stageJson(r.dithered)},
                  {"result_is_naive", r.used_naive}};
+  if (isSpinGoal(opt.goal)) j["spin"] = spinReportJson(opt, r);
   j["support_free"] = r.support_free;
   j["snapped_small_voids"] = r.snapped_small_voids;
   J pred;

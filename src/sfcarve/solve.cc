@@ -78,6 +78,7 @@ ObjectiveSpec SolveOptions::objective() const {
   spec.goal = goal;
   spec.target = target;
   spec.spin_point = spin_point;
+  spec.spin_axis = spin_axis;
   spec.w_spin = w_spin;
   spec.w_com = w_com;
   spec.w_axis = w_axis;
@@ -256,10 +257,9 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   result.final_cost = cost1;
   const Moments final_m = objective.moments(x.data());
   result.com = final_m.centreOfMass();
-  const Eigen::Vector2d goal_xy =
-      options.goal == Goal::kSpin ? Eigen::Vector2d(options.spin_point.x(), options.spin_point.y())
-                                  : options.target;
-  result.distance_mm = (result.com.head<2>() - goal_xy).norm();
+  result.distance_mm = isSpinGoal(options.goal)
+                           ? comAxisDistance(final_m, options.spin_point, options.spin_axis)
+                           : (result.com.head<2>() - options.target).norm();
 
   result.structure.grid = input.grid;
   result.structure.off.resize(n);

@@ -29,8 +29,10 @@ namespace sfcarve {
 struct SolveOptions {
   Goal goal = Goal::kStand;
   Eigen::Vector2d target = Eigen::Vector2d::Zero();  // stand: target xy, world mm
-  // Spin (objectives.h): spin point (world mm) and weights of E_spin, E_com (1/mm^2), E_axis.
+  // Spin / yoyo (objectives.h): spin point (world mm), spin axis (2 = z for spin, 0 = x or
+  // 1 = y for yoyo) and weights of E_spin, E_com (1/mm^2), E_axis.
   Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();
+  int spin_axis = 2;
   double w_spin = 1.0;
   double w_com = 1.0;
   double w_axis = 1.0;
@@ -93,7 +95,8 @@ struct SolveResult {
   double projected_gradient = 0.0;
   double seconds = 0.0;                           // wall time of solveContinuous (set-up + solve)
   Eigen::Vector3d com = Eigen::Vector3d::Zero();  // centre of mass of the result, world mm
-  // Stand: xy distance (mm) from the com to the target; spin: to the spin point.
+  // Stand: xy distance (mm) from the com to the target; spin / yoyo: from the com to the spin
+  // axis (the line through the spin point along the spin axis).
   double distance_mm = 0.0;
   size_t num_free = 0;       // number of variables
   std::string brief_report;  // Ceres Summary::BriefReport()

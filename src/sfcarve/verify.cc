@@ -29,6 +29,9 @@ bool VerifyOptions::IsValid(std::string* error) const {
   if (!std::isfinite(max_spin_energy)) return fail("max spin energy must be finite");
   if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
     return fail("max axis angle must be <= 90 degrees");
+  if (!std::isfinite(max_com_offset_mm)) return fail("max com offset must be finite");
+  if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
+  if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
   if (worst_layers < 0 || worst_layers > 1000) return fail("worst layers must be in [0, 1000]");
   return true;
 }
@@ -125,7 +128,15 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
       rep.has_spin = true;
       VerifySpin& W = rep.spin;
       W.pointed = cr.pointed();
-      if (W.pointed) {
+      W.axis = options.spin_axis;
+      const int a = W.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+      if (options.spin_point) {
+        W.axis_point_mm = *options.spin_point;
+      } else if (a != 2) {
+        Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+        mesh.bounds(&lo, &hi);
+        W.axis_point_mm = 0.5 * (lo + hi);  // the bounding-box centre
+      } else if (W.pointed) {
         // The lowest point (mean of the vertices at the lowest z).
         Eigen::Vector2d sum(0, 0);
         int n = 0;
@@ -134,25 +145,33 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
             sum += v.head<2>();
             ++n;
           }
-        W.spin_point_mm = n > 0 ? Eigen::Vector2d(sum / n) : cr.centroid;
+        const Eigen::Vector2d xy = n > 0 ? Eigen::Vector2d(sum / n) : cr.centroid;
+        W.axis_point_mm = Eigen::Vector3d(xy.x(), xy.y(), cr.ground_z);
       } else {
-        W.spin_point_mm = cr.centroid;
+        W.axis_point_mm = Eigen::Vector3d(cr.centroid.x(), cr.centroid.y(), cr.ground_z);
       }
+      W.spin_point_mm = W.axis_point_mm.head<2>();
       const Eigen::Matrix3d& I = M.inertia;
       const Eigen::Vector3d axis = M.principal_axes.col(2);
-      W.axis_angle_deg = std::acos(std::min(1.0, std::abs(axis.z()))) * 180.0 / M_PI;
-      W.com_offset_mm = (com_xy - W.spin_point_mm).norm();
-      const double i33 = I(2, 2);
+      W.axis_angle_deg = std::acos(std::min(1.0, std::abs(axis[a]))) * 180.0 / M_PI;
+      Eigen::Vector3d off = M.centre_of_mass - W.axis_point_mm;
+      off[a] = 0.0;
+      W.com_offset_mm = off.norm();
+      const double i33 = I(a, a);
       if (i33 > 0.0) {
-        W.e_spin = (I(0, 0) * I(0, 0) + I(1, 1) * I(1, 1) + 2.0 * I(0, 1) * I(0, 1)) / (i33 * i33);
-        W.e_axis = (I(0, 2) * I(0, 2) + I(1, 2) * I(1, 2)) / (i33 * i33);
+        W.e_spin = (I(b, b) * I(b, b) + I(c, c) * I(c, c) + 2.0 * I(b, c) * I(b, c)) / (i33 * i33);
+        W.e_axis = (I(b, a) * I(b, a) + I(c, a) * I(c, a)) / (i33 * i33);
       }
+      const char* axis_name = a == 0 ? "x" : a == 1 ? "y" : "z";
       if (options.max_spin_energy > 0.0 && !(W.e_spin <= options.max_spin_energy))
         rep.failures.push_back(
             formatText("spin energy %.4f exceeds %.4f", W.e_spin, options.max_spin_energy));
       if (options.max_axis_angle_deg > 0.0 && !(W.axis_angle_deg <= options.max_axis_angle_deg))
-        rep.failures.push_back(formatText("largest principal axis is %.3f deg from z (limit %.3f)",
-                                          W.axis_angle_deg, options.max_axis_angle_deg));
+        rep.failures.push_back(formatText("largest principal axis is %.3f deg from %s (limit %.3f)",
+                                          W.axis_angle_deg, axis_name, options.max_axis_angle_deg));
+      if (options.max_com_offset_mm > 0.0 && !(W.com_offset_mm <= options.max_com_offset_mm))
+        rep.failures.push_back(formatText("centre of mass is %.4f mm from the spin axis (limit %.4f)",
+                                          W.com_offset_mm, options.max_com_offset_mm));
     }
   }
   return rep;

@@ -20,6 +20,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,14 @@ struct VerifyOptions {
   double contact_eps_mm = 0.1;     // height band above the lowest z that touches the ground
   // Optional spin thresholds (only with spin = true); <= 0 disables (informational only).
   double max_spin_energy = 0.0;     // fail when E_spin exceeds this
-  double max_axis_angle_deg = 0.0;  // fail when the largest principal axis is farther from z
+  double max_axis_angle_deg = 0.0;  // fail when the largest principal axis is farther from
+                                    // the spin axis, degrees
+  double max_com_offset_mm = 0.0;   // fail when the com is farther from the spin axis, mm
+  // The spin axis: world axis 0 = x, 1 = y (a yo-yo) or 2 = z (a top, default), through
+  // spin_point (world mm) when given, else: axis z: the lowest point of a pointed bottom or
+  // the centre of the contact region; axis x or y: the centre of the bounding box.
+  int spin_axis = 2;
+  std::optional<Eigen::Vector3d> spin_point;
   int worst_layers = 5;             // how many worst layers to list per defect kind, [0, 1000]
   bool IsValid(std::string* error) const;
 };
@@ -115,11 +123,15 @@ struct VerifyStand {
   bool stands = false;     // volume > 0 and margin > 0
 };
 
+// Spin figures about the spin axis a (VerifyOptions::spin_axis); (b, c) = (a+1, a+2) mod 3,
+// i.e. indices (1, 2, 3) below are (x, y, z) for a = z, (y, z, x) for a = x, (z, x, y) for y.
 struct VerifySpin {
   bool pointed = false;                     // the bottom is a point (or ridge)
-  Eigen::Vector2d spin_point_mm{0.0, 0.0};  // xy of the vertical spin axis
-  double axis_angle_deg = 0.0;  // angle between the largest principal axis and z, [0, 90]
-  double com_offset_mm = 0.0;   // distance of the com from the vertical axis through spin point
+  int axis = 2;                             // spin axis: 0 = x, 1 = y, 2 = z
+  Eigen::Vector3d axis_point_mm{0.0, 0.0, 0.0};  // a point of the spin axis, world mm
+  Eigen::Vector2d spin_point_mm{0.0, 0.0};  // its xy (the vertical spin axis for a = z)
+  double axis_angle_deg = 0.0;  // angle between the largest principal axis and the spin axis
+  double com_offset_mm = 0.0;   // distance of the com from the spin axis
   double e_spin = 0.0;          // (I11^2 + I22^2 + 2 I12^2) / I33^2, inertia about the com
   double e_axis = 0.0;          // (I13^2 + I23^2) / I33^2
 };

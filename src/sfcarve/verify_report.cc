@@ -85,7 +85,9 @@ nlohmann::json VerifyReport::toJson() const {
                   {"spin", options.spin},
                   {"contact_eps_mm", options.contact_eps_mm},
                   {"max_spin_energy", options.max_spin_energy},
-                  {"max_axis_angle_deg", options.max_axis_angle_deg}};
+                  {"max_axis_angle_deg", options.max_axis_angle_deg},
+                  {"max_com_offset_mm", options.max_com_offset_mm},
+                  {"spin_axis", options.spin_axis}};
   nlohmann::json shells = nlohmann::json::array();
   for (const auto& s : topology.shells)
     shells.push_back({{"triangles", s.triangles},
@@ -131,6 +133,8 @@ nlohmann::json VerifyReport::toJson() const {
   if (has_spin) {
     j["spin"] = {{"pointed_bottom", spin.pointed},
                  {"spin_point_mm", vec(spin.spin_point_mm)},
+                 {"axis", spin.axis == 0 ? "x" : spin.axis == 1 ? "y" : "z"},
+                 {"axis_point_mm", vec(spin.axis_point_mm)},
                  {"axis_angle_deg", spin.axis_angle_deg},
                  {"com_offset_mm", spin.com_offset_mm},
                  {"e_spin", spin.e_spin},
@@ -170,10 +174,12 @@ std::string VerifyReport::summary() const {
         stand.com_xy_mm.y(), stand.margin_mm, stand.stands ? "stands" : "FALLS");
   if (has_spin)
     s += formatText(
-        "spin: spin point (%.3f, %.3f)%s, axis %.3f deg from z, com offset %.4f mm, "
-        "E_spin %.5f, E_axis %.3g\n",
-        spin.spin_point_mm.x(), spin.spin_point_mm.y(), spin.pointed ? " (pointed)" : "",
-        spin.axis_angle_deg, spin.com_offset_mm, spin.e_spin, spin.e_axis);
+        "spin: about %s through (%.3f, %.3f, %.3f)%s, largest principal axis %.3f deg from it, "
+        "com offset %.4f mm, E_spin %.5f, E_axis %.3g\n",
+        spin.axis == 0 ? "x" : spin.axis == 1 ? "y" : "z", spin.axis_point_mm.x(),
+        spin.axis_point_mm.y(), spin.axis_point_mm.z(),
+        spin.axis == 2 && spin.pointed ? " (pointed)" : "", spin.axis_angle_deg,
+        spin.com_offset_mm, spin.e_spin, spin.e_axis);
   if (passed()) {
     s += "PASS\n";
   } else {

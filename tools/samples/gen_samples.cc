@@ -21,12 +21,14 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_io.h"
+#include "sfcarve/spin.h"
 #include "sfcarve/topology.h"
 
 namespace {
@@ -68,12 +70,45 @@ double ellipsoid(const Vector3d& p, const Vector3d& c, const Eigen::Matrix3d& ro
 // Intersection with the half-space above the ground plane z = 0.
 double aboveGround(double d, const Vector3d& p) { return std::max(d, -p.z()); }
 
+// Signed distance (2D) to a simple closed polygon: exact distance to its edges, negative
+// inside (crossing number).
+double polygonSdf(const std::vector<Vector2d>& poly, const Vector2d& q) {
+  double d2 = std::numeric_limits<double>::infinity();
+  bool inside = false;
+  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const Vector2d a = poly[j], b = poly[i], ab = b - a;
+    const double t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    d2 = std::min(d2, (q - (a + t * ab)).squaredNorm());
+    if ((a.y() > q.y()) != (b.y() > q.y()) &&
+        q.x() < a.x() + (q.y() - a.y()) / (b.y() - a.y()) * ab.x())
+      inside = !inside;
+  }
+  return inside ? -std::sqrt(d2) : std::sqrt(d2);
+}
+
+// Body of revolution about the local z axis: `profile` lists (r, z) points with r >= 0 from
+// the bottom of the axis to its top (first and last on the axis); the polygon is closed by its
+// mirror image, so the distance is exact. p is in the local frame.
+double revolved(const std::vector<Vector2d>& profile, const Vector3d& p) {
+  std::vector<Vector2d> poly = profile;
+  for (size_t i = profile.size(); i-- > 0;)
+    if (profile[i].x() > 0) poly.emplace_back(-profile[i].x(), profile[i].y());
+  return polygonSdf(poly, Vector2d(std::hypot(p.x(), p.y()), p.z()));
+}
+
+// Sample kinds: stand, spin (a top, axis z) or yoyo (axis x through the bounding-box centre).
+enum class Kind { kStand, kSpin, kYoyo };
+
 struct Sample {
   std::string name;
   std::string what;
   bool stand;  // stand sample (else spin)
   Sdf sdf;
   Vector3d lo, hi;  // bounds of the solid, world mm
+  Kind kind = Kind::kStand;
+  // Spin / yoyo samples added with the spin goal: checked against the spin goal (the solid
+  // misses it), written without a .vdb.
+  bool strict_spin = false;
 };
 
 // ---- the models ------------------------------------------------------------------------------
@@ -142,6 +177,99 @@ Sample ellipsoidSample() {
   const Vector3d half(std::sqrt(m(0, 0)), std::sqrt(m(1, 1)), std::sqrt(m(2, 2)));
   s.lo = (c - half).cwiseMax(Vector3d(-1e9, -1e9, 0.0));
   s.hi = c + half;
+  return s;
+}
+
+// The profile of the tops' body, (r, z) in mm: a cone from a flat tip of radius ~0.9 mm (the
+// cone continues to z = -0.6, below the ground cut) to radius 24 mm at z = 13, a rim up to
+// z = 19, a shoulder to r 8 at z = 23 and a stem r 3 up to z = 33.
+std::vector<Vector2d> topProfile() {
+  return {{0.0, -0.6}, {24.0, 13.0}, {24.0, 19.0}, {8.0, 23.0}, {3.0, 23.0}, {3.0, 33.0}, {0.0, 33.0}};
+}
+
+// (d) A top with an off-axis bump: the body of revolution of topProfile() about the z axis
+// through the tip, plus a sphere r 6.5 mm centred at (14, 0, 22) on the shoulder.
+Sample topBump() {
+  const std::vector<Vector2d> prof = topProfile();
+  const Vector3d bump(14.0, 0.0, 22.0);
+  const double rb = 6.5;
+  Sample s;
+  s.name = "top_bump";
+  s.what =
+      "top: cone (flat tip r ~0.9 mm) to r 24 mm at z 13, rim to z 19, shoulder to r 8 at z 23, "
+      "stem r 3 to z 33; plus a sphere r 6.5 mm at (14, 0, 22)";
+  s.stand = false;
+  s.kind = Kind::kSpin;
+  s.strict_spin = true;
+  s.sdf = [=](const Vector3d& p) {
+    return aboveGround(std::min(revolved(prof, p), sphere(p, bump, rb)), p);
+  };
+  s.lo = Vector3d(-24.0, -24.0, 0.0);
+  s.hi = Vector3d(24.0, 24.0, 33.0);
+  return s;
+}
+
+// (e) A top whose upper part is tilted and offset: the cone of topProfile() up to z = 13 about
+// the z axis through the tip, and the rest (rim, shoulder, stem) tilted 5 deg about y (pivot on
+// the axis at z = 13) and shifted 1.5 mm towards +x.
+Sample topTilted() {
+  const std::vector<Vector2d> low = {{0.0, -0.6}, {24.0, 13.0}, {0.0, 13.0}};
+  const std::vector<Vector2d> up = {{0.0, 12.0}, {24.0, 12.0}, {24.0, 19.0}, {8.0, 23.0},
+                                    {3.0, 23.0}, {3.0, 33.0}, {0.0, 33.0}};
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(deg(5.0), Vector3d::UnitY()).toRotationMatrix();
+  const Vector3d pivot(1.5, 0.0, 13.0);
+  Sample s;
+  s.name = "top_tilted";
+  s.what =
+      "top: the cone of top_bump up to z 13, the rim, shoulder and stem above it tilted 5 deg "
+      "about y (pivot at z 13) and shifted 1.5 mm towards +x";
+  s.stand = false;
+  s.kind = Kind::kSpin;
+  s.strict_spin = true;
+  s.sdf = [=](const Vector3d& p) {
+    const Vector3d q = rot.transpose() * (p - pivot) + Vector3d(0.0, 0.0, 13.0);
+    return aboveGround(std::min(revolved(low, p), revolved(up, q)), p);
+  };
+  s.lo = Vector3d(-25.0, -25.0, 0.0);
+  s.hi = Vector3d(28.0, 25.0, 34.0);
+  return s;
+}
+
+// (f) An asymmetric yo-yo spinning about x: disc A r 24 mm, x in [-11, -4], centred on the
+// axle (y 0, z 24); disc B r 21 mm, x in [4, 11], its centre 1.3 mm above and 0.5 mm beside
+// the axle (y 0.5, z 25.3); axle r 5 mm between them; rounded rims (r 1.5 mm); everything
+// lowered 0.2 mm and cut flat at z = 0. Disc A alone sets the y and z extent, so the centre of
+// the bounding box (the default yo-yo spin point) is 0.1 mm above the axle (the flat cut).
+Sample yoyo() {
+  const double ra = 24.0, rb = 21.0, axle_z = 24.0, round = 1.5;
+  const Vector3d cb(0.0, 0.5, 25.3);
+  // A disc about x: x in [x0, x1], radius r, centre (y, z) c, edges rounded by `round`.
+  auto disc = [round](const Vector3d& p, double x0, double x1, double r, const Vector3d& c) {
+    const Vector2d q(std::hypot(p.y() - c.y(), p.z() - c.z()), p.x() - 0.5 * (x0 + x1));
+    const Vector2d half(r - round, 0.5 * (x1 - x0) - round);
+    const Vector2d d(q.x() - half.x(), std::abs(q.y()) - half.y());
+    return Vector2d(std::max(d.x(), 0.0), std::max(d.y(), 0.0)).norm() +
+           std::min(std::max(d.x(), d.y()), 0.0) - round;
+  };
+  const double cut = 0.2;
+  Sample s;
+  s.name = "yoyo";
+  s.what =
+      "yo-yo about x: disc r 24 mm (x -11..-4) on the axle y 0, z 23.8; disc r 21 mm "
+      "(x 4..11) 1.3 mm above and 0.5 mm beside the axle; axle r 5; rims rounded 1.5 mm; "
+      "flat cut 0.2 mm";
+  s.stand = false;
+  s.kind = Kind::kYoyo;
+  s.strict_spin = true;
+  const Vector3d ca(0.0, 0.0, axle_z - cut), cbb = cb - Vector3d(0.0, 0.0, cut);
+  s.sdf = [=](const Vector3d& p) {
+    const double a = disc(p, -11.0, -4.0, ra, ca);
+    const double b = disc(p, 4.0, 11.0, rb, cbb);
+    const double axle = disc(p, -5.0, 5.0, 5.0, ca);
+    return aboveGround(std::min({a, b, axle}), p);
+  };
+  s.lo = Vector3d(-11.0, -24.0, 0.0);
+  s.hi = Vector3d(11.0, 24.0, 48.0);
   return s;
 }
 
@@ -309,7 +437,7 @@ int run(const std::string& dir) {
       "voxel %.2f mm (mesh, adaptivity %.3f), %.2f mm (.vdb, half width %.0f), "
       "contact eps %.2f mm, check erosion %.1f mm\n",
       kMeshVoxelMm, kAdaptivity, kVdbVoxelMm, kVdbHalfWidth, kContactEpsMm, kErodeMm);
-  for (const Sample& s : {tower(), spheres(), ellipsoidSample()}) {
+  for (const Sample& s : {tower(), spheres(), ellipsoidSample(), topBump(), topTilted(), yoyo()}) {
     const sfcarve::TriMesh mesh = extractMesh(*sampleSdf(s, kMeshVoxelMm));
     const sfcarve::MeshTopology topo = sfcarve::analyzeTopology(mesh);
     const sfcarve::Moments mom = sfcarve::meshMoments(mesh);
@@ -326,8 +454,22 @@ int run(const std::string& dir) {
                 c.centroid.x(), c.centroid.y(), c.area_mm2, c.hull.size());
     std::printf("  COM offset from contact centre %.2f mm, margin %.2f mm\n",
                 (com.head<2>() - c.centroid).norm(), margin);
-    bool good = topo.closed() && topo.oriented() && topo.shells.size() == 1 && !c.pointed();
-    if (s.stand) {
+    bool good = topo.closed() && topo.oriented() && topo.shells.size() == 1 &&
+                (s.strict_spin || !c.pointed());
+    if (s.strict_spin) {
+      // The spin goal (sfcarve carve --goal spin|yoyo, default tolerances) is missed solid.
+      const int axis = s.kind == Kind::kYoyo ? 0 : 2;
+      const Vector3d point = sfcarve::defaultSpinPoint(mesh, c, axis);
+      const sfcarve::SpinFigures f = sfcarve::spinFigures(mom, point, axis);
+      std::printf(
+          "  spin about %s through (%.3f, %.3f, %.3f)%s: E_spin %.4f, com %.3f mm from the axis, "
+          "largest principal axis %.2f deg from it, moments %.4g %.4g %.4g mm^5\n",
+          sfcarve::spinAxisName(axis), point.x(), point.y(), point.z(),
+          axis == 2 && c.pointed() ? " (pointed)" : "", f.e_spin, f.com_offset_mm,
+          f.axis_angle_deg, f.principal_moments[0], f.principal_moments[1],
+          f.principal_moments[2]);
+      good = good && !sfcarve::checkSpinGoal(f, sfcarve::SpinTolerance{}).reached;
+    } else if (s.stand) {
       const Check k = carveCheck(s, mom, c);
       std::printf(
           "  check: removing %.0f mm^3 (interior eroded %.1f mm, far side) moves the COM "
@@ -358,6 +500,11 @@ int run(const std::string& dir) {
       ok = false;
     }
     sfcarve::writeMesh(dir + "/" + s.name + ".obj", mesh, sfcarve::MeshFormat::kObj);
+    if (s.strict_spin) {
+      std::printf("  wrote %s.obj (%ju bytes)\n", s.name.c_str(),
+                  static_cast<uintmax_t>(std::filesystem::file_size(dir + "/" + s.name + ".obj")));
+      continue;
+    }
     std::vector<openvdb::Vec3s> pts;
     std::vector<openvdb::Vec3I> tris;
     for (const auto& v : mesh.vertices) pts.emplace_back(v.x(), v.y(), v.z());

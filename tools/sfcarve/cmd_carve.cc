@@ -28,10 +28,37 @@ static Eigen::Vector2d parseXY(const std::string& s) {
   return {x, y};
 }
 
+static Eigen::Vector3d parseXYZ(const std::string& s) {
+  std::istringstream in(s);
+  double x, y, z;
+  char c1, c2;
+  if (!(in >> x >> c1 >> y >> c2 >> z) || c1 != ',' || c2 != ',' || !(in >> std::ws).eof())
+    throw Error(ErrorCode::kBadOptions, "--spin-point must be X,Y,Z in mm (got '" + s + "')");
+  return {x, y, z};
+}
+
+// The table-3 lines of a spin / yoyo carve.
+static void printSpinFigures(const CarveResult& r) {
+  const SpinFigures& m = r.measured_spin;
+  std::printf("spin axis      %s through (%.3f, %.3f, %.3f) mm\n", spinAxisName(m.axis), r.spin_point.x(),
+              r.spin_point.y(), r.spin_point.z());
+  auto row = [](const char* name, const SpinFigures& f) {
+    std::printf("  %-12s E_spin %.4f | com %.4f mm from the axis | largest axis %.3f deg | "
+                "moments %.5g %.5g %.5g mm^5\n",
+                name, f.e_spin, f.com_offset_mm, f.axis_angle_deg, f.principal_moments[0],
+                f.principal_moments[1], f.principal_moments[2]);
+  };
+  row("input", r.input.spin);
+  row("idealized", r.idealized.spin);
+  row("naive", r.naive.spin);
+  row("dithered", r.dithered.spin);
+  row("mesh", m);
+}
+
 int runCarve(int argc, char** argv) {
   ModelFlags f;
   CarveOptions co;
-  std::string in, outdir, goal = "stand", format = "stl", target;
+  std::string in, outdir, goal = "stand", format = "stl", target, spin_point, axis;
   bool no_refine = false;
   PrintFlags pf;
   po::options_description main(
@@ -43,9 +70,16 @@ int runCarve(int argc, char** argv) {
   main.add_options()("help,h", "show this help")
       ("input", po::value(&in), "input model (.obj .stl .ply .off, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
-      ("goal", po::value(&goal)->default_value("stand"), "stand | spin")
+      ("goal", po::value(&goal)->default_value("stand"), "stand | spin (a top, about z) | yoyo (about --axis x|y)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
       ("target", po::value(&target), "stand target X,Y in mm (default: centre of the contact region)")
+      ("axis", po::value(&axis), "yoyo: the horizontal spin axis, x | y (spin: z)")
+      ("spin-point", po::value(&spin_point), "spin/yoyo: a point X,Y,Z (mm, world) of the spin axis (default spin: the lowest point of a pointed bottom, else the centre of the contact region; yoyo: the centre of the bounding box)")
+      ("w-spin", po::value(&co.w_spin)->default_value(co.w_spin), "spin/yoyo: weight of E_spin = (I11^2 + I22^2 + 2 I12^2) / I33^2 (axis 3 = spin axis)")
+      ("w-com", po::value(&co.w_com)->default_value(co.w_com), "spin/yoyo: weight of E_com, the squared distance (mm^2) of the centre of mass from the spin axis, per mm^2")
+      ("w-axis", po::value(&co.w_axis)->default_value(co.w_axis), "spin/yoyo: weight of E_axis = (I13^2 + I23^2) / I33^2 (the spin axis is a principal axis)")
+      ("spin-tol-deg", po::value(&co.spin_tol.axis_deg)->default_value(co.spin_tol.axis_deg), "spin/yoyo goal: the largest-moment principal axis at most this far from the spin axis, degrees")
+      ("spin-tol-mm", po::value(&co.spin_tol.com_mm)->default_value(co.spin_tol.com_mm), "spin/yoyo goal: the centre of mass at most this far from the spin axis, mm")
       ("contact-eps", po::value(&co.contact_eps_mm)->default_value(0.1), "height above the lowest point that counts as ground contact, mm")
       ("tmin", po::value(&co.t_min_mm)->default_value(0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
@@ -63,7 +97,12 @@ int runCarve(int argc, char** argv) {
   if (outdir.empty()) throw Error(ErrorCode::kBadOptions, "no output directory given: use -o OUTDIR");
   if (goal == "stand") co.goal = Goal::kStand;
   else if (goal == "spin") co.goal = Goal::kSpin;
-  else throw Error(ErrorCode::kBadOptions, "--goal must be stand or spin (got '" + goal + "')");
+  else if (goal == "yoyo") co.goal = Goal::kYoyo;
+  else throw Error(ErrorCode::kBadOptions, "--goal must be stand, spin or yoyo (got '" + goal + "')");
+  if (!axis.empty()) co.spin_axis = parseSpinAxis(axis);
+  if (co.goal == Goal::kYoyo && axis.empty())
+    throw Error(ErrorCode::kBadOptions, "--goal yoyo needs --axis x or y");
+  if (!spin_point.empty()) co.spin_point = parseXYZ(spin_point);
   if (!target.empty()) co.target = parseXY(target);
   co.refine = !no_refine;
   parseMeshFormat(format);
@@ -111,7 +150,8 @@ int runCarve(int argc, char** argv) {
   std::printf("com predicted  (%.3f, %.3f, %.3f) mm, measured on mesh differs by %.4f mm\n",
               r.predicted.centreOfMass().x(), r.predicted.centreOfMass().y(), r.predicted.centreOfMass().z(),
               r.com_difference_mm);
-  std::printf("support margin %.3f mm (measured %.3f mm)\n", r.margin_mm, r.measured_margin_mm);
+  if (isSpinGoal(co.goal)) printSpinFigures(r);
+  else std::printf("support margin %.3f mm (measured %.3f mm)\n", r.margin_mm, r.measured_margin_mm);
   std::printf("voids          %.6g mm^3 (%.1f%% of the body), %zu cavities, %zu void triangles\n",
               r.void_volume_mm3, 100 * r.void_volume_mm3 / model.body.v, r.voids.cavities, r.voids.triangles);
   if (!r.print_model.solid())
@@ -128,6 +168,13 @@ int runCarve(int argc, char** argv) {
                  "sfcarve: the model cannot be balanced by carving alone: best support margin %.3f mm "
                  "(the centre of mass stays outside the support polygon); the best result was written\n",
                  r.margin_mm);
+    return kExitGoalNotReached;
+  }
+  if (isSpinGoal(co.goal) && !r.goal_reached) {
+    std::fprintf(stderr,
+                 "sfcarve: the model cannot be made to spin by carving alone: %s; the best result "
+                 "was written\n",
+                 r.goal_message.c_str());
     return kExitGoalNotReached;
   }
   return kExitOk;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 #include "cli_common.h"
@@ -58,8 +59,8 @@ static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
 int runVerify(int argc, char** argv) {
   VerifyOptions opt;
   MeshReadOptions read;
-  std::string mesh_path, json_path, gcode_path, report_path;
-  double min_margin = 0.0;
+  std::string mesh_path, json_path, gcode_path, report_path, axis, spin_point;
+  double min_margin = 0.0, spin_tol_deg = 0.0;
   int threads = 0;
   bool quiet = false;
 
@@ -93,7 +94,17 @@ int runVerify(int argc, char** argv) {
       ("max-spin-energy", po::value(&opt.max_spin_energy)->default_value(0.0),
        "with --spin: fail when E_spin exceeds this (0 = off)")
       ("max-axis-angle", po::value(&opt.max_axis_angle_deg)->default_value(0.0),
-       "with --spin: fail when the largest principal axis is farther from z, degrees (0 = off)")
+       "with --spin: fail when the largest principal axis is farther from the spin axis, "
+       "degrees (0 = off)")
+      ("spin-tol-deg", po::value(&spin_tol_deg),
+       "with --spin: same as --max-axis-angle (the name sfcarve carve uses)")
+      ("spin-tol-mm", po::value(&opt.max_com_offset_mm)->default_value(0.0),
+       "with --spin: fail when the centre of mass is farther from the spin axis, mm (0 = off)")
+      ("axis", po::value(&axis)->default_value("z"),
+       "with --spin: the spin axis, z (a top) or x | y (a yo-yo, carve --goal yoyo)")
+      ("spin-point", po::value(&spin_point),
+       "with --spin: a point X,Y,Z (mm) of the spin axis (default z: the lowest point of a "
+       "pointed bottom, else the centre of the contact region; x, y: the bounding-box centre)")
       ("worst", po::value(&opt.worst_layers)->default_value(opt.worst_layers),
        "how many worst layers to list per defect kind")
       ("up", po::value(&read.up)->default_value(read.up),
@@ -131,6 +142,11 @@ int runVerify(int argc, char** argv) {
     std::cout << d << "\n";
     return kExitOk;
   }
+  if (vm.count("spin-tol-deg")) {
+    if (!vm["max-axis-angle"].defaulted() && opt.max_axis_angle_deg != spin_tol_deg)
+      throw Error(ErrorCode::kBadOptions, "--spin-tol-deg and --max-axis-angle disagree");
+    opt.max_axis_angle_deg = spin_tol_deg;
+  }
   if (!gcode_path.empty()) {
     if (!mesh_path.empty())
       throw Error(ErrorCode::kBadOptions, "give either MESH or --gcode FILE, not both");
@@ -146,6 +162,17 @@ int runVerify(int argc, char** argv) {
     throw Error(ErrorCode::kBadOptions, "--report and --min-margin need --gcode");
   if (mesh_path.empty())
     throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
+  if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
+  else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");
+  if (!spin_point.empty()) {
+    std::istringstream in(spin_point);
+    Eigen::Vector3d p;
+    char c1 = 0, c2 = 0;
+    if (!(in >> p.x() >> c1 >> p.y() >> c2 >> p.z()) || c1 != ',' || c2 != ',' ||
+        !(in >> std::ws).eof())
+      throw Error(ErrorCode::kBadOptions, "--spin-point must be X,Y,Z in mm (got '" + spin_point + "')");
+    opt.spin_point = p;
+  }
   std::string err;
   if (!opt.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
   if (!read.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
