@@ -248,6 +248,7 @@ struct SpinCase {
   const char* carve_args;   // goal and axis
   const char* verify_args;  // axis
 };
+void PrintTo(const SpinCase& c, std::ostream* os) { *os << c.name << " " << c.carve_args; }
 
 // Every shipped spin / yo-yo sample misses the goal solid, reaches it after carving (exit 0),
 // and `sfcarve verify --spin` on the written mesh finds: axis within 1 deg, com within 0.1 mm
@@ -282,7 +283,7 @@ TEST_P(CarveSpinSample, SpinsAfterCarvingAndPassesVerify) {
   EXPECT_LT(v["spin"]["e_spin"].get<double>(), solid["spin"]["e_spin"].get<double>());
   EXPECT_TRUE(v["topology"]["closed"].get<bool>());
   EXPECT_TRUE(v["topology"]["oriented"].get<bool>());
-  EXPECT_GT(v["topology"]["shells"].size(), 1u) << "no voids were carved";
+  EXPECT_GT(v["topology"]["void_shells"].get<int>(), 0) << "no voids were carved";
   // The report agrees with verify: input = the solid, measured_on_mesh = the written mesh.
   const nlohmann::json& s = rep["spin"];
   EXPECT_TRUE(s["goal_reached"].get<bool>());
