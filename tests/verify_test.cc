@@ -538,6 +538,43 @@ TEST(VerifySpin, PointedBottomUsesLowestPoint) {
   EXPECT_NEAR(r.spin.e_spin, 2.0 * 0.625 * 0.625, 0.01);
 }
 
+// A yo-yo axis (x or y) through the bounding-box centre or a given point, and the com
+// tolerance: figures about the chosen axis (closed form of a box), failures by threshold.
+TEST(VerifySpin, HorizontalAxisAndComTolerance) {
+  VerifyOptions o;
+  o.spin = true;
+  o.spin_axis = 0;
+  // Box 10 x 40 x 40 (a disc about x): I_xx = m (40^2 + 40^2) / 12 = the largest.
+  const TriMesh disc = box(Vector3d(0, 0, 0), Vector3d(10, 40, 40));
+  const VerifyReport r = verifyMesh(disc, o);
+  ASSERT_TRUE(r.has_spin);
+  EXPECT_EQ(r.spin.axis, 0);
+  EXPECT_NEAR((r.spin.axis_point_mm - Vector3d(5, 20, 20)).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(r.spin.e_spin, 2.0 * std::pow(1700.0 / 3200.0, 2), 1e-9);
+  EXPECT_NEAR(r.spin.e_axis, 0.0, 1e-12);
+  EXPECT_NEAR(r.spin.axis_angle_deg, 0.0, 1e-6);
+  EXPECT_NEAR(r.spin.com_offset_mm, 0.0, 1e-9);
+  EXPECT_TRUE(r.passed()) << r.summary();
+  // About y it is a 90 deg miss; an axis point 0.3 mm off in z (offsets along x do not count).
+  o.spin_point = Vector3d(-7.0, 20.0, 20.3);
+  o.max_com_offset_mm = 0.1;
+  const VerifyReport off = verifyMesh(disc, o);
+  EXPECT_NEAR(off.spin.com_offset_mm, 0.3, 1e-9);
+  ASSERT_FALSE(off.passed());
+  EXPECT_NE(off.failures[0].find("centre of mass is 0.3000 mm from the spin axis"), std::string::npos)
+      << off.failures[0];
+  o.max_com_offset_mm = 0.5;
+  EXPECT_TRUE(verifyMesh(disc, o).passed());
+  o.spin_axis = 1;
+  o.max_axis_angle_deg = 1.0;
+  const VerifyReport y = verifyMesh(disc, o);
+  EXPECT_NEAR(y.spin.axis_angle_deg, 90.0, 1e-6);
+  EXPECT_FALSE(y.passed());
+  o.spin_axis = 3;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+}
+
 // ---------------------------------------------------------------------------------------
 // Report formats and the CLI.
 
