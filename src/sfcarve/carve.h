@@ -93,7 +93,8 @@ struct CarveOptions {
 // w_axis = 1 / (g sin(tol_deg / 2))^2, where g = (I_3 - I_2) / I_3 of the structure (the
 // relative gap between the two largest principal moments: a rotation of the principal frame by
 // theta gives E_axis ~ (g sin theta)^2). The polished structure is kept when its goal score
-// max(axis_deg / tol_deg, com_mm / tol_mm) is lower.
+// max(axis_deg / tol_deg, com_mm / tol_mm) is lower; CarveResult::dithered (table 2 and 3) is
+// then the figure of the polished structure.
 struct SpinPolish {
   bool ran = false;       // the structure missed half the tolerances: refine ran
   bool kept = false;      // ... and its result was kept
