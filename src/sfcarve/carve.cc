@@ -222,7 +222,8 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     ro.tau_min = tau_min;
     ro.min_void_width = min_width;
     ro.max_passes = opt.refine_max_passes;
-    r.polish = polishSpinGoal(model.body, spec, opt.spin_tol, ro, &best);
+    ro.print = pm;
+    r.polish = polishSpinGoal(body, spec, opt.spin_tol, ro, &best);
     r.refine_seconds += r.polish.refine.seconds;
     if (r.polish.kept) {
       best_fig = evaluate(best);
@@ -251,7 +252,9 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.measured_margin_mm = signedMargin(r.contact.hull, r.measured.centreOfMass().head<2>());
   if (isSpinGoal(opt.goal)) {
     r.measured_spin = spinFigures(r.measured, r.spin_point, so.spin_axis);
-    const SpinGoalCheck check = checkSpinGoal(r.measured_spin, opt.spin_tol);
+    // The mesh is solid: with sparse infill the print model's prediction is what spins.
+    const SpinGoalCheck check =
+        checkSpinGoal(pm.solid() ? r.measured_spin : r.dithered.spin, opt.spin_tol);
     r.goal_reached = check.reached;
     r.goal_message = check.message;
   }

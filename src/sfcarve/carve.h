@@ -146,7 +146,8 @@ struct CarveResult {
   PrintBodyResult print_body;    // uncarved print (only when the model is not solid)
   Moments solid_predicted;       // body - hollow boxes (= predicted when solid), world mm
   double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon
-  // stand: margin > 0; spin / yoyo: checkSpinGoal(measured_spin, spin_tol).reached.
+  // stand: margin > 0; spin / yoyo: checkSpinGoal(measured_spin, spin_tol).reached (with a
+  // sparse-infill print model: of dithered.spin, the predicted print; the mesh is solid).
   bool goal_reached = false;
   std::string goal_message;      // why the goal was missed (empty when reached)
   SpinFigures measured_spin;     // spin / yoyo: the figures of `measured`
@@ -170,7 +171,9 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& options,
                   const ProgressCallback& progress = nullptr);
 
 // Runs the goal polish (see SpinPolish) on *s (support-free, refined with `spec`). `spec` is
-// the carve's spin / yoyo objective, `refine_options` those of the carve's refine calls.
+// the carve's spin / yoyo objective, `refine_options` those of the carve's refine calls (its
+// print model too); `body` the moments the carve scores against (the body, or the uncarved
+// print for sparse infill): the figures are those of body - removedMoments(*s, print).
 SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
                           const SpinTolerance& tol, const RefineOptions& refine_options,
                           Structure* s);

@@ -4,6 +4,7 @@
 
 #include "sfcarve/carve.h"
 #include "sfcarve/integrals.h"
+#include "sfcarve/print_model.h"
 
 namespace sfcarve {
 
@@ -21,15 +22,16 @@ SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
                           const SpinTolerance& tol, const RefineOptions& refine_options,
                           Structure* s) {
   SpinPolish p;
-  p.before = spinFigures(body - voidMoments(*s), spec.spin_point, spec.spin_axis);
+  const PrintModel& pm = refine_options.print;
+  p.before = spinFigures(body - removedMoments(*s, pm), spec.spin_point, spec.spin_axis);
   p.after = p.before;
   SpinTolerance half = tol;
   half.axis_deg *= 0.5;
   half.com_mm *= 0.5;
   if (checkSpinGoal(p.before, half).reached) return p;
   p.ran = true;
-  const Eigen::Vector3d& pm = p.before.principal_moments;
-  const double gap = std::max((pm[2] - pm[1]) / pm[2], 1e-3);
+  const Eigen::Vector3d& moments = p.before.principal_moments;
+  const double gap = std::max((moments[2] - moments[1]) / moments[2], 1e-3);
   ObjectiveSpec ps = spec;
   ps.w_spin = 0.0;
   ps.w_com = 1.0 / (half.com_mm * half.com_mm);
@@ -39,7 +41,8 @@ SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
   p.w_axis = ps.w_axis;
   Structure t = *s;
   p.refine = refine(body, ps, &t, refine_options);
-  const SpinFigures after = spinFigures(body - voidMoments(t), spec.spin_point, spec.spin_axis);
+  const SpinFigures after =
+      spinFigures(body - removedMoments(t, pm), spec.spin_point, spec.spin_axis);
   if (goalScore(after, tol) < goalScore(p.before, tol)) {
     p.kept = true;
     p.after = after;
