@@ -40,6 +40,7 @@ bool CarveOptions::IsValid(std::string* error) const {
   };
   if (!(t_min_mm > 0) || !std::isfinite(t_min_mm)) return fail("CarveOptions::t_min_mm must be > 0 mm");
   if (!(contact_eps_mm >= 0) || !std::isfinite(contact_eps_mm)) return fail("CarveOptions::contact_eps_mm must be >= 0 mm");
+  if (!(min_margin_mm >= 0) || !std::isfinite(min_margin_mm)) return fail("CarveOptions::min_margin_mm must be >= 0 mm");
   if (max_iterations < 1) return fail("CarveOptions::max_iterations must be >= 1");
   if (!(tau_start > 0 && tau_start < 0.5)) return fail("tau_start must be in (0, 0.5)");
   if (solver_iterations < 1) return fail("solver iterations must be >= 1");
@@ -196,7 +197,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.void_volume_mm3 = voids.v;
   r.mass_saved = voids.v / model.body.v;
   r.margin_mm = signedMargin(r.contact.hull, r.predicted.centreOfMass().head<2>());
-  r.goal_reached = opt.goal == Goal::kStand ? r.margin_mm > 0 : true;
+  r.goal_reached = opt.goal == Goal::kStand ? r.margin_mm >= opt.min_margin_mm : true;
 
   say("meshing voids");
   const auto t_mesh = Clock::now();

@@ -51,6 +51,9 @@ struct CarveOptions {
   Goal goal = Goal::kStand;
   std::optional<Eigen::Vector2d> target;  // stand: world xy mm; default the contact centroid
   double contact_eps_mm = 0.1;            // height band above the lowest z that touches ground
+  // Stand goal: reached only when the centre of mass is at least this far inside the support
+  // polygon, mm (a centre of mass 0.1 mm inside tips over on a real printed base).
+  double min_margin_mm = 1.0;
   double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm
   int max_iterations = 5;                 // carve iterations (solve + dither), >= 1
   double tau_start = 0.45;                // solver start, lattice units, in (0, 0.5)
@@ -99,7 +102,7 @@ struct CarveResult {
   bool support_free = false;     // isSupportFree(structure), checked independently
   Moments predicted;             // exact model: body - hollow boxes, world mm
   double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon
-  bool goal_reached = false;     // stand: margin > 0
+  bool goal_reached = false;     // stand: margin >= CarveOptions::min_margin_mm
   VoidMeshResult voids;          // grid + inward void surfaces
   TriMesh mesh;                  // outer surface + void surfaces: the printable mesh
   Moments measured;              // moments of `mesh` (divergence theorem)

@@ -7,12 +7,14 @@
 
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
+#include "sfcarve/topology.h"
 #include "sfcarve/vdb_io.h"
 
 namespace sfcarve {
 
 bool PrepareOptions::IsValid(std::string* error) const {
   if (!read.IsValid(error) || !shell.IsValid(error) || !lattice.IsValid(error)) return false;
+  if (!base_cut.IsValid(error)) return false;
   if (!(target_cells >= 1)) {
     if (error) *error = "target cell count must be >= 1";
     return false;
@@ -48,6 +50,16 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     r.outer = std::move(mr.mesh);
     r.warnings = mr.warnings;
     mesh_ok = mr.topology.closed() && mr.topology.oriented();
+  }
+  if (o.base_cut.depth_mm > 0) {
+    // An open input gets its holes filled first, so the section loops close.
+    if (!mesh_ok && analyzeTopology(r.outer).boundary_edges > 0) r.outer = fillHoles(r.outer);
+    r.base_cut = cutBase(r.outer, o.base_cut);
+    r.outer = std::move(r.base_cut.mesh);
+    r.base_cut.mesh = TriMesh();
+    r.base_cut_applied = true;
+    const MeshTopology t = analyzeTopology(r.outer);
+    mesh_ok = t.closed() && t.oriented();
   }
   r.body = meshMoments(r.outer);
   if (!(std::abs(r.body.v) > 0) || !std::isfinite(r.body.v))

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "sfcarve/base_cut.h"
 #include "sfcarve/lattice.h"
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/moments.h"
@@ -19,6 +20,7 @@ struct PrepareOptions {
   ShellOptions shell;      // --voxel --shell
   LatticeOptions lattice;  // --cell --alpha
   double target_cells = 30000;  // used when lattice.cell_mm == 0
+  BaseCutOptions base_cut;      // --base-cut: cut flat at lowest z + depth first (0 = none)
   bool IsValid(std::string* error) const;
 };
 
@@ -31,6 +33,8 @@ struct PrepareResult {
   LatticeResult lattice;
   double cell_mm = 0.0;
   std::vector<std::string> warnings;
+  bool base_cut_applied = false;  // base_cut holds the cut figures (its mesh is `outer`)
+  BaseCutResult base_cut;         // mesh left empty; see base_cut.h
   double read_seconds = 0.0;
 };
 

@@ -42,7 +42,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"voxel_mm", model.shell.voxel_mm}, {"cells", model.lattice.grid->size()},
                   {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
   j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
-                  {"contact_eps_mm", opt.contact_eps_mm}, {"max_iterations", opt.max_iterations},
+                  {"contact_eps_mm", opt.contact_eps_mm}, {"min_margin_mm", opt.min_margin_mm},
+                  {"max_iterations", opt.max_iterations},
                   {"refine", opt.refine},
                   {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
   J contact;
@@ -53,6 +54,11 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   for (const auto& p : r.contact.hull) hull.push_back(vec(p));
   contact["support_polygon_mm"] = hull;
   j["contact"] = contact;
+  if (model.base_cut_applied)
+    j["base_cut"] = {{"depth_mm", model.base_cut.depth_mm}, {"plane_z_mm", model.base_cut.plane_z},
+                     {"removed_volume_mm3", model.base_cut.removed_volume_mm3},
+                     {"cap_area_mm2", model.base_cut.cap_area_mm2},
+                     {"cap_loops", model.base_cut.cap_loops}, {"cap_holes", model.base_cut.cap_holes}};
   j["target_mm"] = vec(r.target);
   J its = J::array();
   for (const auto& it : r.iterations) {

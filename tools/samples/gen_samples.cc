@@ -145,6 +145,56 @@ Sample ellipsoidSample() {
   return s;
 }
 
+// (d) A scan-like leaning capsule: radius 10 mm, 35 mm between the cap centres, tilted 30 deg
+// towards +x, whose underside is not flat but a slightly curved, uneven surface (a paraboloid
+// 0.02 mm^-1 r^2 with a 0.05 mm ripple) about 7 mm above the lower cap's lowest point: its
+// contact band at 0.1 mm is a patch of about 2 mm radius, too small to stand on even after
+// carving, until the base is cut flat. A few triangles are removed afterwards (holes).
+Sample scan() {
+  const double r = 10.0, len = 35.0, tilt = deg(30.0), cut = 7.0, k = 0.02, ripple = 0.05;
+  const Vector3d dir(std::sin(tilt), 0.0, std::cos(tilt));
+  const Vector3d a(0.0, 0.0, r - cut);
+  const Vector3d b = a + len * dir;
+  Sample s;
+  s.name = "scan";
+  s.what =
+      "scan-like leaning capsule r 10 mm, 35 mm between cap centres, tilted 30 deg towards +x, "
+      "curved uneven underside (0.02 r^2 + 0.05 mm ripple), 3 triangles missing";
+  s.stand = true;
+  s.sdf = [=](const Vector3d& p) {
+    const double under =
+        k * (p.x() * p.x() + p.y() * p.y()) +
+        ripple * std::sin(0.5 * p.x() + 0.3) * std::cos(0.4 * p.y()) - ripple * std::sin(0.3);
+    return std::max(capsule(p, a, b, r), under - p.z());
+  };
+  s.lo = Vector3d(-r, -r, -ripple - 0.1);
+  s.hi = Vector3d(b.x() + r, r, b.z() + r);
+  return s;
+}
+
+// Removes the triangle nearest to each point (by centroid): holes of a scan.
+sfcarve::TriMesh punchHoles(const sfcarve::TriMesh& m, const std::vector<Vector3d>& at) {
+  std::vector<char> drop(m.triangles.size(), 0);
+  for (const Vector3d& q : at) {
+    size_t best = 0;
+    double bd = 1e300;
+    for (size_t i = 0; i < m.triangles.size(); ++i) {
+      const auto& t = m.triangles[i];
+      const Vector3d c = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0;
+      if ((c - q).squaredNorm() < bd) {
+        bd = (c - q).squaredNorm();
+        best = i;
+      }
+    }
+    drop[best] = 1;
+  }
+  sfcarve::TriMesh out;
+  out.vertices = m.vertices;
+  for (size_t i = 0; i < m.triangles.size(); ++i)
+    if (!drop[i]) out.triangles.push_back(m.triangles[i]);
+  return out;
+}
+
 // ---- meshing ---------------------------------------------------------------------------------
 
 // Samples the SDF on a grid of voxel size h (world = (ijk + 1/2) h, so no sample lies on the
@@ -309,8 +359,14 @@ int run(const std::string& dir) {
       "voxel %.2f mm (mesh, adaptivity %.3f), %.2f mm (.vdb, half width %.0f), "
       "contact eps %.2f mm, check erosion %.1f mm\n",
       kMeshVoxelMm, kAdaptivity, kVdbVoxelMm, kVdbHalfWidth, kContactEpsMm, kErodeMm);
-  for (const Sample& s : {tower(), spheres(), ellipsoidSample()}) {
-    const sfcarve::TriMesh mesh = extractMesh(*sampleSdf(s, kMeshVoxelMm));
+  for (const Sample& s : {tower(), spheres(), ellipsoidSample(), scan()}) {
+    const bool is_scan = s.name == "scan";
+    sfcarve::TriMesh mesh = extractMesh(*sampleSdf(s, kMeshVoxelMm));
+    if (is_scan) {
+      const double top = s.hi.z() - 0.1;
+      mesh = punchHoles(mesh, {Vector3d(s.hi.x() - 10.0, 0.0, top), Vector3d(10.0, 10.0, 20.0),
+                               Vector3d(10.0, -10.0, 25.0)});
+    }
     const sfcarve::MeshTopology topo = sfcarve::analyzeTopology(mesh);
     const sfcarve::Moments mom = sfcarve::meshMoments(mesh);
     const sfcarve::ContactRegion c = sfcarve::contactRegion(mesh, {kContactEpsMm});
@@ -327,7 +383,11 @@ int run(const std::string& dir) {
     std::printf("  COM offset from contact centre %.2f mm, margin %.2f mm\n",
                 (com.head<2>() - c.centroid).norm(), margin);
     bool good = topo.closed() && topo.oriented() && topo.shells.size() == 1 && !c.pointed();
-    if (s.stand) {
+    if (is_scan) {
+      // Open (3 holes), and the solid falls on its contact patch.
+      std::printf("  holes: %zu boundary edges\n", topo.boundary_edges);
+      good = topo.boundary_edges == 9 && topo.oriented() && margin < -1.0;
+    } else if (s.stand) {
       const Check k = carveCheck(s, mom, c);
       std::printf(
           "  check: removing %.0f mm^3 (interior eroded %.1f mm, far side) moves the COM "
@@ -358,6 +418,11 @@ int run(const std::string& dir) {
       ok = false;
     }
     sfcarve::writeMesh(dir + "/" + s.name + ".obj", mesh, sfcarve::MeshFormat::kObj);
+    if (is_scan) {  // a scan ships as a mesh only
+      std::printf("  wrote %s.obj (%ju bytes)\n", s.name.c_str(),
+                  static_cast<uintmax_t>(std::filesystem::file_size(dir + "/" + s.name + ".obj")));
+      continue;
+    }
     std::vector<openvdb::Vec3s> pts;
     std::vector<openvdb::Vec3I> tris;
     for (const auto& v : mesh.vertices) pts.emplace_back(v.x(), v.y(), v.z());

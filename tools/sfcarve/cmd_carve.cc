@@ -4,12 +4,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "cli_common.h"
 #include "cli_run.h"
 #include "model_options.h"
 #include "sfcarve/atomic_file.h"
+#include "sfcarve/base_cut_search.h"
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_io.h"
@@ -31,6 +34,7 @@ int runCarve(int argc, char** argv) {
   CarveOptions co;
   std::string in, outdir, goal = "stand", format = "stl", target;
   bool no_refine = false;
+  BaseCutSearchOptions bs;
   po::options_description main(
       std::string("usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
                   "Carves support-free voids so the printed model stands (or spins). Writes\n"
@@ -44,6 +48,8 @@ int runCarve(int argc, char** argv) {
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
       ("target", po::value(&target), "stand target X,Y in mm (default: centre of the contact region)")
       ("contact-eps", po::value(&co.contact_eps_mm)->default_value(0.1), "height above the lowest point that counts as ground contact, mm")
+      ("min-margin", po::value(&co.min_margin_mm)->default_value(1.0), "stand goal: the centre of mass must be at least this far inside the support polygon, mm")
+      ("max-base-cut", po::value(&bs.max_cut_mm)->default_value(3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
       ("tmin", po::value(&co.t_min_mm)->default_value(0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
       ("no-refine", po::bool_switch(&no_refine), "skip the post-dither refinement (local search on the exact energy)")
@@ -65,8 +71,11 @@ int runCarve(int argc, char** argv) {
   co.refine = !no_refine;
   parseMeshFormat(format);
   checkModelFlags(f, vm);
-  co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   std::string err;
+  if (!bs.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (f.base_cut_auto && co.goal != Goal::kStand)
+    throw Error(ErrorCode::kBadOptions, "--base-cut auto is for --goal stand");
+  co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   if (!co.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
   {
     std::error_code ec;
@@ -81,11 +90,40 @@ int runCarve(int argc, char** argv) {
     std::snprintf(b, sizeof b, "%-8s %8.3f s", s.c_str(), sec);
     progress(b);
   };
-  PrepareResult model = prepare(in, f.prepare, stage);
-  for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
-  progress(std::to_string(model.lattice.grid->size()) + " cells");
-  CarveResult r = carve(model, co, progress);
-  const std::string report = carveReportJson(model, co, r, in);
+  PrepareResult model;
+  CarveResult r;
+  std::optional<BaseCutSearchResult> search, hint;
+  if (f.base_cut_auto) {
+    search = searchBaseCut(in, f.prepare, co, bs, &model, &r, progress);
+    for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
+  } else {
+    model = prepare(in, f.prepare, stage);
+    for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
+    progress(std::to_string(model.lattice.grid->size()) + " cells");
+    r = carve(model, co, progress);
+  }
+  if (co.goal == Goal::kStand && !r.goal_reached && !f.base_cut_auto) {
+    // What would help: the smallest base cut under the maximum, from the bounds only. Cuts
+    // are measured from the lowest point of the input, so an explicit cut is added to.
+    progress("goal not reached: bounding the base cut that would help");
+    PrepareOptions p0 = f.prepare;
+    const double done = p0.base_cut.depth_mm;
+    p0.base_cut.depth_mm = 0;
+    const TriMesh* uncut = &model.outer;
+    PrepareResult m0;
+    if (done > 0) {
+      m0 = prepare(in, p0);
+      uncut = &m0.outer;
+    }
+    hint = boundBaseCut(in, p0, co, *uncut, bs, progress);
+  }
+  std::string report = carveReportJson(model, co, r, in);
+  if (search || hint) {
+    auto j = nlohmann::ordered_json::parse(report);
+    j[search ? "base_cut_search" : "base_cut_hint"] =
+        nlohmann::ordered_json::parse(baseCutSearchJson(search ? *search : *hint, bs));
+    report = j.dump(2) + "\n";
+  }
   CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report);
 
   std::printf("cells          %zu (cell %.4g mm, alpha %.4g deg)\n", model.lattice.grid->size(), model.cell_mm,
@@ -110,14 +148,40 @@ int runCarve(int argc, char** argv) {
   std::printf("voids          %.6g mm^3 (%.1f%% of the body), %zu cavities, %zu void triangles\n",
               r.void_volume_mm3, 100 * r.mass_saved, r.voids.cavities, r.voids.triangles);
   std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
+  if (model.base_cut_applied)
+    std::printf("base cut       %.4g mm (plane z %.4g mm): removed %.6g mm^3, cap %.6g mm^2, %zu loops\n",
+                model.base_cut.depth_mm, model.base_cut.plane_z, model.base_cut.removed_volume_mm3,
+                model.base_cut.cap_area_mm2, model.base_cut.cap_loops);
+  if (search)
+    for (const auto& t : search->trials)
+      std::printf("base cut try   %.3f mm %-9s margin %.3f mm%s\n", t.depth_mm, t.kind.c_str(),
+                  t.margin_mm, t.reaches ? " (reaches)" : "");
   std::printf("time           %.2f s\n", total.seconds());
   std::printf("wrote          %s\n               %s\n               %s\n", out.mesh_path.c_str(),
               out.vdb_path.c_str(), out.json_path.c_str());
   if (co.goal == Goal::kStand && !r.goal_reached) {
+    std::string help;
+    char b[256];
+    if (f.base_cut_auto) {
+      std::snprintf(b, sizeof b, "; no base cut up to --max-base-cut %.3g mm reaches it", bs.max_cut_mm);
+      help = b;
+    } else if (hint && (hint->idealized_depth_mm || hint->solid_depth_mm)) {
+      const double d = hint->idealized_depth_mm ? *hint->idealized_depth_mm : *hint->solid_depth_mm;
+      std::snprintf(b, sizeof b,
+                    "; a base cut of at least %.3g mm would help (--base-cut %.3g or --base-cut "
+                    "auto; solid model: %s)",
+                    d, d, hint->solid_depth_mm ? (std::to_string(*hint->solid_depth_mm) + " mm").c_str()
+                                                : "none under the maximum");
+      help = b;
+    } else if (hint) {
+      std::snprintf(b, sizeof b, "; no base cut up to --max-base-cut %.3g mm would reach it",
+                    bs.max_cut_mm);
+      help = b;
+    }
     std::fprintf(stderr,
                  "sfcarve: the model cannot be balanced by carving alone: best support margin %.3f mm "
-                 "(the centre of mass stays outside the support polygon); the best result was written\n",
-                 r.margin_mm);
+                 "(required --min-margin %.3g mm); the best result was written%s\n",
+                 r.margin_mm, co.min_margin_mm, help.c_str());
     return kExitGoalNotReached;
   }
   return kExitOk;

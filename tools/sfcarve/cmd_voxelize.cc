@@ -35,6 +35,8 @@ int runVoxelize(int argc, char** argv) {
   if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
   if (out.empty()) throw Error(ErrorCode::kBadOptions, "no output given: use -o OUT.vdb");
   checkModelFlags(f, vm);
+  if (f.base_cut_auto)
+    throw Error(ErrorCode::kBadOptions, "--base-cut auto needs a goal: use it with sfcarve carve");
   checkWritable(out);
   auto tc = setThreads(f.threads);
   Stopwatch total;
@@ -63,6 +65,10 @@ int runVoxelize(int argc, char** argv) {
               r.lattice.grid->geom.alpha_deg, r.lattice.grid->geom.delta());
   std::printf("cells        %zu carvable of %zu tested\n", r.lattice.grid->size(), r.lattice.candidates);
   std::printf("body volume  %.6g mm^3\n", r.body.v);
+  if (r.base_cut_applied)
+    std::printf("base cut     %.4g mm at z %.4g mm: removed %.6g mm^3, cap %.6g mm^2 (%zu loops)\n",
+                r.base_cut.depth_mm, r.base_cut.plane_z, r.base_cut.removed_volume_mm3,
+                r.base_cut.cap_area_mm2, r.base_cut.cap_loops);
   std::printf("carvable     %.6g mm^3 (%.1f%% of the body)\n", r.lattice.carvable_volume_mm3, 100 * frac);
   std::printf("time         read %.3f s, shell %.3f s, lattice %.3f s, write %.3f s, total %.3f s\n",
               r.read_seconds, r.shell.seconds, r.lattice.seconds, w.seconds(), total.seconds());

@@ -1,6 +1,7 @@
 // Command-line options shared by the subcommands that read a model (voxelize, carve).
 #pragma once
 #include <boost/program_options.hpp>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -13,6 +14,8 @@ namespace po = boost::program_options;
 struct ModelFlags {
   PrepareOptions prepare;
   int threads = 0;
+  std::string base_cut;     // --base-cut MM | auto ("" = none)
+  bool base_cut_auto = false;
 };
 
 inline po::options_description modelOptions(ModelFlags& f) {
@@ -26,12 +29,28 @@ inline po::options_description modelOptions(ModelFlags& f) {
       ("shell", po::value(&f.prepare.shell.shell_mm)->default_value(0.5), "solid outer wall kept uncarved, mm")
       ("cell", po::value(&f.prepare.lattice.cell_mm)->default_value(0.0, "auto"), "lattice cell edge length, mm (auto: ~30k cells in the body)")
       ("alpha", po::value(&f.prepare.lattice.alpha_deg)->default_value(30.0), "wall angle from vertical, degrees, in (0, 60]")
+      ("base-cut", po::value(&f.base_cut), "cut the model flat at (lowest z + MM) first and cap the cut: the cap is the contact region (carve also takes `auto`)")
       ("threads", po::value(&f.threads)->default_value(0), "worker threads (0 = all cores)");
   return d;
 }
 
 // Validates before any work; "negative cell" is caught here since 0 means auto.
-inline void checkModelFlags(const ModelFlags& f, const po::variables_map& vm) {
+inline void checkModelFlags(ModelFlags& f, const po::variables_map& vm) {
+  if (f.base_cut == "auto") {
+    f.base_cut_auto = true;
+  } else if (!f.base_cut.empty()) {
+    size_t used = 0;
+    double d = -1;
+    try {
+      d = std::stod(f.base_cut, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != f.base_cut.size() || !(d >= 0) || !std::isfinite(d))
+      throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions,
+                           "--base-cut must be a depth in mm >= 0 or auto (got '" + f.base_cut + "')");
+    f.prepare.base_cut.depth_mm = d;
+  }
   if (vm.count("cell") && !vm["cell"].defaulted() && !(f.prepare.lattice.cell_mm > 0))
     throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions, "--cell must be a positive length in mm");
   if (vm.count("voxel") && !vm["voxel"].defaulted() && !(f.prepare.shell.voxel_mm > 0))
