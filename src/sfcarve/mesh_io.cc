@@ -410,8 +410,9 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
   const MeshTopology& t = result.topology;
   if (t.boundary_edges > 0) {
     result.warnings.push_back("mesh is not closed (" + std::to_string(t.boundary_edges) +
-                              " boundary edges): the outer surface will be rebuilt from the "
-                              "level set");
+                              " boundary edges): its holes will be filled, or where that does "
+                              "not give a closed oriented surface the outer surface will be "
+                              "rebuilt from the level set");
   }
   if (t.nonmanifold_edges > 0) {
     result.warnings.push_back("mesh has " + std::to_string(t.nonmanifold_edges) +

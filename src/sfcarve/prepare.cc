@@ -85,9 +85,9 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
   r.shell = buildShell(r.outer, mesh_ok, so);
   for (auto& w : r.shell.warnings) r.warnings.push_back(w);
-  if (r.shell.outer_rebuilt) {
+  if (r.shell.outer_rebuilt || r.shell.holes_filled) {
     r.outer = r.shell.outer;
-    r.outer_rebuilt = true;
+    r.outer_rebuilt = r.shell.outer_rebuilt;
     r.body = meshMoments(r.outer);
   }
   r.shell.outer.triangles.clear();  // keep one copy

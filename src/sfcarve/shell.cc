@@ -157,8 +157,18 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, ex, in);
   r.surface->setName("surface");
   r.surface->setGridClass(openvdb::GRID_LEVEL_SET);
+  MeshTopology filled;
+  if (src == &closed) filled = analyzeTopology(closed);
   if (mesh_ok) {
     r.outer = mesh;
+  } else if (src == &closed && filled.closed() && filled.oriented()) {
+    r.outer = std::move(closed);
+    if (meshMoments(r.outer).v < 0)
+      for (auto& t : r.outer.triangles) std::swap(t[1], t[2]);
+    r.holes_filled = true;
+    r.warnings.push_back("the holes of the input mesh are filled (" +
+                         std::to_string(r.outer.triangles.size() - mesh.triangles.size()) +
+                         " fan triangles); its own triangles are kept as the outer surface");
   } else {
     r.outer = levelSetToMesh(*r.surface, 0.0);
     r.outer_rebuilt = true;

@@ -26,6 +26,7 @@ struct ShellResult {
   openvdb::FloatGrid::Ptr interior;  // SDF of the carvable region (= surface + shell_mm), mm
   TriMesh outer;                     // outer surface used for integrals and output, world mm
   bool outer_rebuilt = false;        // true when `outer` was rebuilt from the level set
+  bool holes_filled = false;         // true when `outer` is the input with its holes filled
   double voxel_mm = 0.0;
   double interior_volume_mm3 = 0.0;  // voxel estimate of the eroded interior
   double seconds = 0.0;
@@ -37,7 +38,10 @@ struct ShellResult {
 double autoVoxelSize(const Eigen::Vector3d& bbox_size_mm, double cell_mm);
 
 // `mesh_ok` says whether the mesh is closed and consistently oriented; when it is not, the
-// outer surface is rebuilt from the level set and a warning says why.
+// input with its holes filled (fillHoles: the input's own triangles, a fan per hole) is the
+// outer surface if that is closed and oriented (the level set is built from it, so it lies
+// on the level set's zero surface); otherwise the outer surface is rebuilt from the level
+// set. A warning says which.
 // Throws Error(kBadOptions) when the shell is thicker than the model (empty interior).
 ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& options);
 

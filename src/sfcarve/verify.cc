@@ -30,6 +30,7 @@ bool VerifyOptions::IsValid(std::string* error) const {
   if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
     return fail("max axis angle must be <= 90 degrees");
   if (worst_layers < 0 || worst_layers > 1000) return fail("worst layers must be in [0, 1000]");
+  if (!std::isfinite(min_margin_mm) || min_margin_mm < 0.0) return fail("--min-margin must be >= 0 mm");
   return true;
 }
 
@@ -115,8 +116,13 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
       S.contact_centre_mm = cr.centroid;
       S.com_xy_mm = com_xy;
       S.margin_mm = signedMargin(cr.hull, com_xy);
-      S.stands = m.v > 0.0 && S.margin_mm > 0.0;
-      if (!S.stands)
+      S.stands = m.v > 0.0 && S.margin_mm > 0.0 && S.margin_mm >= options.min_margin_mm;
+      if (!S.stands && S.margin_mm > 0.0)
+        rep.failures.push_back(formatText(
+            "centre of mass (%.3f, %.3f) is only %.3f mm inside the support polygon "
+            "(--min-margin %.3f mm)",
+            com_xy.x(), com_xy.y(), S.margin_mm, options.min_margin_mm));
+      else if (!S.stands)
         rep.failures.push_back(formatText(
             "centre of mass (%.3f, %.3f) is outside the support polygon (margin %.3f mm)",
             com_xy.x(), com_xy.y(), S.margin_mm));

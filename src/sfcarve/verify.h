@@ -35,6 +35,7 @@ struct VerifyOptions {
   bool stand = false;              // check that the centre of mass projects inside the support
   bool spin = false;               // report spin properties (informational unless thresholds)
   double contact_eps_mm = 0.1;     // height band above the lowest z that touches the ground
+  double min_margin_mm = 0.0;      // stand: fail unless margin > 0 and margin >= this, mm
   // Optional spin thresholds (only with spin = true); <= 0 disables (informational only).
   double max_spin_energy = 0.0;     // fail when E_spin exceeds this
   double max_axis_angle_deg = 0.0;  // fail when the largest principal axis is farther from z
@@ -112,7 +113,7 @@ struct VerifyStand {
   Eigen::Vector2d contact_centre_mm{0.0, 0.0};
   Eigen::Vector2d com_xy_mm{0.0, 0.0};
   double margin_mm = 0.0;  // signed distance of the com to the polygon boundary, > 0 inside
-  bool stands = false;     // volume > 0 and margin > 0
+  bool stands = false;     // volume > 0, margin > 0 and margin >= min_margin_mm
 };
 
 struct VerifySpin {

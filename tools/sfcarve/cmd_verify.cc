@@ -112,7 +112,7 @@ int runVerify(int argc, char** argv) {
        "with --gcode: a carve's JSON report; prints predicted vs printed centre of mass, the "
        "G-code placed by matching the footprint centroid to the carve's contact region")
       ("min-margin", po::value(&min_margin)->default_value(0.0),
-       "with --gcode --stand: fail unless the support margin exceeds this, mm");
+       "with --stand (mesh or --gcode): fail unless the support margin reaches this, mm");
   po::options_description hidden;
   hidden.add_options()("mesh", po::value(&mesh_path), "input mesh");
   // clang-format on
@@ -142,8 +142,10 @@ int runVerify(int argc, char** argv) {
     g.max_axis_angle_deg = opt.max_axis_angle_deg;
     return runVerifyGcode(gcode_path, g, report_path, json_path, quiet);
   }
-  if (!report_path.empty() || !vm["min-margin"].defaulted())
-    throw Error(ErrorCode::kBadOptions, "--report and --min-margin need --gcode");
+  if (!report_path.empty()) throw Error(ErrorCode::kBadOptions, "--report needs --gcode");
+  if (!vm["min-margin"].defaulted() && !opt.stand)
+    throw Error(ErrorCode::kBadOptions, "--min-margin needs --stand");
+  opt.min_margin_mm = min_margin;
   if (mesh_path.empty())
     throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
   std::string err;
