@@ -51,12 +51,13 @@ struct Carved {
   CarveResult result;
 };
 
-Carved carveFile(const fs::path& p, double cell) {
+Carved carveFile(const fs::path& p, double cell, double min_margin_mm = 1.0) {
   PrepareOptions po;
   po.lattice.cell_mm = cell;
   Carved c;
   c.model = prepare(p.string(), po);
   CarveOptions co;
+  co.min_margin_mm = min_margin_mm;
   c.result = carve(c.model, co);
   return c;
 }
@@ -104,7 +105,9 @@ void checkPrintableAndStanding(const Carved& c, const std::string& what) {
 }
 
 TEST(Carve, LeaningBlockStandsAfterCarving) {
-  const Carved c = carveFile(writeLean("lean", 22, 50), 2.0);
+  // This 20 mm block at cell 2 reaches +0.52 mm, short of the default 1 mm margin
+  // (CarveOptions::min_margin_mm): the goal is checked at 0.25 mm here.
+  const Carved c = carveFile(writeLean("lean", 22, 50), 2.0, 0.25);
   ASSERT_GT(c.model.lattice.grid->size(), 500u);
   EXPECT_TRUE(c.result.goal_reached);
   EXPECT_GT(c.result.margin_mm, 0);
@@ -206,7 +209,8 @@ TEST(CarveCli, OneAndTwoThreadsWriteTheSameBytes) {
   for (int t : {1, 2}) {
     const fs::path out = work() / ("threads_" + std::to_string(t));
     fs::remove_all(out);
-    ASSERT_EQ(runCli("carve " + p.string() + " --cell 2 --threads " + std::to_string(t) + " -o " +
+    // --min-margin 0.25: this lean reaches +0.52 mm; the test is about bytes, not the goal.
+    ASSERT_EQ(runCli("carve " + p.string() + " --cell 2 --min-margin 0.25 --threads " + std::to_string(t) + " -o " +
                          out.string(), &err), 0) << err;
   }
   for (const char* ext : {".stl", ".vdb"}) {

@@ -164,9 +164,10 @@ BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions&
       break;
     }
     if (d >= top) break;
-    // The remaining carves share the way up to the solid depth (the last one at it).
+    // Upwards in steps of 2 step_mm (the bisection's resolution); the last carve at the solid
+    // depth.
     const int left = o.max_carves - k - 1;
-    d = left <= 1 ? top : std::min(top, d + std::max(2 * o.step_mm, (top - d) / left));
+    d = left <= 1 ? top : std::min(top, d + 2 * o.step_mm);
   }
   (void)need;
   r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();

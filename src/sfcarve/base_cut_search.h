@@ -51,8 +51,9 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
                                  const BaseCutSearchOptions& options,
                                  const ProgressCallback& progress = nullptr);
 
-// --base-cut auto: the bounds, then full carves upwards from the idealized depth (at most
-// max_carves, the last at the solid depth when there is one). On return *model and *result
+// --base-cut auto: a carve without cut, the bounds, then full carves upwards from the
+// idealized depth in steps of 2 step_mm (at most max_carves, the last at the solid depth, or
+// the maximum, when the others do not reach). On return *model and *result
 // hold the chosen carve (the smallest depth that reaches; else the best margin tried).
 BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions& prepare_options,
                                   const CarveOptions& carve_options,
