@@ -30,7 +30,7 @@ bool VerifyOptions::IsValid(std::string* error) const {
   if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
     return fail("max axis angle must be <= 90 degrees");
   if (worst_layers < 0 || worst_layers > 1000) return fail("worst layers must be in [0, 1000]");
-  if (!std::isfinite(min_margin_mm) || min_margin_mm < 0.0) return fail("--min-margin must be >= 0 mm");
+  if (!std::isfinite(min_margin_mm) || min_margin_mm < 0.0) return fail("VerifyOptions::min_margin_mm must be >= 0 mm");
   return true;
 }
 
