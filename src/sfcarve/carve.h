@@ -60,6 +60,9 @@ struct CarveOptions {
   Goal goal = Goal::kStand;
   std::optional<Eigen::Vector2d> target;  // stand: world xy mm; default the contact centroid
   double contact_eps_mm = 0.1;            // height band above the lowest z that touches ground
+  // Stand goal: reached only when the centre of mass is at least this far inside the support
+  // polygon, mm (a centre of mass 0.1 mm inside tips over on a real printed base).
+  double min_margin_mm = 1.0;
   double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm
   int max_iterations = 5;                 // carve iterations (solve + dither), >= 1
   double tau_start = 0.45;                // solver start, lattice units, in (0, 0.5)
@@ -146,7 +149,8 @@ struct CarveResult {
   PrintBodyResult print_body;    // uncarved print (only when the model is not solid)
   Moments solid_predicted;       // body - hollow boxes (= predicted when solid), world mm
   double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon
-  // stand: margin > 0; spin / yoyo: checkSpinGoal(measured_spin, spin_tol).reached (with a
+  // stand: margin >= CarveOptions::min_margin_mm; spin / yoyo:
+  // checkSpinGoal(measured_spin, spin_tol).reached (with a
   // sparse-infill print model: of dithered.spin, the predicted print; the mesh is solid).
   bool goal_reached = false;
   std::string goal_message;      // why the goal was missed (empty when reached)

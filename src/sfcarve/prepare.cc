@@ -7,6 +7,7 @@
 
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
+#include "sfcarve/topology.h"
 #include "sfcarve/vdb_io.h"
 
 namespace sfcarve {
@@ -17,6 +18,7 @@ bool PrepareOptions::IsValid(std::string* error) const {
     if (error) *error = "minimum automatic cell must be >= 0 mm";
     return false;
   }
+  if (!base_cut.IsValid(error)) return false;
   if (!(target_cells >= 1)) {
     if (error) *error = "target cell count must be >= 1";
     return false;
@@ -53,6 +55,16 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     r.warnings = mr.warnings;
     mesh_ok = mr.topology.closed() && mr.topology.oriented();
   }
+  if (o.base_cut.depth_mm > 0) {
+    // An open input gets its holes filled first, so the section loops close.
+    if (!mesh_ok && analyzeTopology(r.outer).boundary_edges > 0) r.outer = fillHoles(r.outer);
+    r.base_cut = cutBase(r.outer, o.base_cut);
+    r.outer = std::move(r.base_cut.mesh);
+    r.base_cut.mesh = TriMesh();
+    r.base_cut_applied = true;
+    const MeshTopology t = analyzeTopology(r.outer);
+    mesh_ok = t.closed() && t.oriented();
+  }
   r.body = meshMoments(r.outer);
   if (!(std::abs(r.body.v) > 0) || !std::isfinite(r.body.v))
     throwError(ErrorCode::kBadInput, "'" + path + "' encloses no volume");
@@ -78,9 +90,9 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
   r.shell = buildShell(r.outer, mesh_ok, so);
   for (auto& w : r.shell.warnings) r.warnings.push_back(w);
-  if (r.shell.outer_rebuilt) {
+  if (r.shell.outer_rebuilt || r.shell.holes_filled) {
     r.outer = r.shell.outer;
-    r.outer_rebuilt = true;
+    r.outer_rebuilt = r.shell.outer_rebuilt;
     r.body = meshMoments(r.outer);
   }
   r.shell.outer.triangles.clear();  // keep one copy
