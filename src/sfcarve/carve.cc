@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "sfcarve/cancel.h"
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/print_body.h"
@@ -64,6 +65,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   if (!opt.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   const auto t_total = Clock::now();
   auto say = [&](const std::string& m) {
+    throwIfCancelled();
     if (progress) progress(m);
   };
   CarveResult r;

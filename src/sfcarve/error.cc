@@ -1,5 +1,9 @@
 #include "sfcarve/error.h"
 
+#include <csignal>
+
+#include "sfcarve/cancel.h"
+
 namespace sfcarve {
 
 int exitCode(ErrorCode code) {
@@ -12,6 +16,8 @@ int exitCode(ErrorCode code) {
       return kExitGoalNotReached;
     case ErrorCode::kInternal:
       return kExitInternal;
+    case ErrorCode::kCancelled:
+      return 128 + (cancelSignal() > 0 ? cancelSignal() : SIGINT);
   }
   return kExitInternal;  // a value cast from outside the enum
 }

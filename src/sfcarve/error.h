@@ -22,10 +22,12 @@ enum class ErrorCode : int {
   kIo,              // output cannot be written
   kGoalNotReached,  // the goal (e.g. stand) cannot be reached; results may still exist
   kInternal,        // a broken invariant: a bug
+  kCancelled,       // stopped by requestCancel() (cancel.h): SIGINT / SIGTERM in the CLI
 };
 
 // The mapping: kBadInput, kBadOptions, kIo -> kExitBadInput (2); kGoalNotReached ->
-// kExitGoalNotReached (3); kInternal (and any value outside the enum) -> kExitInternal (4).
+// kExitGoalNotReached (3); kInternal (and any value outside the enum) -> kExitInternal (4);
+// kCancelled -> 128 + cancelSignal() (130 SIGINT, 143 SIGTERM; 130 when no signal was named).
 int exitCode(ErrorCode code);
 
 // Messages name options by their qualified field ("CarveOptions::t_min_mm"), never by a

@@ -19,6 +19,7 @@
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/mesh_readers.h"
 #include "sfcarve/threemf.h"
 
 namespace sfcarve {
@@ -356,26 +357,28 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
     }
   }
 
-  Assimp::Importer importer;
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
-  if (!scene) {
-    const std::string err = importer.GetErrorString();
-    if (err.find("mNumMeshes is 0") != std::string::npos) badInput(path, "contains no mesh");
-    badInput(path, "malformed content (assimp: " + oneLine(importer.GetErrorString()) + ")");
-  }
-  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) badInput(path, "malformed content (incomplete)");
   TriMesh soup;
-  std::vector<char> used(scene->mNumMeshes, 0);
-  if (scene->mRootNode)
-    collect(path, scene, scene->mRootNode, Eigen::Matrix4d::Identity(), &used, &soup);
-  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
-    // Meshes not referenced by a node (should not happen) are taken as they are.
-    if (used[i]) continue;
-    aiNode node;
-    node.mNumMeshes = 1;
-    node.mMeshes = new unsigned[1]{i};  // freed by ~aiNode
-    collect(path, scene, &node, Eigen::Matrix4d::Identity(), &used, &soup);
+  if (!readStrictFormat(path, ext, &soup)) {  // STL and PLY: our own strict readers
+    Assimp::Importer importer;
+    const aiScene* scene =
+        importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
+    if (!scene) {
+      const std::string err = importer.GetErrorString();
+      if (err.find("mNumMeshes is 0") != std::string::npos) badInput(path, "contains no mesh");
+      badInput(path, "malformed content (assimp: " + oneLine(importer.GetErrorString()) + ")");
+    }
+    if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) badInput(path, "malformed content (incomplete)");
+    std::vector<char> used(scene->mNumMeshes, 0);
+    if (scene->mRootNode)
+      collect(path, scene, scene->mRootNode, Eigen::Matrix4d::Identity(), &used, &soup);
+    for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+      // Meshes not referenced by a node (should not happen) are taken as they are.
+      if (used[i]) continue;
+      aiNode node;
+      node.mNumMeshes = 1;
+      node.mMeshes = new unsigned[1]{i};  // freed by ~aiNode
+      collect(path, scene, &node, Eigen::Matrix4d::Identity(), &used, &soup);
+    }
   }
   if (soup.triangles.empty()) badInput(path, "contains no triangles");
 
@@ -429,6 +432,10 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
                               " zero-area triangles");
   }
   return result;
+}
+
+Eigen::Matrix3d readTransform(const MeshReadOptions& options) {
+  return unitScale(options.units) * options.scale * upRotation(options.up);
 }
 
 MeshFormat parseMeshFormat(const std::string& name) {

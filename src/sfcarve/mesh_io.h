@@ -1,5 +1,6 @@
 // Reading and writing triangle meshes (OBJ, STL ascii/binary, PLY, OFF, 3MF) into WORLD mm.
 #pragma once
+#include <Eigen/Core>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,10 @@ struct MeshReadResult {
 // (inside out) is flipped, with a warning. Open / non-manifold / misoriented meshes and
 // zero-area triangles give warnings, not errors.
 MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options = {});
+
+// The linear map readMesh applies to file coordinates: units, then scale, then the up
+// rotation (a proper rotation, so orientation is kept). Also used for .vdb inputs.
+Eigen::Matrix3d readTransform(const MeshReadOptions& options);
 
 enum class MeshFormat { kStl, kObj, k3mf };
 // Parses "stl" | "obj" | "3mf"; throws Error(kBadOptions) otherwise.

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "sfcarve/body.h"
+#include "sfcarve/cancel.h"
 #include "sfcarve/error.h"
 #include "sfcarve/vdb_io.h"
 
@@ -38,13 +39,14 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   PrepareResult r;
   r.name = std::filesystem::path(path).stem().string();
+  throwIfCancelled();
   auto t0 = std::chrono::steady_clock::now();
   bool mesh_ok = true;
   if (lower(std::filesystem::path(path).extension().string()) == ".vdb") {
     auto ls = readLevelSet(path, o.grid_name);
     r.outer = levelSetToMesh(*ls, 0.0);
-    if (o.read.scale != 1.0)
-      for (auto& v : r.outer.vertices) v *= o.read.scale;
+    const Eigen::Matrix3d xf = readTransform(o.read);  // --units --scale --up, as for meshes
+    for (auto& v : r.outer.vertices) v = xf * v;
     if (r.outer.empty()) throwError(ErrorCode::kBadInput, "level set in '" + path + "' has an empty zero surface");
     r.outer_rebuilt = true;
   } else {
@@ -76,6 +78,8 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   }
   if (so.voxel_mm <= 0) so.voxel_mm = autoVoxelSize(hi - lo, r.cell_mm);
   so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
+  checkWorkEstimate(r.outer, r.body.v, r.cell_mm, o.lattice.alpha_deg, so.voxel_mm, so.shell_mm,
+                    o.limits, o.shell.voxel_mm <= 0);  // exit 2 before any allocation
   r.shell = buildShell(r.outer, mesh_ok, so);
   for (auto& w : r.shell.warnings) r.warnings.push_back(w);
   if (r.shell.outer_rebuilt) {

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "sfcarve/estimate.h"
 #include "sfcarve/lattice.h"
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/moments.h"
@@ -13,13 +14,13 @@
 namespace sfcarve {
 
 struct PrepareOptions {
-  MeshReadOptions read;    // --up --scale --units (meshes; .vdb inputs ignore --up/--units? no:
-                           // a .vdb is taken in its own world space, mm, scaled by --scale)
+  MeshReadOptions read;    // --up --scale --units (meshes and .vdb level sets alike)
   std::string grid_name;   // --grid: level set to use from a .vdb input ("" = first)
   ShellOptions shell;      // --voxel --shell
   LatticeOptions lattice;  // --cell --alpha
   double target_cells = 30000;  // used when lattice.cell_mm == 0
   double min_auto_cell_mm = 0;  // the automatic cell is at least this, mm (0 = no bound)
+  WorkLimits limits;       // --max-cells --max-voxels: refused before any allocation
   bool IsValid(std::string* error) const;
 };
 

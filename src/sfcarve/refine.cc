@@ -9,6 +9,7 @@
 #include <limits>
 #include <utility>
 
+#include "sfcarve/cancel.h"
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/refine_search.h"
@@ -379,6 +380,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
     const auto greedy = [&] {
       for (int p = 0; p < options.max_passes; ++p) {
+        throwIfCancelled();
         ++r.passes;
         if (rf.pass(&r) == 0) break;
       }

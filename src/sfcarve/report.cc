@@ -187,6 +187,7 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
   out.json_path = (fs::path(dir) / (name + ".json")).string();
   const std::string part = ".partial";
   const std::vector<std::string> finals{out.mesh_path, out.vdb_path, out.json_path};
+  const TemporaryFileGuard partials({finals[0] + part, finals[1] + part, finals[2] + part});
   auto cleanup = [&]() {
     for (const auto& f : finals) fs::remove(f + part, ec);
   };

@@ -7,6 +7,8 @@
 #include <map>
 #include <cmath>
 
+#define SFCARVE_CANCEL_OPENVDB
+#include "sfcarve/cancel_hooks.h"
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
 #include "sfcarve/topology.h"
@@ -154,7 +156,9 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   const float ex = 3.0f;
   const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
-  r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, ex, in);
+  CancelInterrupter stop;
+  r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(stop, adapter, *xform, ex, in);
+  throwIfCancelled();
   r.surface->setName("surface");
   r.surface->setGridClass(openvdb::GRID_LEVEL_SET);
   if (mesh_ok) {

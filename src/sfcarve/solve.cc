@@ -1,6 +1,8 @@
 #include "sfcarve/solve.h"
 
 #include <ceres/ceres.h>
+#define SFCARVE_CANCEL_CERES
+#include "sfcarve/cancel_hooks.h"
 
 #include <algorithm>
 #include <chrono>
@@ -169,6 +171,8 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     sopt.minimizer_progress_to_stdout = false;
     CostBelow cost_below(options.cost_tolerance);
     if (options.cost_tolerance > 0.0) sopt.callbacks.push_back(&cost_below);
+    CancelIterationCallback cancel_cb;
+    sopt.callbacks.push_back(&cancel_cb);
     std::string ceres_error;
     if (!sopt.IsValid(&ceres_error))
       throwError(ErrorCode::kInternal, "solve: ceres options: " + ceres_error);
@@ -214,6 +218,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
       saved = x;
       ceres::Solver::Summary summary;
       ceres::Solve(sopt, &problem, &summary);
+      throwIfCancelled();
       result.rounds = round + 1;
       result.brief_report = summary.BriefReport();
       result.message = summary.message;

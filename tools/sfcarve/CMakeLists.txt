@@ -1,6 +1,6 @@
 # The CLI: one file per subcommand. The error boundary (cli_run.cc) is a library of its own so
 # tests/cli_test.cc can link it.
-add_library(sfcarve_cli STATIC cli_run.cc)
+add_library(sfcarve_cli STATIC cli_run.cc cli_signals.cc)
 target_include_directories(sfcarve_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sfcarve_cli PUBLIC sfcarve_core PRIVATE sfcarve_warnings)
 

@@ -4,12 +4,15 @@
 #include <exception>
 #include <new>
 
+#include "sfcarve/cancel.h"
+
 namespace sfcarve::cli {
 
 const char kExitCodesHelp[] =
     "exit codes: 0 ok, 1 a check failed (verify), 2 bad input, options or output path,\n"
     "            3 goal not reachable by carving alone (carve; the best result is still\n"
-    "            written), 4 internal error\n";
+    "            written), 4 internal error, 130 / 143 interrupted by SIGINT / SIGTERM (no\n"
+    "            partial output is kept)\n";
 
 void printError(const std::string& message) {
   std::string one = message;
@@ -36,6 +39,8 @@ constexpr OptionFlag kOptionFlags[] = {
     {"ShellOptions::voxel_mm", "--voxel"},
     {"ShellOptions::shell_mm", "--shell"},
     {"PrepareOptions::grid_name", "--grid"},
+    {"WorkLimits::max_cells", "--max-cells"},
+    {"WorkLimits::max_voxels", "--max-voxels"},
 };
 
 }  // namespace
@@ -61,7 +66,10 @@ std::string cliMessage(const Error& e) {
 int runGuarded(const std::function<int()>& body, const ErrorSink& sink) {
   const ErrorSink report = sink ? sink : ErrorSink(printError);
   try {
-    return body();
+    const int rc = body();
+    // A signal that came after the last poll: the outputs are complete, the exit code says so.
+    if (cancelRequested()) return exitCode(ErrorCode::kCancelled);
+    return rc;
   } catch (const Error& e) {
     report(cliMessage(e));
     return exitCode(e.code());

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli_run.h"
+#include "cli_signals.h"
 #include "sfcarve/error.h"
 #include "sfcarve/version.h"
 
@@ -56,5 +57,6 @@ int main(int argc, char** argv) {
     std::printf("sfcarve %s\n", sfcarve::kVersion);
     return sfcarve::kExitOk;
   }
+  sfcarve::cli::installSignalHandlers();
   return sfcarve::cli::runGuarded([&] { return dispatch(cmd, argc - 1, argv + 1); });
 }

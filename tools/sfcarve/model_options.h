@@ -26,6 +26,8 @@ inline po::options_description modelOptions(ModelFlags& f) {
       ("shell", po::value(&f.prepare.shell.shell_mm)->default_value(0.5), "solid outer wall kept uncarved, mm")
       ("cell", po::value(&f.prepare.lattice.cell_mm)->default_value(0.0, "auto"), "lattice cell edge length, mm (auto: ~30k cells in the body)")
       ("alpha", po::value(&f.prepare.lattice.alpha_deg)->default_value(30.0), "wall angle from vertical, degrees, in (0, 60]")
+      ("max-cells", po::value(&f.prepare.limits.max_cells)->default_value(4e6, "4e6"), "refuse (exit 2, before any work) a lattice estimated above this many cells")
+      ("max-voxels", po::value(&f.prepare.limits.max_voxels)->default_value(3e8, "3e8"), "refuse (exit 2, before any work) a level set estimated above this many voxels")
       ("threads", po::value(&f.threads)->default_value(0), "worker threads (0 = all cores)");
   return d;
 }

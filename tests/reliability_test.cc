@@ -1,0 +1,472 @@
+// "Never crash, never run away" (docs/reliability.md): truncated inputs of every format exit 2
+// with a one-line message and write nothing; absurd sizes are refused with the estimate and a
+// value that fits; SIGINT / SIGTERM stop a carve with 130 / 143 and leave no partial file;
+// the strict STL / PLY readers; .vdb inputs honour --up / --units; fuzz regression inputs.
+#include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "sfcarve/cancel.h"
+#include "sfcarve/error.h"
+#include "sfcarve/estimate.h"
+#include "sfcarve/mesh_io.h"
+#include "sfcarve/mesh_readers.h"
+#include "sfcarve/prepare.h"
+#include "sfcarve/vdb_io.h"
+#include "test_meshes.h"
+
+namespace sfcarve {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kCli = SFCARVE_BINARY_DIR "/bin/sfcarve";
+
+fs::path work() {
+  const fs::path d = fs::temp_directory_path() / "sfcarve_reliability" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+void spit(const fs::path& p, const std::string& b) {
+  std::ofstream f(p, std::ios::binary | std::ios::trunc);
+  f.write(b.data(), std::streamsize(b.size()));
+}
+
+struct Child {
+  pid_t pid = -1;
+  fs::path err_path;
+};
+
+// Starts the CLI with `args`, stdout/stderr to files in `dir`; progress lines on.
+Child spawn(const std::vector<std::string>& args, const fs::path& dir) {
+  Child c;
+  c.err_path = dir / "stderr";
+  const fs::path out = dir / "stdout";
+  c.pid = ::fork();
+  if (c.pid == 0) {
+    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open(c.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    ::setenv("SFCARVE_PROGRESS", "1", 1);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kCli.c_str()));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(kCli.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return c;
+}
+
+struct Outcome {
+  bool exited = false;
+  int code = -1;    // exit code when exited
+  int signal = 0;   // terminating signal otherwise
+  std::string err;  // stderr
+};
+
+Outcome wait(const Child& c) {
+  int st = 0;
+  ::waitpid(c.pid, &st, 0);
+  Outcome o;
+  o.exited = WIFEXITED(st);
+  o.code = o.exited ? WEXITSTATUS(st) : -1;
+  o.signal = WIFSIGNALED(st) ? WTERMSIG(st) : 0;
+  o.err = slurp(c.err_path);
+  return o;
+}
+
+Outcome runCli(const std::vector<std::string>& args, const fs::path& dir) {
+  return wait(spawn(args, dir));
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char ch : s) n += ch == '\n';
+  return n;
+}
+
+// Regular files in `dir` (recursively), excluding the child's stdout / stderr captures.
+std::vector<std::string> filesIn(const fs::path& dir) {
+  std::vector<std::string> out;
+  if (!fs::exists(dir)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) out.push_back(e.path().filename().string());
+  return out;
+}
+
+// A level-set sphere (world mm, band +-1.5 voxels), set voxel by voxel.
+openvdb::FloatGrid::Ptr sphereLevelSet(float r, const openvdb::Vec3f& c, float voxel) {
+  openvdb::initialize();
+  auto g = openvdb::FloatGrid::create(1.5f * voxel);
+  g->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+  g->setGridClass(openvdb::GRID_LEVEL_SET);
+  g->setName("surface");
+  auto acc = g->getAccessor();
+  const int n = int(std::ceil((r + 2 * voxel) / voxel));
+  const openvdb::Vec3f ci = c / voxel;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = -n; k <= n; ++k) {
+        const openvdb::Coord q(int(std::round(ci.x())) + i, int(std::round(ci.y())) + j, int(std::round(ci.z())) + k);
+        const float d = (openvdb::Vec3f(float(q.x()), float(q.y()), float(q.z())) * voxel - c).length() - r;
+        if (std::abs(d) < 1.5f * voxel) acc.setValue(q, d);
+      }
+  openvdb::tools::signedFloodFill(g->tree());
+  return g;
+}
+
+// ---- sample files in every format ----------------------------------------------------------
+
+std::string objText(const TriMesh& m) {
+  std::ostringstream o;
+  o.precision(9);
+  for (const auto& v : m.vertices) o << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : m.triangles) o << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+  return o.str();
+}
+
+std::string offText(const TriMesh& m) {
+  std::ostringstream o;
+  o.precision(9);
+  o << "OFF\n" << m.vertices.size() << " " << m.triangles.size() << " 0\n";
+  for (const auto& v : m.vertices) o << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : m.triangles) o << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  return o.str();
+}
+
+std::string stlAscii(const TriMesh& m) {
+  std::ostringstream o;
+  o.precision(9);
+  o << "solid s\n";
+  for (const auto& t : m.triangles) {
+    o << "facet normal 0 0 0\nouter loop\n";
+    for (int k = 0; k < 3; ++k) {
+      const auto& v = m.vertices[size_t(t[size_t(k)])];
+      o << "vertex " << v.x() << " " << v.y() << " " << v.z() << "\n";
+    }
+    o << "endloop\nendfacet\n";
+  }
+  return o.str() + "endsolid s\n";
+}
+
+std::string plyHeader(const TriMesh& m, const char* fmt) {
+  std::ostringstream o;
+  o << "ply\nformat " << fmt << " 1.0\nelement vertex " << m.vertices.size()
+    << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << m.triangles.size()
+    << "\nproperty list uchar int vertex_indices\nend_header\n";
+  return o.str();
+}
+
+std::string plyAscii(const TriMesh& m) {
+  std::ostringstream o;
+  o.precision(9);
+  o << plyHeader(m, "ascii");
+  for (const auto& v : m.vertices) o << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : m.triangles) o << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  return o.str();
+}
+
+std::string plyBinary(const TriMesh& m, bool big_endian) {
+  std::string o = plyHeader(m, big_endian ? "binary_big_endian" : "binary_little_endian");
+  auto put = [&](const void* p, size_t n) {
+    const char* c = static_cast<const char*>(p);
+    for (size_t i = 0; i < n; ++i) o.push_back(c[big_endian ? n - 1 - i : i]);
+  };
+  for (const auto& v : m.vertices)
+    for (int k = 0; k < 3; ++k) {
+      const float f = float(v[k]);
+      put(&f, 4);
+    }
+  for (const auto& t : m.triangles) {
+    o.push_back(3);
+    for (int k = 0; k < 3; ++k) put(&t[size_t(k)], 4);
+  }
+  return o;
+}
+
+struct Sample {
+  std::string name;  // file name with extension
+  std::string bytes;
+  bool text;  // cut points are moved into the middle of a token
+};
+
+std::vector<Sample> samples(const fs::path& d, const TriMesh& m) {
+  std::vector<Sample> s;
+  s.push_back({"m.obj", objText(m), true});
+  s.push_back({"ascii.stl", stlAscii(m), true});
+  writeMesh((d / "bin.stl").string(), m);
+  s.push_back({"bin.stl", slurp(d / "bin.stl"), false});
+  s.push_back({"ascii.ply", plyAscii(m), true});
+  s.push_back({"le.ply", plyBinary(m, false), false});
+  s.push_back({"be.ply", plyBinary(m, true), false});
+  s.push_back({"m.off", offText(m), true});
+  writeMesh((d / "m.3mf").string(), m, MeshFormat::k3mf);
+  s.push_back({"m.3mf", slurp(d / "m.3mf"), false});
+  writeVdb((d / "m.vdb").string(), {sphereLevelSet(10.0f, openvdb::Vec3f(0, 0, 10), 0.5f)},
+           openvdb::MetaMap());
+  s.push_back({"m.vdb", slurp(d / "m.vdb"), false});
+  for (const char* f : {"bin.stl", "m.3mf", "m.vdb"}) fs::remove(d / f);
+  return s;
+}
+
+// ---- the readers ---------------------------------------------------------------------------
+
+TEST(StrictReaders, EveryEncodingReadsTheSameMesh) {
+  const fs::path d = work();
+  const TriMesh m = testing::makeIcosphere(10, 2, {0, 0, 10});
+  for (const auto& s : samples(d, m)) {
+    if (s.name == "m.vdb") continue;
+    spit(d / s.name, s.bytes);
+    const MeshReadResult r = readMesh((d / s.name).string());
+    EXPECT_EQ(r.mesh.vertices.size(), m.vertices.size()) << s.name;
+    EXPECT_EQ(r.mesh.triangles.size(), m.triangles.size()) << s.name;
+    EXPECT_TRUE(r.topology.closed() && r.topology.oriented()) << s.name;
+    EXPECT_TRUE(r.warnings.empty()) << s.name;
+  }
+}
+
+TEST(StrictReaders, DeclaredCountsAreCheckedAgainstTheFile) {
+  const TriMesh m = testing::makeBox({0, 0, 0}, {10, 10, 10});
+  std::string ply = plyBinary(m, false);
+  const size_t at = ply.find("element vertex 8");
+  ply.replace(at, 16, "element vertex 4000000000");
+  EXPECT_THROW(parsePly("x.ply", ply), Error);
+  std::string stl(84, '\0');
+  stl[80] = char(0xff);
+  stl[81] = char(0xff);
+  stl[82] = char(0xff);
+  stl[83] = char(0x7f);  // 2^31 triangles in 84 bytes
+  try {
+    parseStl("x.stl", stl);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("declares"), std::string::npos) << e.what();
+  }
+  std::string bad_index = plyAscii(m);
+  bad_index.replace(bad_index.rfind("3 "), 2, "3 9");  // vertex 9x of 8
+  EXPECT_THROW(parsePly("x.ply", bad_index), Error);
+  EXPECT_THROW(parseStl("x.stl", "solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 nan\n"), Error);
+}
+
+TEST(Reliability, TruncatedFileOfEveryFormatExitsTwoAndWritesNothing) {
+  const fs::path d = work();
+  const TriMesh m = testing::makeIcosphere(10, 2, {0, 0, 10});
+  for (const auto& s : samples(d, m)) {
+    for (double frac : {0.05, 0.3, 0.55, 0.8, 0.97}) {
+      size_t cut = size_t(frac * double(s.bytes.size()));
+      if (s.text) {  // inside a token: "1.2|34", never at a line end
+        while (cut + 1 < s.bytes.size() && (std::isspace(static_cast<unsigned char>(s.bytes[cut - 1])) ||
+                                            std::isspace(static_cast<unsigned char>(s.bytes[cut]))))
+          ++cut;
+      }
+      const fs::path in = d / ("cut_" + std::to_string(cut) + "_" + s.name);
+      spit(in, s.bytes.substr(0, cut));
+      const fs::path out = d / ("out_" + std::to_string(cut) + "_" + s.name);
+      const Outcome o = runCli({"carve", in.string(), "-o", out.string(), "--cell", "2"}, d);
+      const std::string what = s.name + " cut at " + std::to_string(cut) + " of " + std::to_string(s.bytes.size());
+      ASSERT_TRUE(o.exited) << what << ": killed by signal " << o.signal;
+      if (s.name == "m.obj" && o.code != 2) {
+        // OBJ declares no counts: a cut inside the face list can leave a valid open mesh,
+        // which is carved through the level set with a warning.
+        EXPECT_TRUE(o.code == 0 || o.code == 3) << what << ": " << o.err;
+        EXPECT_NE(o.err.find("warning"), std::string::npos) << what;
+        continue;
+      }
+      EXPECT_EQ(o.code, 2) << what << ": " << o.err;
+      EXPECT_EQ(lines(o.err), 1) << what << ": " << o.err;
+      EXPECT_EQ(o.err.rfind("sfcarve: error:", 0), 0u) << what << ": " << o.err;
+      EXPECT_TRUE(filesIn(out).empty()) << what;
+    }
+  }
+}
+
+// ---- estimates -----------------------------------------------------------------------------
+
+TEST(Reliability, AbsurdCellIsRefusedWithTheEstimateAndAValueThatFits) {
+  const fs::path d = work();
+  writeMesh((d / "box.stl").string(), testing::makeBox({0, 0, 0}, {200, 200, 200}));
+  const fs::path out = d / "out";
+  Outcome o = runCli({"carve", (d / "box.stl").string(), "--cell", "0.02", "-o", out.string()}, d);
+  ASSERT_TRUE(o.exited);
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_EQ(lines(o.err), 1) << o.err;
+  EXPECT_NE(o.err.find("--cell 0.02 gives ~"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("cells (> --max-cells 4e+06); --cell "), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find(" fits"), std::string::npos) << o.err;
+  EXPECT_TRUE(filesIn(out).empty());
+
+  // The suggested value passes the check (a small limit keeps the run short).
+  o = runCli({"voxelize", (d / "box.stl").string(), "--cell", "1", "--max-cells", "2000", "-o",
+              (d / "v.vdb").string()}, d);
+  EXPECT_EQ(o.code, 2) << o.err;
+  const size_t at = o.err.find("; --cell ");
+  ASSERT_NE(at, std::string::npos) << o.err;
+  const std::string fit = o.err.substr(at + 9, o.err.find(' ', at + 9) - at - 9);
+  o = runCli({"voxelize", (d / "box.stl").string(), "--cell", fit, "--max-cells", "2000", "-o",
+              (d / "v.vdb").string()}, d);
+  EXPECT_EQ(o.code, 0) << "--cell " << fit << ": " << o.err;
+
+  o = runCli({"voxelize", (d / "box.stl").string(), "--voxel", "0.001", "-o", (d / "w.vdb").string()}, d);
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_NE(o.err.find("--voxel 0.001 gives ~"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("--max-voxels"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(d / "w.vdb"));
+}
+
+TEST(Reliability, EstimateScalesWithTheCellAndVoxelSize) {
+  const TriMesh box = testing::makeBox({0, 0, 0}, {100, 100, 100});
+  const WorkEstimate a = estimateWork(box, 1e6, 2.0, 30, 0.4, 0.5);
+  const WorkEstimate b = estimateWork(box, 1e6, 1.0, 30, 0.4, 0.5);
+  EXPECT_NEAR(b.cells / a.cells, 8.0, 1e-9);  // cells ~ 1 / edge^3
+  EXPECT_GT(a.cells, 1e6 / 8.0 * 0.1);
+  const WorkEstimate c = estimateWork(box, 1e6, 2.0, 30, 0.2, 0.5);
+  EXPECT_GT(c.voxels, 4 * a.voxels);  // a band of the same mm holds >= 4x the voxels
+  EXPECT_GT(c.bytes, a.bytes);
+}
+
+TEST(Reliability, FarFromTheOriginGivesTheRightReason) {
+  const fs::path d = work();
+  writeMesh((d / "far.stl").string(), testing::makeBox({3e7, 0, 0}, {3e7 + 20, 20, 20}));
+  const Outcome o = runCli({"carve", (d / "far.stl").string(), "-o", (d / "out").string()}, d);
+  EXPECT_EQ(o.code, 2) << o.err;
+  EXPECT_NE(o.err.find("from the origin"), std::string::npos) << o.err;
+}
+
+// ---- signals -------------------------------------------------------------------------------
+
+// Waits until the child printed a progress line (or `limit` passed).
+void waitForProgress(const Child& c, std::chrono::milliseconds limit) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < limit) {
+    if (slurp(c.err_path).find("sfcarve: ") != std::string::npos) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+void expectInterrupted(int sig, int expected_code) {
+  const fs::path d = work();
+  const fs::path out = d / "out";
+  const Child c = spawn({"carve", SFCARVE_SOURCE_DIR "/vdb_samples/tower.obj", "--goal", "stand",
+                         "-o", out.string()}, d);
+  waitForProgress(c, std::chrono::milliseconds(1000));
+  ::kill(c.pid, sig);
+  const Outcome o = wait(c);
+  ASSERT_TRUE(o.exited) << "killed by signal " << o.signal << ": " << o.err;
+  EXPECT_EQ(o.code, expected_code) << o.err;
+  EXPECT_NE(o.err.find("interrupted"), std::string::npos) << o.err;
+  EXPECT_TRUE(filesIn(out).empty()) << filesIn(out).front();
+}
+
+TEST(Reliability, SigintStopsACarveWith130AndNoFile) { expectInterrupted(SIGINT, 130); }
+TEST(Reliability, SigtermStopsACarveWith143AndNoFile) { expectInterrupted(SIGTERM, 143); }
+
+TEST(Reliability, AnInterruptedRunNeverReplacesACompletedOutput) {
+  const fs::path d = work();
+  const fs::path out = d / "out";
+  fs::create_directories(d / "small");
+  fs::create_directories(d / "big");
+  writeMesh((d / "small" / "m.stl").string(), testing::makeIcosphere(10, 2, {0, 0, 10}));
+  Outcome o = runCli({"carve", (d / "small" / "m.stl").string(), "--cell", "3", "-o", out.string()}, d);
+  ASSERT_TRUE(o.code == 0 || o.code == 3) << o.err;
+  const std::string before = slurp(out / "m.stl");
+  ASSERT_FALSE(before.empty());
+  fs::copy_file(SFCARVE_SOURCE_DIR "/vdb_samples/tower.obj", d / "big" / "m.obj");
+  const Child c = spawn({"carve", (d / "big" / "m.obj").string(), "-o", out.string()}, d);
+  waitForProgress(c, std::chrono::milliseconds(1000));
+  ::kill(c.pid, SIGINT);
+  o = wait(c);
+  EXPECT_EQ(o.code, 130) << o.err;
+  EXPECT_EQ(slurp(out / "m.stl"), before);
+  for (const auto& f : filesIn(out)) EXPECT_EQ(f.find(".tmp"), std::string::npos) << f;
+  for (const auto& f : filesIn(out)) EXPECT_EQ(f.find(".partial"), std::string::npos) << f;
+}
+
+TEST(Cancel, ThrowsCancelledMappedToTheSignalsExitCode) {
+  resetCancel();
+  EXPECT_NO_THROW(throwIfCancelled());
+  requestCancel(SIGTERM);
+  requestCancel(SIGINT);  // the first request wins
+  try {
+    throwIfCancelled();
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCancelled);
+    EXPECT_EQ(exitCode(e.code()), 143);
+  }
+  resetCancel();
+  requestCancel(SIGINT);
+  EXPECT_EQ(exitCode(ErrorCode::kCancelled), 130);
+  resetCancel();
+}
+
+// ---- .vdb inputs ---------------------------------------------------------------------------
+
+TEST(Reliability, VdbInputHonoursUpUnitsAndScale) {
+  const fs::path d = work();
+  // A level-set sphere of radius 3 (file units) centred at y = 5.
+  writeVdb((d / "s.vdb").string(), {sphereLevelSet(3.0f, openvdb::Vec3f(0, 5, 0), 0.1f)},
+           openvdb::MetaMap());
+  PrepareOptions o;
+  o.read.up = "y";
+  o.read.units = "cm";
+  o.read.scale = 2.0;
+  o.shell.shell_mm = 1.0;
+  o.lattice.cell_mm = 10.0;
+  const PrepareResult r = prepare((d / "s.vdb").string(), o);
+  Eigen::Vector3d lo, hi;
+  ASSERT_TRUE(r.outer.bounds(&lo, &hi));
+  // Up y: file y becomes world z; cm and scale 2: x20. Centre z = 100 mm, radius 60 mm.
+  EXPECT_NEAR(0.5 * (lo.z() + hi.z()), 100.0, 2.0);
+  EXPECT_NEAR(hi.x() - lo.x(), 120.0, 4.0);
+  EXPECT_NEAR(0.5 * (lo.y() + hi.y()), 0.0, 2.0);
+}
+
+// ---- fuzz regressions ----------------------------------------------------------------------
+
+TEST(Reliability, FuzzRegressionInputsGiveErrorsNotCrashes) {
+  const fs::path dir = SFCARVE_SOURCE_DIR "/tests/data/fuzz";
+  ASSERT_TRUE(fs::is_directory(dir));
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string ext = e.path().extension().string();
+    if (ext == ".md") continue;
+    ++n;
+    try {
+      if (ext == ".vdb") readLevelSet(e.path().string());
+      else readMesh(e.path().string());
+    } catch (const Error&) {
+      // expected
+    }
+  }
+  EXPECT_GT(n, 0);
+}
+
+}  // namespace
+}  // namespace sfcarve

@@ -1,0 +1,7 @@
+# The reader fuzzer (fuzz_readers.cc): built with the project, a bounded run is a ctest (also in
+# the sanitizer build, scripts/test.sh). Longer runs: see the comment at the top of the file.
+add_executable(fuzz_readers fuzz_readers.cc)
+target_link_libraries(fuzz_readers PRIVATE sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb sfcarve_warnings)
+target_compile_definitions(fuzz_readers PRIVATE SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME FuzzReaders.Bounded COMMAND fuzz_readers --iterations 2000 --seed 1)
+set_tests_properties(FuzzReaders.Bounded PROPERTIES TIMEOUT 900)
