@@ -19,6 +19,7 @@
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/isolate.h"
 #include "sfcarve/mesh_readers.h"
 #include "sfcarve/threemf.h"
 
@@ -359,6 +360,8 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
 
   TriMesh soup;
   if (!readStrictFormat(path, ext, &soup)) {  // STL and PLY: our own strict readers
+    if (ext == ".3mf")  // assimp's zip reader asserts on e.g. a bad CRC: probe in a child first
+      probeInChildProcess(path, "the 3MF package", [&] { Assimp::Importer().ReadFile(path, 0); });
     Assimp::Importer importer;
     const aiScene* scene =
         importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);

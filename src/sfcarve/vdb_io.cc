@@ -7,6 +7,7 @@
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/isolate.h"
 #include "sfcarve/version.h"
 
 namespace sfcarve {
@@ -15,6 +16,8 @@ openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string&
   openvdb::initialize();
   if (!std::filesystem::exists(path)) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': no such file");
   if (std::filesystem::file_size(path) == 0) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': the file is empty");
+  // OpenVDB crashes on some corrupt files (found by tools/fuzz): read once in a child first.
+  probeInChildProcess(path, "the .vdb file", [&] { openvdb::io::File f(path); f.open(false); f.getGrids(); });
   openvdb::GridPtrVecPtr grids;
   try {
     openvdb::io::File f(path);

@@ -1,0 +1,17 @@
+// Runs a third-party reader once in a forked child process first, so an input that makes it
+// crash (assimp's 3MF / zip assertions, OpenVDB on a corrupt .vdb) becomes an error, not a
+// dead process.
+#pragma once
+#include <functional>
+#include <string>
+
+namespace sfcarve {
+
+// Forks; the child calls `probe` (exceptions are fine: the real read reports them) and exits.
+// When the child is killed by a signal (abort, segfault) or does not finish within
+// `timeout_seconds`, throws Error(kBadInput) "cannot read 'PATH': WHAT is corrupt (...)".
+// When fork() fails the probe is skipped. The child's stdout / stderr are discarded.
+void probeInChildProcess(const std::string& path, const std::string& what,
+                         const std::function<void()>& probe, unsigned timeout_seconds = 120);
+
+}  // namespace sfcarve
