@@ -61,8 +61,9 @@ struct Child {
   fs::path err_path;
 };
 
-// Starts the CLI with `args`, stdout/stderr to files in `dir`; progress lines on.
-Child spawn(const std::vector<std::string>& args, const fs::path& dir) {
+// Starts the CLI with `args`, stdout/stderr to files in `dir`; progress lines on stderr when
+// `progress`.
+Child spawn(const std::vector<std::string>& args, const fs::path& dir, bool progress = false) {
   Child c;
   c.err_path = dir / "stderr";
   const fs::path out = dir / "stdout";
@@ -72,7 +73,7 @@ Child spawn(const std::vector<std::string>& args, const fs::path& dir) {
     const int e = ::open(c.err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(o, 1);
     ::dup2(e, 2);
-    ::setenv("SFCARVE_PROGRESS", "1", 1);
+    ::setenv("SFCARVE_PROGRESS", progress ? "1" : "0", 1);
     std::vector<char*> argv;
     argv.push_back(const_cast<char*>(kCli.c_str()));
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -374,7 +375,7 @@ void expectInterrupted(int sig, int expected_code) {
   const fs::path d = work();
   const fs::path out = d / "out";
   const Child c = spawn({"carve", SFCARVE_SOURCE_DIR "/vdb_samples/tower.obj", "--goal", "stand",
-                         "-o", out.string()}, d);
+                         "-o", out.string()}, d, true);
   waitForProgress(c, std::chrono::milliseconds(1000));
   ::kill(c.pid, sig);
   const Outcome o = wait(c);
@@ -398,7 +399,7 @@ TEST(Reliability, AnInterruptedRunNeverReplacesACompletedOutput) {
   const std::string before = slurp(out / "m.stl");
   ASSERT_FALSE(before.empty());
   fs::copy_file(SFCARVE_SOURCE_DIR "/vdb_samples/tower.obj", d / "big" / "m.obj");
-  const Child c = spawn({"carve", (d / "big" / "m.obj").string(), "-o", out.string()}, d);
+  const Child c = spawn({"carve", (d / "big" / "m.obj").string(), "-o", out.string()}, d, true);
   waitForProgress(c, std::chrono::milliseconds(1000));
   ::kill(c.pid, SIGINT);
   o = wait(c);
