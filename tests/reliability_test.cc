@@ -67,6 +67,10 @@ Child spawn(const std::vector<std::string>& args, const fs::path& dir, bool prog
   Child c;
   c.err_path = dir / "stderr";
   const fs::path out = dir / "stdout";
+  // Removed before the fork: waitForProgress must never see an earlier run's stderr in the
+  // time between the fork and the child's O_TRUNC.
+  std::error_code ec;
+  fs::remove(c.err_path, ec);
   c.pid = ::fork();
   if (c.pid == 0) {
     const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);

@@ -170,7 +170,7 @@ openvdb::FloatGrid::Ptr readGrid(const std::string& path, const std::string& nam
 TEST(SectionCli, TowerVoidsMatchTheGrids) {
   const fs::path d = work();
   const std::string tower = std::string(SFCARVE_SOURCE_DIR) + "/vdb_samples/tower.obj";
-  ASSERT_EQ(runCli("carve " + tower + " --goal stand --cell 2.5 --threads 2 -o " +
+  ASSERT_EQ(runCli("carve " + tower + " --goal stand --cell 2.5 --min-margin 0 --threads 2 -o " +
                    (d / "out").string()), 0);
   const std::string json = (d / "out" / "tower.json").string();
   const std::string png = (d / "tower_y.png").string();

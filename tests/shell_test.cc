@@ -152,12 +152,16 @@ TEST(Shell, FillHolesClosesABoxWithoutChangingItsVolume) {
   EXPECT_TRUE(analyzeTopology(filled).oriented());
   // The fan lies in the plane of the missing triangle: the volume is the box's again.
   EXPECT_NEAR(meshMoments(filled).v, 10.0 * 8.0 * 6.0, 1e-9);
-  // An open mesh goes through the level set: outer rebuilt, with a warning.
+  // An open mesh whose filled holes close it keeps the input's own triangles (plus the fan),
+  // with a warning; it is not rebuilt from the level set.
   ShellOptions o;
   o.voxel_mm = kVoxel;
   o.shell_mm = kShell;
   const ShellResult r = buildShell(m, false, o);
-  EXPECT_TRUE(r.outer_rebuilt);
+  EXPECT_FALSE(r.outer_rebuilt);
+  EXPECT_TRUE(r.holes_filled);
+  EXPECT_EQ(r.outer.triangles.size(), m.triangles.size() + 3);  // one fan of 3 triangles
+  EXPECT_TRUE(analyzeTopology(r.outer).closed());
   ASSERT_EQ(r.warnings.size(), 1u);
   EXPECT_NEAR(r.interior_volume_mm3, 8.0 * 6.0 * 4.0, 1e-9);
 }

@@ -10,7 +10,7 @@ if ! command -v blender > /dev/null; then
 fi
 rm -rf "$WORK"
 mkdir -p "$WORK"
-"$SFCARVE" carve "$SRC/vdb_samples/tower.obj" --goal stand --cell 2.5 --threads 2 -o "$WORK/tower" > "$WORK/carve.log"
+"$SFCARVE" carve "$SRC/vdb_samples/tower.obj" --goal stand --cell 2.5 --min-margin 0 --threads 2 -o "$WORK/tower" > "$WORK/carve.log"
 "$FACTS" "$WORK/tower/tower.json" > "$WORK/facts.json"
 cat "$WORK/facts.json"
 blender -b --factory-startup --python-exit-code 1 --python "$SRC/tests/blender/check_inspect.py" -- \
