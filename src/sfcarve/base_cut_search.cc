@@ -1,5 +1,6 @@
 #include "sfcarve/base_cut_search.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -140,6 +141,7 @@ BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions&
   // Full carves upwards from the idealized bound, towards the solid depth.
   double d = r.idealized_depth_mm ? *r.idealized_depth_mm : o.max_cut_mm;
   const double top = r.solid_depth_mm ? *r.solid_depth_mm : o.max_cut_mm;
+  std::optional<double> prev_d, prev_m;  // the previous carve's depth and margin
   for (int k = 0; k < o.max_carves; ++k) {
     PrepareOptions pc = po;
     pc.base_cut.depth_mm = d;
@@ -164,12 +166,21 @@ BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions&
       break;
     }
     if (d >= top) break;
-    // Upwards in steps of 2 step_mm (the bisection's resolution); the last carve at the solid
-    // depth.
+    // Upwards: first 2 step_mm (the bisection's resolution), then the secant through the last
+    // two carved margins aimed at `need`, rounded up to a multiple of step_mm and between one
+    // and eight steps up; the last carve at the solid depth (which stands solid, so carved).
     const int left = o.max_carves - k - 1;
-    d = left <= 1 ? top : std::min(top, d + 2 * o.step_mm);
+    double next = d + 2 * o.step_mm;
+    if (prev_d && c.margin_mm > *prev_m) {
+      const double slope = (c.margin_mm - *prev_m) / (d - *prev_d);
+      const double aim = d + (need - c.margin_mm) / slope;
+      next = std::clamp(d + o.step_mm * std::ceil((aim - d) / o.step_mm - 1e-9),
+                        d + o.step_mm, d + 8 * o.step_mm);
+    }
+    prev_d = d;
+    prev_m = c.margin_mm;
+    d = left <= 1 ? top : std::min(top, next);
   }
-  (void)need;
   r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return r;
 }

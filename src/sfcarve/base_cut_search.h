@@ -52,8 +52,9 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
                                  const ProgressCallback& progress = nullptr);
 
 // --base-cut auto: a carve without cut, the bounds, then full carves upwards from the
-// idealized depth in steps of 2 step_mm (at most max_carves, the last at the solid depth, or
-// the maximum, when the others do not reach). On return *model and *result
+// idealized depth: 2 step_mm up first, then along the secant of the last two carved margins
+// towards the required margin (1 to 8 steps; at most max_carves, the last at the solid depth,
+// or the maximum, when the others do not reach). On return *model and *result
 // hold the chosen carve (the smallest depth that reaches; else the best margin tried).
 BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions& prepare_options,
                                   const CarveOptions& carve_options,

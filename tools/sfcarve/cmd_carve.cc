@@ -16,6 +16,7 @@
 #include "sfcarve/base_cut_search.h"
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
+#include "sfcarve/format_text.h"
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/print_model.h"
 #include "sfcarve/report.h"
@@ -217,12 +218,13 @@ int runCarve(int argc, char** argv) {
       help = b;
     } else if (hint && (hint->idealized_depth_mm || hint->solid_depth_mm)) {
       const double d = hint->idealized_depth_mm ? *hint->idealized_depth_mm : *hint->solid_depth_mm;
-      std::snprintf(b, sizeof b,
-                    "; a base cut of at least %.3g mm would help (--base-cut %.3g or --base-cut "
-                    "auto; solid model: %s)",
-                    d, d, hint->solid_depth_mm ? (std::to_string(*hint->solid_depth_mm) + " mm").c_str()
-                                                : "none under the maximum");
-      help = b;
+      const std::string solid =
+          hint->solid_depth_mm
+              ? formatText("the uncarved model stands after a %.3g mm cut", *hint->solid_depth_mm)
+              : std::string("the uncarved model does not stand after any cut under the maximum");
+      help = formatText(
+          "; a base cut of at least %.3g mm would help (--base-cut auto finds the smallest; %s)",
+          d, solid.c_str());
     } else if (hint) {
       std::snprintf(b, sizeof b, "; no base cut up to --max-base-cut %.3g mm would reach it",
                     bs.max_cut_mm);
