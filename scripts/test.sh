@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 # first build light. Same dpkg check as setup.sh: installed only when missing.
 TEST_PKGS=(prusa-slicer blender python3-openvdb)
 bash scripts/install-missing.sh test "${TEST_PKGS[@]}"
-bash scripts/setup.sh build
+# The benchmarks are not part of the test command (setup.sh builds them; docs/performance.md).
+bash scripts/setup.sh build -DSFCARVE_BUILD_BENCH=OFF
 (cd build && ctest --output-on-failure -j"$(nproc)")
 bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF
 # Of the full-size sample carves (Samples/CarveSample.*) only the tower runs sanitized (31 s
@@ -17,6 +18,12 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # The slicer tests (PrusaSlicer.*: a tower carve and two PrusaSlicer runs) run in the Release
 # suite only; the G-code reader they use is covered sanitized by gcode_test. Blender.inspect
 # (Blender headless on a coarse carve) runs in the Release suite only.
-# Every other test, including the carve pipeline tests on smaller models, runs sanitized.
+# The full-size spin/yo-yo sample carves (Samples/CarveSpinSample.*, about 20 s each in Release)
+# and the base-cut search on the scan sample (BaseCutSearch.AutoCut*: about 15 full carves) run in the
+# Release suite only; the spin goal and the base cut are covered sanitized by spin_test,
+# objectives_test, base_cut_test and CarveCli.UnspinnableModelExitsThreeAndWritesBest.
+# Every other test, including the carve pipeline tests on smaller models, the reliability
+# tests and the bounded fuzz runs (FuzzReaders.*), runs sanitized.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-   ctest --output-on-failure -j"$(nproc)" -E 'CarveSample.*(spheres|ellipsoid)|PrusaSlicer\.|Blender\.')
+   ctest --output-on-failure -j"$(nproc)" \
+     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrusaSlicer\.|Blender\.')
