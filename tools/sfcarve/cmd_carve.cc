@@ -73,7 +73,7 @@ int runCarve(int argc, char** argv) {
                   "shell, cells, voids) and OUTDIR/NAME.json (report).\n\n") +
       kExitCodesHelp + "\noptions");
   main.add_options()("help,h", "show this help")
-      ("input", po::value(&in), "input model (.obj .stl .ply .off, or .vdb level set)")
+      ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
       ("goal", po::value(&goal)->default_value("stand"), "stand | spin (a top, about z) | yoyo (about --axis x|y)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")

@@ -24,7 +24,7 @@ int runVoxelize(int argc, char** argv) {
       kExitCodesHelp + "\noptions");
   main.add_options()("help,h", "show this help")
       ("output,o", po::value(&out), "output .vdb file")
-      ("input", po::value(&in), "input model");
+      ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)");
   po::options_description all;
   all.add(main).add(modelOptions(f));
   auto vm = parseArgs(argc, argv, all);
