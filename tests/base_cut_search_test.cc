@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <sstream>
 
 #include "sfcarve/base_cut_search.h"
@@ -70,9 +69,11 @@ TEST(BaseCutSearch, ScanSampleWithoutCutExitsThreeAndNamesACutDepth) {
   const CliRun r = runCli("carve " + scanPath().string() + " --cell " + kCell + " -o " + out.string());
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_NE(r.err.find("cannot be balanced by carving alone"), std::string::npos) << r.err;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.err, m, std::regex("base cut of at least ([0-9.]+) mm"))) << r.err;
-  const double named = std::stod(m[1]);
+  // No std::regex here: GCC 12's <regex> trips -Wmaybe-uninitialized in the sanitizer build.
+  const std::string key = "base cut of at least ";
+  const size_t at = r.err.find(key);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const double named = std::stod(r.err.substr(at + key.size()));
   EXPECT_GT(named, 0.0);
   EXPECT_LE(named, 3.0);
   const auto j = readJson(out / "scan.json");
