@@ -45,10 +45,12 @@ struct Planes {
 // taken as a point mass plus its own second moment), where rho is the slicer's density:
 // 0 in the void, 1 within `wall_mm` (perpendicular) of the void (inside its grown box), or
 // within a neighbour's slab, f elsewhere. The void is [lo, hi] (lattice units within the cell).
-// slab_mm[k]: solid reaching in from face k of the cell, mm perpendicular.
+// slab_mm[k]: solid reaching in from face k of the cell, mm perpendicular. bands: world z
+// intervals that are solid (the solid caps), mm.
 Moments bruteForce(const LatticeGeometry& g, const Ijk& cell, const Eigen::Vector3d& lo,
                    const Eigen::Vector3d& hi, bool has_void, double wall_mm, double f,
-                   const std::array<double, 6>& slab_mm, int N) {
+                   const std::array<double, 6>& slab_mm, int N,
+                   const std::vector<std::pair<double, double>>& bands = {}) {
   const Planes pl(g);
   const double dv = std::abs(g.det()) / (double(N) * N * N);
   const Eigen::Matrix3d own = g.A * g.A.transpose() / (12.0 * N * N);
@@ -72,6 +74,7 @@ Moments bruteForce(const LatticeGeometry& g, const Ijk& cell, const Eigen::Vecto
           const double d = (kf & 1) ? -pl.distance(a, x, base[a] + 1.0) : pl.distance(a, x, base[a]);
           in_slab = in_slab || d < slab_mm[size_t(kf)];
         }
+        for (const auto& [z1, z2] : bands) in_slab = in_slab || (x.z() > z1 && x.z() < z2);
         const double rho = in_void ? 0.0 : (in_grown || in_slab) ? 1.0 : f;
         const double w = (rho - f) * dv;
         m.v += w;
@@ -128,7 +131,8 @@ TEST(PrintModel, ClosedFormMatchesBruteForceDensityIntegral) {
 
 TEST(PrintModel, NeighbourSlabsMatchBruteForce) {
   const LatticeGeometry g = LatticeGeometry::make(3.0, 30.0);
-  const PrintModel pm = PrintModel::make(sparse(0.2), g);
+  PrintModel pm = PrintModel::make(sparse(0.2), g);
+  pm.cap_below_mm = pm.cap_above_mm = 0.0;  // the perimeters alone (caps: SolidCapsMatch...)
   ASSERT_GT(pm.wall_lat, 0.2);  // reaches into the neighbours
   const Ijk cell(0, 0, 0);
   // Own void with walls 0.1 and 0.35; neighbour below on axis 0 has a void with wall 0.08
@@ -160,6 +164,105 @@ TEST(PrintModel, NeighbourSlabsMatchBruteForce) {
   neg2 -= bruteForce(g, cell, lo, hi, false, pm.wall_mm, pm.infill, slab, 160);
   expectNear(closed_solid, neg2, 0.02 * std::abs(g.det()), 6.0, "solid cell with a slab");
   EXPECT_LT(closed_solid.v, 0.0);  // it adds mass
+}
+
+// Lowest and highest world z of the lattice box cell + [lo, hi], from its 8 vertices.
+std::pair<double, double> vertexZRange(const LatticeGeometry& g, const Ijk& cell,
+                                       const FaceOffsets& o) {
+  double a = 1e300, b = -1e300;
+  for (int v = 0; v < 8; ++v) {
+    const Eigen::Vector3d u(cell[0] + ((v & 1) ? 1 - o[1] : o[0]),
+                            cell[1] + ((v & 2) ? 1 - o[3] : o[2]),
+                            cell[2] + ((v & 4) ? 1 - o[5] : o[4]));
+    a = std::min(a, g.toWorld(u).z());
+    b = std::max(b, g.toWorld(u).z());
+  }
+  return {a, b};
+}
+
+// The solid caps: top_solid_layers x h under the lowest point and bottom_solid_layers x h over
+// the highest point of the cell's own void and of its face neighbours' voids are solid (on
+// top of the perimeters and slabs), against the brute-force density integral.
+TEST(PrintModel, SolidCapsMatchBruteForce) {
+  const LatticeGeometry g = LatticeGeometry::make(3.0, 30.0, Eigen::Vector3d(0.5, -1.0, 2.0));
+  PrintSettings ps = sparse(0.2);
+  ps.top_solid_layers = 3;
+  ps.bottom_solid_layers = 4;
+  const PrintModel pm = PrintModel::make(ps, g);
+  EXPECT_DOUBLE_EQ(pm.cap_below_mm, 3 * 0.3);
+  EXPECT_DOUBLE_EQ(pm.cap_above_mm, 4 * 0.3);
+  const Ijk cell(1, 0, -1);
+  ASSERT_GT(pm.wall_lat, 0.3);
+  ASSERT_LT(pm.wall_lat, 0.35);
+  const FaceOffsets own{0.4, 0.36, 0.38, 0.4, 0.37, 0.42};  // walls > p': E is not the cell
+  const FaceOffsets below0{0.1, 0.3, 0.1, 0.1, 0.1, 0.1};  // wall 0.3 < p': a thin slab
+  const FaceOffsets above2{0.2, 0.1, 0.1, 0.3, 0.35, 0.1};
+  const FaceOffsets solid{0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
+  const std::array<const FaceOffsets*, 6> nb{&below0, nullptr, &solid, nullptr, nullptr, &above2};
+  auto capsOf = [&](const Ijk& c, const FaceOffsets& o, std::vector<std::pair<double, double>>* b) {
+    const auto [zl, zh] = vertexZRange(g, c, o);
+    b->emplace_back(zl - 0.9, zl);
+    b->emplace_back(zh, zh + 1.2);
+  };
+  std::vector<std::pair<double, double>> bands;
+  capsOf(Ijk(0, 0, -1), below0, &bands);
+  capsOf(Ijk(1, 0, 0), above2, &bands);
+  std::vector<std::pair<double, double>> with_own = bands;
+  capsOf(cell, own, &with_own);
+  std::array<double, 6> slab{};
+  slab[0] = pm.wall_mm - 0.3 * g.delta();  // the void above (wall 0.35 > p') has no slab
+
+  const Eigen::Vector3d lo(own[0], own[2], own[4]), hi(1 - own[1], 1 - own[3], 1 - own[5]);
+  Moments neg;
+  neg -= bruteForce(g, cell, lo, hi, true, pm.wall_mm, pm.infill, slab, 160, with_own);
+  const double D = std::abs(g.det()), L = 3.0 + g.toWorld(cell.cast<double>()).norm();
+  const Moments closed = removedMoments(g, cell, own, nb, pm);
+  expectNear(closed, neg, 0.02 * D, L, "own void, caps of three voids");
+  PrintModel no_caps = pm;
+  no_caps.cap_below_mm = no_caps.cap_above_mm = 0.0;
+  const Moments without = removedMoments(g, cell, own, nb, no_caps);
+  EXPECT_LT(closed.v, without.v - 0.05 * D);  // the caps add mass (remove less)
+
+  // A cell without a void: the caps of its neighbours' voids only.
+  Moments neg2;
+  neg2 -= bruteForce(g, cell, lo, hi, false, pm.wall_mm, pm.infill, slab, 160, bands);
+  const Moments closed_solid = removedMoments(g, cell, solid, nb, pm);
+  expectNear(closed_solid, neg2, 0.02 * D, L, "solid cell, neighbours' caps");
+  EXPECT_LT(closed_solid.v, -0.05 * D);
+}
+
+// boxBandMoments against the midpoint rule over the box: a band through the middle, one
+// covering the bottom vertex, one beyond the box (zero) and one containing it (the box).
+TEST(PrintModel, BoxBandMomentsMatchMidpointRule) {
+  const LatticeGeometry g = LatticeGeometry::make(2.5, 30.0, Eigen::Vector3d(-1.0, 0.5, 0.2));
+  const Eigen::Vector3d lo(0.2, -0.7, 1.1), hi(0.9, 0.1, 1.5);
+  const double zl = g.toWorld(lo).z(), zh = g.toWorld(hi).z();
+  const Eigen::Vector3d ref(0.3, 0.2, 1.0);
+  for (const auto& [z1, z2] : std::vector<std::pair<double, double>>{
+           {zl + 0.3 * (zh - zl), zl + 0.55 * (zh - zl)}, {zl - 1.0, zl + 0.2 * (zh - zl)},
+           {zh + 0.1, zh + 1.0}, {zl - 1.0, zh + 1.0}}) {
+    const int N = 200;
+    Moments brute;
+    const Eigen::Vector3d w = hi - lo;
+    const double dv = std::abs(g.det()) * w.prod() / (double(N) * N * N);
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j)
+        for (int k = 0; k < N; ++k) {
+          const Eigen::Vector3d u =
+              lo + ((Eigen::Vector3d(i, j, k) + Eigen::Vector3d::Constant(0.5)) / N).cwiseProduct(w);
+          const Eigen::Vector3d x = g.toWorld(u) - ref;
+          if (!(x.z() + ref.z() > z1 && x.z() + ref.z() < z2)) continue;
+          brute.v += dv;
+          brute.p += dv * x;
+          brute.pp += dv * x * x.transpose();
+        }
+    const Moments closed = boxBandMoments(g, lo, hi, z1, z2, ref);
+    const double vol = std::abs(g.det()) * w.prod();
+    expectNear(closed, brute, 0.005 * vol, 5.0, "band " + std::to_string(z1));
+  }
+  EXPECT_EQ(boxBandMoments(g, lo, hi, zh + 0.1, zh + 1.0).v, 0.0);
+  const Moments whole = boxMoments(g, lo, hi, ref), all = boxBandMoments(g, lo, hi, zl - 1, zh + 1, ref);
+  EXPECT_DOUBLE_EQ(whole.v, all.v);
 }
 
 TEST(PrintModel, DerivativeMatchesFiniteDifferencesAroundTheKink) {

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
@@ -49,6 +51,76 @@ double width(const std::string& path, const std::string& key, const std::string&
 
 bool hasVoid(const FaceOffsets& o) {
   return o[0] + o[1] < 1.0 && o[2] + o[3] < 1.0 && o[4] + o[5] < 1.0;
+}
+
+// Lowest and highest world z of the lattice box [lo, hi].
+std::pair<double, double> zRange(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
+                                 const Eigen::Vector3d& hi) {
+  double a = geom.toWorld(lo).z(), b = a;
+  for (int i = 0; i < 3; ++i) {
+    const double d = geom.A(2, i) * (hi[i] - lo[i]);
+    (d < 0.0 ? a : b) += d;
+  }
+  return {a, b};
+}
+
+Eigen::Vector3d lowCorner(const Ijk& cell, const FaceOffsets& o) {
+  return cell.cast<double>() + Eigen::Vector3d(o[0], o[2], o[4]);
+}
+Eigen::Vector3d highCorner(const Ijk& cell, const FaceOffsets& o) {
+  return cell.cast<double>() + Eigen::Vector3d(1.0 - o[1], 1.0 - o[3], 1.0 - o[5]);
+}
+
+// Moments of {t in [0,1]^3 : b.t <= s} mapped by x = B t (local coordinates), from the 8
+// orthants at the cube's vertices: 1_cube = sum_S (-1)^|S| 1[t >= e_S], and each orthant cut by
+// the plane is a simplex (b > 0).
+Moments cutCube(const Eigen::Matrix3d& B, const Eigen::Vector3d& b, double s) {
+  Moments m;
+  const double det = std::abs(B.determinant()), bprod = b[0] * b[1] * b[2];
+  for (int S = 0; S < 8; ++S) {
+    Eigen::Vector3d q = Eigen::Vector3d::Zero();
+    double sp = s;
+    int n = 0;
+    for (int i = 0; i < 3; ++i)
+      if (S >> i & 1) {
+        q += B.col(i);
+        sp -= b[i];
+        ++n;
+      }
+    if (!(sp > 0.0)) continue;
+    const double vol = det * sp * sp * sp / (6.0 * bprod);
+    std::array<Eigen::Vector3d, 4> v = {q, q + (sp / b[0]) * B.col(0), q + (sp / b[1]) * B.col(1),
+                                        q + (sp / b[2]) * B.col(2)};
+    const Eigen::Vector3d sum = v[0] + v[1] + v[2] + v[3];
+    Eigen::Matrix3d pp = sum * sum.transpose();
+    for (const auto& x : v) pp += x * x.transpose();
+    const double sgn = (n & 1) ? -1.0 : 1.0;
+    m.v += sgn * vol;
+    m.p += (sgn * vol / 4.0) * sum;
+    m.pp += (sgn * vol / 20.0) * pp;
+  }
+  return m;
+}
+
+// Solid-cap bands [z_low - below, z_low] and [z_high, z_high + above] of a void.
+void addCaps(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& o,
+             const PrintModel& pm, std::vector<std::pair<double, double>>* bands) {
+  const auto [zl, zh] = zRange(geom, lowCorner(cell, o), highCorner(cell, o));
+  if (pm.cap_below_mm > 0.0) bands->emplace_back(zl - pm.cap_below_mm, zl);
+  if (pm.cap_above_mm > 0.0) bands->emplace_back(zh, zh + pm.cap_above_mm);
+}
+
+// Sorted, merged (disjoint) intervals.
+std::vector<std::pair<double, double>> merged(std::vector<std::pair<double, double>> v) {
+  std::sort(v.begin(), v.end());
+  std::vector<std::pair<double, double>> out;
+  for (const auto& iv : v) {
+    if (!out.empty() && iv.first <= out.back().second)
+      out.back().second = std::max(out.back().second, iv.second);
+    else
+      out.push_back(iv);
+  }
+  return out;
 }
 
 Moments scaled(Moments m, double k) {
@@ -146,7 +218,35 @@ PrintModel PrintModel::make(const PrintSettings& ps, const LatticeGeometry& geom
   const Eigen::Vector3d n = geom.A.col(1).cross(geom.A.col(2)).normalized();
   pm.wall_mm = perimeterThicknessMm(ps) * std::hypot(n.x(), n.y());
   pm.wall_lat = pm.wall_mm / geom.delta();
+  if (!pm.solid()) {
+    pm.cap_below_mm = topSkinMm(ps);
+    pm.cap_above_mm = bottomSkinMm(ps);
+  }
   return pm;
+}
+
+Moments boxBandMoments(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
+                       const Eigen::Vector3d& hi, double z1, double z2,
+                       const Eigen::Vector3d& ref) {
+  const Eigen::Vector3d w = hi - lo;
+  if (!(w.minCoeff() > 0.0) || !(z2 > z1)) return Moments();
+  Eigen::Matrix3d B = geom.A * w.asDiagonal();
+  Eigen::Vector3d x0 = geom.toWorld(lo);
+  for (int i = 0; i < 3; ++i)  // orient every edge upwards
+    if (B(2, i) < 0.0) {
+      x0 += B.col(i);
+      B.col(i) = -B.col(i);
+    }
+  const Eigen::Vector3d b = B.row(2).transpose();
+  const double zmax = x0.z() + b.sum();
+  if (!(b.minCoeff() > 0.0)) throwError(ErrorCode::kInternal, "boxBandMoments: horizontal edge");
+  z1 = std::max(z1, x0.z());
+  z2 = std::min(z2, zmax);
+  if (!(z2 > z1)) return Moments();
+  if (z1 <= x0.z() && z2 >= zmax) return boxMoments(geom, lo, hi, ref);
+  Moments m = cutCube(B, b, z2 - x0.z());
+  if (z1 > x0.z()) m -= cutCube(B, b, z1 - x0.z());
+  return shiftMoments(m, x0, ref);
 }
 
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
@@ -173,7 +273,22 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
     any = any || slab[size_t(k)] > 0.0;
   }
   const bool own = hasVoid(off);
-  if (!any) return own ? removedMoments(geom, cell, off, pm, ref) : Moments();
+  std::vector<std::pair<double, double>> bands;  // solid caps of this and the neighbours' voids
+  if (own) addCaps(geom, cell, off, pm, &bands);
+  for (int q = 0; q < 6; ++q) {
+    const FaceOffsets* n = nb[size_t(q)];
+    if (!n || !hasVoid(*n)) continue;
+    Ijk c = cell;
+    c[q / 2] += (q & 1) ? 1 : -1;
+    addCaps(geom, c, *n, pm, &bands);
+  }
+  if (!bands.empty()) {  // only the bands that meet the cell
+    const auto [zl, zh] = zRange(geom, cell.cast<double>(), cell.cast<double>() + Eigen::Vector3d::Ones());
+    bands.erase(std::remove_if(bands.begin(), bands.end(),
+                               [&](const auto& iv) { return iv.second <= zl || iv.first >= zh; }),
+                bands.end());
+  }
+  if (!any && bands.empty()) return own ? removedMoments(geom, cell, off, pm, ref) : Moments();
   const double k = 1.0 - pm.infill;
   const Moments whole = hollowBoxMoments(geom, cell, FaceOffsets{}, ref);
   const Moments bs = hollowBoxMoments(geom, cell, slab, ref);
@@ -185,6 +300,13 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
       be[size_t(q)] = std::max(slab[size_t(q)], std::max(off[size_t(q)] - pm.wall_lat, 0.0));
     solid += hollowBoxMoments(geom, cell, be, ref);
     v = hollowBoxMoments(geom, cell, off, ref);
+    // The caps are solid where the cell is otherwise infill: B_s \ E within the bands.
+    for (const auto& [z1, z2] : merged(bands))
+      solid += boxBandMoments(geom, lowCorner(cell, slab), highCorner(cell, slab), z1, z2, ref) -
+               boxBandMoments(geom, lowCorner(cell, be), highCorner(cell, be), z1, z2, ref);
+  } else {
+    for (const auto& [z1, z2] : merged(bands))
+      solid += boxBandMoments(geom, lowCorner(cell, slab), highCorner(cell, slab), z1, z2, ref);
   }
   return v - scaled(solid, k);
 }

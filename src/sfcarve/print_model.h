@@ -92,11 +92,25 @@ struct PrintModel {
   double infill = 1.0;    // f in [0, 1]; 1 = solid (the removed moments are the voids)
   double wall_lat = 0.0;  // p', LATTICE units: solid layer around a void, perpendicular to a face
   double wall_mm = 0.0;   // p' * delta, mm (perpendicular)
+  // Vertical thickness of the solid caps (see "Solid caps"), world mm: under a void's lowest
+  // point (top_solid_layers x layer height) and over its highest point (bottom_solid_layers x
+  // layer height). 0 = no caps (the perimeter-only model).
+  double cap_below_mm = 0.0;
+  double cap_above_mm = 0.0;
   bool solid() const { return !(infill < 1.0); }
 
-  // p' = perimeterThicknessMm(ps) * |n_xy| / delta with n the unit normal of face u_0 = 0.
+  // p' = perimeterThicknessMm(ps) * |n_xy| / delta with n the unit normal of face u_0 = 0;
+  // caps topSkinMm(ps) below and bottomSkinMm(ps) above every void (0 when solid).
   static PrintModel make(const PrintSettings& ps, const LatticeGeometry& geom);
 };
+
+// Moments of the lattice box [lo, hi] (lattice coordinates) intersected with the horizontal
+// band z1 <= z <= z2 (world mm), relative to `ref`: exact (inclusion-exclusion of the 8 corner
+// simplices cut by the plane z = const). Zero for an empty box or band. Requires no lattice
+// edge to be horizontal (A(2, i) != 0; true for alpha in (0, 60]).
+Moments boxBandMoments(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
+                       const Eigen::Vector3d& hi, double z1, double z2,
+                       const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
 
 // Removed moments R = V - (1 - f) E of `cell` with per-face offsets `off`, the cell alone (no
 // perimeters from its neighbours). Zero when the cell has no void. pm.solid(): exactly
@@ -106,8 +120,9 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
 
 // Neighbour-aware removed moments of `cell` (see "Perimeters across a face"): nb[k] are the
 // offsets of the face neighbour across face k (k = 2a: at -e_a, its wall is nb[k][2a+1];
-// k = 2a+1: at +e_a, its wall is nb[k][2a]), nullptr when it is not carvable. pm.solid():
-// exactly hollowBoxMoments(geom, cell, off, ref).
+// k = 2a+1: at +e_a, its wall is nb[k][2a]), nullptr when it is not carvable. Includes the
+// solid caps of the cell's own void and of its face neighbours' voids. pm.solid(): exactly
+// hollowBoxMoments(geom, cell, off, ref).
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
                        const std::array<const FaceOffsets*, 6>& nb, const PrintModel& pm,
                        const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
