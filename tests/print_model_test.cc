@@ -145,7 +145,9 @@ TEST(PrintModel, NeighbourSlabsMatchBruteForce) {
   FaceOffsets own_open = own;
   own_open[5] = 0.0;
   const FaceOffsets solid{0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
-  std::array<const FaceOffsets*, 6> nb{&below0, nullptr, &solid, nullptr, nullptr, &above2};
+  // (Void-free carvable neighbours rather than nullptr: the terms in non-carvable neighbours
+  // are tested in NonCarvableNeighboursMatchBruteForce.)
+  std::array<const FaceOffsets*, 6> nb{&below0, &solid, &solid, &solid, &solid, &above2};
   const Moments closed = removedMoments(g, cell, own_open, nb, pm);
   const double delta = g.delta();
   std::array<double, 6> slab{};
@@ -198,7 +200,7 @@ TEST(PrintModel, SolidCapsMatchBruteForce) {
   const FaceOffsets below0{0.1, 0.3, 0.1, 0.1, 0.1, 0.1};  // wall 0.3 < p': a thin slab
   const FaceOffsets above2{0.2, 0.1, 0.1, 0.3, 0.35, 0.1};
   const FaceOffsets solid{0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
-  const std::array<const FaceOffsets*, 6> nb{&below0, nullptr, &solid, nullptr, nullptr, &above2};
+  const std::array<const FaceOffsets*, 6> nb{&below0, &solid, &solid, &solid, &solid, &above2};
   auto capsOf = [&](const Ijk& c, const FaceOffsets& o, std::vector<std::pair<double, double>>* b) {
     const auto [zl, zh] = vertexZRange(g, c, o);
     b->emplace_back(zl - 0.9, zl);
@@ -229,6 +231,54 @@ TEST(PrintModel, SolidCapsMatchBruteForce) {
   const Moments closed_solid = removedMoments(g, cell, solid, nb, pm);
   expectNear(closed_solid, neg2, 0.02 * D, L, "solid cell, neighbours' caps");
   EXPECT_LT(closed_solid.v, -0.05 * D);
+}
+
+// A void next to non-carvable cells (nullptr neighbours) also makes solid what its perimeters
+// and caps reach there: the slab of thickness p' - t along each such face and its own caps'
+// bands over the whole neighbour cell. Against the brute-force density over the neighbours.
+TEST(PrintModel, NonCarvableNeighboursMatchBruteForce) {
+  const LatticeGeometry g = LatticeGeometry::make(3.0, 30.0, Eigen::Vector3d(-0.5, 0.25, 1.0));
+  const PrintModel pm = PrintModel::make(sparse(0.2), g);
+  const Ijk cell(0, 1, 0);
+  const FaceOffsets own{0.2, 0.36, 0.3, 0.25, 0.38, 0.15};  // walls below and above p'
+  const FaceOffsets solid{0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
+  std::array<const FaceOffsets*, 6> carvable{}, none{};
+  carvable.fill(&solid);
+  const Moments inside = removedMoments(g, cell, own, carvable, pm);
+  const Moments all = removedMoments(g, cell, own, none, pm);
+  const auto [zl, zh] = vertexZRange(g, cell, own);
+  const std::vector<std::pair<double, double>> bands = {{zl - 0.9, zl}, {zh, zh + 0.9}};
+  const Planes pl(g);
+  Moments neg;
+  const double D = std::abs(g.det());
+  for (int q = 0; q < 6; ++q) {
+    const int a = q / 2;
+    Ijk c = cell;
+    c[a] += (q & 1) ? 1 : -1;
+    const double t_mm = std::max(0.0, pm.wall_mm - own[size_t(q)] * g.delta());
+    // The shared face is the plane u_a = cell[a] (q even) or cell[a] + 1 (q odd).
+    const double face = cell[a] + ((q & 1) ? 1.0 : 0.0);
+    const int N = 100;
+    const double dv = D / (double(N) * N * N);
+    const Eigen::Matrix3d own_pp = g.A * g.A.transpose() / (12.0 * N * N);
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j)
+        for (int k = 0; k < N; ++k) {
+          const Eigen::Vector3d u =
+              c.cast<double>() + (Eigen::Vector3d(i, j, k) + Eigen::Vector3d::Constant(0.5)) / N;
+          const Eigen::Vector3d x = g.toWorld(u);
+          bool solid_here = std::abs(pl.distance(a, x, face)) < t_mm;
+          for (const auto& [z1, z2] : bands) solid_here = solid_here || (x.z() > z1 && x.z() < z2);
+          if (!solid_here) continue;
+          const double w = (1.0 - pm.infill) * dv;
+          neg.v -= w;
+          neg.p -= w * x;
+          neg.pp -= w * (x * x.transpose() + own_pp);
+        }
+  }
+  const double L = 6.0 + g.toWorld(cell.cast<double>()).norm();
+  expectNear(all - inside, neg, 0.03 * D, L, "non-carvable neighbours");
+  EXPECT_LT((all - inside).v, -0.1 * D);  // adds mass
 }
 
 // boxBandMoments against the midpoint rule over the box: a band through the middle, one

@@ -288,7 +288,34 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
                                [&](const auto& iv) { return iv.second <= zl || iv.first >= zh; }),
                 bands.end());
   }
-  if (!any && bands.empty()) return own ? removedMoments(geom, cell, off, pm, ref) : Moments();
+  // What the own void makes solid in its non-carvable face neighbours (not in the grid, so
+  // no cell evaluates them): its perimeters across the face and its caps, in the whole
+  // neighbour box (see "Non-carvable neighbours").
+  Moments outside;
+  if (own) {
+    std::vector<std::pair<double, double>> own_bands;
+    addCaps(geom, cell, off, pm, &own_bands);
+    own_bands = merged(own_bands);
+    for (int q = 0; q < 6; ++q) {
+      if (nb[size_t(q)]) continue;
+      const int a = q / 2;
+      Ijk c = cell;
+      c[a] += (q & 1) ? 1 : -1;
+      const Eigen::Vector3d lo = c.cast<double>(), hi = lo + Eigen::Vector3d::Ones();
+      const double t = std::clamp(pm.wall_lat - off[size_t(q)], 0.0, 1.0);
+      Eigen::Vector3d slo = lo, shi = hi;  // the slab along the shared face
+      if (q & 1) shi[a] = lo[a] + t;
+      else slo[a] = hi[a] - t;
+      if (t > 0.0) outside += boxMoments(geom, slo, shi, ref);
+      for (const auto& [z1, z2] : own_bands) {
+        outside += boxBandMoments(geom, lo, hi, z1, z2, ref);
+        if (t > 0.0) outside -= boxBandMoments(geom, slo, shi, z1, z2, ref);
+      }
+    }
+  }
+  if (!any && bands.empty())
+    return own ? removedMoments(geom, cell, off, pm, ref) - scaled(outside, 1.0 - pm.infill)
+               : Moments();
   const double k = 1.0 - pm.infill;
   const Moments whole = hollowBoxMoments(geom, cell, FaceOffsets{}, ref);
   const Moments bs = hollowBoxMoments(geom, cell, slab, ref);
@@ -308,7 +335,7 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
     for (const auto& [z1, z2] : merged(bands))
       solid += boxBandMoments(geom, lowCorner(cell, slab), highCorner(cell, slab), z1, z2, ref);
   }
-  return v - scaled(solid, k);
+  return v - scaled(solid + outside, k);
 }
 
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, double tau,

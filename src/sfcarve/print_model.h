@@ -34,7 +34,33 @@
 // gets (1 - f)(C - B_s) of solid. Neglected: slabs into non-carvable cells (the band between
 // the carvable cells and the outer perimeters, < one cell; the shell is >= minShellForPrintMm),
 // perimeters reaching across edges and corners (diagonal neighbours), and the slicer rule that
-// infill regions below solid_infill_below_area (PrusaSlicer: 70 mm^2 per layer) are solid.
+// infill regions below solid_infill_below_area (PrusaSlicer: 70 mm^2 per layer) are solid
+// (measured: no effect on the carved tower, whose infill regions are connected and larger).
+//
+// Solid caps (measured on PrusaSlicer 2.5 G-code of carved towers: the dominant missing term).
+// The faces of this lattice are inclined, so a void's section changes on every layer; the
+// up-facing (top) and down-facing (bridge) strips this leaves on a layer are narrower than a
+// layer's horizontal step (h tan(alpha)) and lie inside the void's own perimeters, except at
+// the void's lowest and highest points: the layer under the lowest point has its first section
+// as a top surface and the layer over the highest point its last section as a bridge, with no
+// perimeters around them. The slicer grows every top / bottom / bridge surface by a fixed 3 mm
+// into the layer's infill region (EXTERNAL_INFILL_MARGIN) and prints it solid, then repeats it
+// on the next top_solid_layers - 1 layers down (top) or bottom_solid_layers - 1 layers up
+// (bridge). So every void has two solid pucks, 3 mm and more in radius: T_top =
+// top_solid_layers h thick under its lowest point and T_bot = bottom_solid_layers h over its
+// highest point. The model: the horizontal bands z in [z_low - T_top, z_low] and [z_high,
+// z_high + T_bot] are solid across the void's own cell and its six face neighbours (a 3 mm
+// margin spans a face neighbour's section at the cell sizes used with sparse infill), where
+// those cells are otherwise infill: in cell c, with X = C - B_s + B_s n E its solid-or-void
+// part (above) and U the union of the bands of its own and its face neighbours' voids,
+//     R_c = V - (1 - f) (X + (B_s n U) - (B_s n E n U))
+// (B_s n U: boxBandMoments of the box B_s over each merged band; exact). Neglected: the pucks'
+// reach beyond the face neighbours (edge and corner neighbours at the band's height, so the
+// model counts part of each puck), their limit to 3 mm where a face neighbour is wider,
+// layer quantisation (the bands start at a layer boundary in the print), the bridge flow's
+// own density (thick bridges), and the caps inside merged cavities (a void whose lowest point
+// opens into the void below gets none in the print). The continuous solve's uniform factors
+// (cellFactors) do not have the caps; dither, refine and every reported figure do.
 //
 // Perimeter thickness. A PrusaSlicer line of width w and height h extrudes h (w - h (1 - pi/4))
 // mm^3 per mm (its Flow model: a rectangle with semicircular ends), so K loops are the mass of a
