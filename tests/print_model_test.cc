@@ -298,8 +298,8 @@ TEST(PrintModel, BoxBandMomentsMatchMidpointRule) {
     for (int i = 0; i < N; ++i)
       for (int j = 0; j < N; ++j)
         for (int k = 0; k < N; ++k) {
-          const Eigen::Vector3d u =
-              lo + ((Eigen::Vector3d(i, j, k) + Eigen::Vector3d::Constant(0.5)) / N).cwiseProduct(w);
+          const Eigen::Vector3d t = (Eigen::Vector3d(i, j, k) + Eigen::Vector3d::Constant(0.5)) / N;
+          const Eigen::Vector3d u = lo + t.cwiseProduct(w);
           const Eigen::Vector3d x = g.toWorld(u) - ref;
           if (!(x.z() + ref.z() > z1 && x.z() + ref.z() < z2)) continue;
           brute.v += dv;
@@ -311,7 +311,8 @@ TEST(PrintModel, BoxBandMomentsMatchMidpointRule) {
     expectNear(closed, brute, 0.005 * vol, 5.0, "band " + std::to_string(z1));
   }
   EXPECT_EQ(boxBandMoments(g, lo, hi, zh + 0.1, zh + 1.0).v, 0.0);
-  const Moments whole = boxMoments(g, lo, hi, ref), all = boxBandMoments(g, lo, hi, zl - 1, zh + 1, ref);
+  const Moments whole = boxMoments(g, lo, hi, ref);
+  const Moments all = boxBandMoments(g, lo, hi, zl - 1, zh + 1, ref);
   EXPECT_DOUBLE_EQ(whole.v, all.v);
 }
 

@@ -283,7 +283,8 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
     addCaps(geom, c, *n, pm, &bands);
   }
   if (!bands.empty()) {  // only the bands that meet the cell
-    const auto [zl, zh] = zRange(geom, cell.cast<double>(), cell.cast<double>() + Eigen::Vector3d::Ones());
+    const Eigen::Vector3d c0 = cell.cast<double>();
+    const auto [zl, zh] = zRange(geom, c0, c0 + Eigen::Vector3d::Ones());
     bands.erase(std::remove_if(bands.begin(), bands.end(),
                                [&](const auto& iv) { return iv.second <= zl || iv.first >= zh; }),
                 bands.end());

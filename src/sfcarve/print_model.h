@@ -31,11 +31,10 @@
 //     R_c = V - (1 - f) (C - B_s + B_s n E)        (C = the cell; B_s n E: offsets max(s, e))
 // i.e. the solid part of the cell is C minus its infill B_s \ E minus V: overlapping slabs and
 // solid layers are counted once. Without slabs this is V - (1 - f) E; a cell without a void
-// gets (1 - f)(C - B_s) of solid. Neglected: slabs into non-carvable cells (the band between
-// the carvable cells and the outer perimeters, < one cell; the shell is >= minShellForPrintMm),
-// perimeters reaching across edges and corners (diagonal neighbours), and the slicer rule that
-// infill regions below solid_infill_below_area (PrusaSlicer: 70 mm^2 per layer) are solid
-// (measured: no effect on the carved tower, whose infill regions are connected and larger).
+// gets (1 - f)(C - B_s) of solid. Neglected: perimeters reaching across edges and corners
+// (diagonal neighbours), and the slicer rule that infill regions below
+// solid_infill_below_area (PrusaSlicer: 70 mm^2 per layer) are solid (measured: no effect on
+// the carved tower, whose infill regions are connected and larger).
 //
 // Solid caps (measured on PrusaSlicer 2.5 G-code of carved towers: the dominant missing term).
 // The faces of this lattice are inclined, so a void's section changes on every layer; the
@@ -54,7 +53,20 @@
 // those cells are otherwise infill: in cell c, with X = C - B_s + B_s n E its solid-or-void
 // part (above) and U the union of the bands of its own and its face neighbours' voids,
 //     R_c = V - (1 - f) (X + (B_s n U) - (B_s n E n U))
-// (B_s n U: boxBandMoments of the box B_s over each merged band; exact). Neglected: the pucks'
+// (B_s n U: boxBandMoments of the box B_s over each merged band; exact).
+//
+// Non-carvable neighbours. The cells next to the carvable ones (the band between them and the
+// outer perimeters, up to a cell thick) are not in the grid, so no cell evaluation counts what
+// a void makes solid there; the optimiser puts its voids exactly there (at the edge of the
+// carvable region). So a cell with a void also removes, for each face k whose neighbour N_k
+// is not carvable (nb[k] == nullptr),
+//     - (1 - f) (P_k + (N_k n U_own) - (P_k n U_own)),   P_k = the slab of N_k along the shared
+// face, max(p' - t_k, 0) thick (t_k = own wall on face k), U_own = the own void's caps. N_k is
+// taken whole: it may reach outside the body or into the outer solid layer S (counted twice
+// there), and two voids next to the same non-carvable cell both count their caps in it (their
+// union is not local).
+//
+// Neglected: the pucks'
 // reach beyond the face neighbours (edge and corner neighbours at the band's height, so the
 // model counts part of each puck), their limit to 3 mm where a face neighbour is wider,
 // layer quantisation (the bands start at a layer boundary in the print), the bridge flow's
