@@ -151,7 +151,7 @@ Moments boxBandMoments(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
                        const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
 
 // Removed moments R = V - (1 - f) E of `cell` with per-face offsets `off`, the cell alone (no
-// perimeters from its neighbours). Zero when the cell has no void. pm.solid(): exactly
+// perimeters from its neighbours, no caps). Zero when the cell has no void. pm.solid(): exactly
 // hollowBoxMoments(geom, cell, off, ref).
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
                        const PrintModel& pm, const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
