@@ -6,6 +6,8 @@
 //   (b) The tower carved to .3mf and sliced with PrusaSlicer's defaults (no option of ours):
 //       the 3MF's per-object settings are applied (solid interior, not the default 20%), and
 //       `verify --gcode --stand` passes with at least half the predicted margin.
+//   (c) The tower carved for 20% sparse infill (--infill 0.2 --cell 3) and sliced at 20%: the
+//       printed centre of mass and volume are the print model's (print_model.h).
 // Without prusa-slicer the tests fail and say how to get it (scripts/test.sh installs it).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -170,6 +172,48 @@ TEST(PrusaSlicer, CarvedTowerThreeMfCarriesItsSettingsAndStands) {
   EXPECT_GE(c.at("printed_margin_on_contact_mm").get<double>(), 0.5 * predicted_margin);
   // The carried fill_density = 100%: the printed volume is the carved body's.
   EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.05);
+  if (!HasFailure()) clean(dir);
+}
+
+// Measured (docs/results.md, PrusaSlicer 2.5): com error xy 0.047 mm and printed volume +3.7%
+// at --cell 3 (0.06-0.18 mm and -0.3..+7.6% over the cells 1.5, 2.9, 3, 4); before the solid
+// caps and the non-carvable neighbours it was 0.81 mm and +19%.
+TEST(PrusaSlicer, SparseInfillCarvePrintsWherePredicted) {
+  REQUIRE_SLICER();
+  const fs::path dir = work();
+  const fs::path out = dir / "carve";
+  const fs::path carve_log = dir / "carve.log";
+  const std::string carve = kCli + " carve " + kTower.string() +
+                            " --goal stand --infill 0.2 --cell 3 -o " + out.string();
+  const int carve_rc = sh(carve, carve_log);
+  // 3: the goal's 1 mm margin is not reached (the print does not reach it either).
+  ASSERT_TRUE(carve_rc == 0 || carve_rc == 3) << carve << "\n" << slurp(carve_log);
+  const fs::path stl = out / "tower.stl", report = out / "tower.json";
+  ASSERT_TRUE(fs::exists(stl));
+
+  const fs::path gcode = dir / "tower_sparse.gcode";
+  slice(stl, gcode, "--fill-density 20%", dir);
+  if (HasFatalFailure()) return;
+  ASSERT_EQ(configValue(slurp(gcode), "fill_density"), "20%");
+
+  const fs::path json = dir / "verify.json", vlog = dir / "verify.log";
+  const std::string verify = kCli + " verify --gcode " + gcode.string() + " --stand --report " +
+                             report.string() + " --json " + json.string();
+  sh(verify, vlog);  // its exit status is the stand verdict, checked below against the carve's
+  ASSERT_TRUE(fs::exists(json)) << slurp(vlog);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  const nlohmann::json& c = j.at("comparison");
+  const double xy = c.at("com_xy_distance_mm").get<double>();
+  const double predicted_volume = c.at("predicted_volume_mm3").get<double>();
+  const double printed_volume = c.at("printed_volume_mm3").get<double>();
+  const double predicted_margin = c.at("predicted_margin_mm").get<double>();
+  const double printed_on_contact = c.at("printed_margin_on_contact_mm").get<double>();
+  std::printf("sparse tower: com xy error %.3f mm; volume predicted %.1f printed %.1f mm^3; "
+              "margin predicted %.3f printed on the carve's polygon %.3f mm\n",
+              xy, predicted_volume, printed_volume, predicted_margin, printed_on_contact);
+  EXPECT_LT(xy, 0.3);
+  EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.10);
+  EXPECT_NEAR(printed_on_contact, predicted_margin, 0.3);
   if (!HasFailure()) clean(dir);
 }
 
