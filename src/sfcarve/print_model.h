@@ -31,10 +31,48 @@
 //     R_c = V - (1 - f) (C - B_s + B_s n E)        (C = the cell; B_s n E: offsets max(s, e))
 // i.e. the solid part of the cell is C minus its infill B_s \ E minus V: overlapping slabs and
 // solid layers are counted once. Without slabs this is V - (1 - f) E; a cell without a void
-// gets (1 - f)(C - B_s) of solid. Neglected: slabs into non-carvable cells (the band between
-// the carvable cells and the outer perimeters, < one cell; the shell is >= minShellForPrintMm),
-// perimeters reaching across edges and corners (diagonal neighbours), and the slicer rule that
-// infill regions below solid_infill_below_area (PrusaSlicer: 70 mm^2 per layer) are solid.
+// gets (1 - f)(C - B_s) of solid. Neglected: perimeters reaching across edges and corners
+// (diagonal neighbours), and the slicer rule that infill regions below
+// solid_infill_below_area (PrusaSlicer: 70 mm^2 per layer) are solid (measured: no effect on
+// the carved tower, whose infill regions are connected and larger).
+//
+// Solid caps (measured on PrusaSlicer 2.5 G-code of carved towers: the dominant missing term).
+// The faces of this lattice are inclined, so a void's section changes on every layer; the
+// up-facing (top) and down-facing (bridge) strips this leaves on a layer are narrower than a
+// layer's horizontal step (h tan(alpha)) and lie inside the void's own perimeters, except at
+// the void's lowest and highest points: the layer under the lowest point has its first section
+// as a top surface and the layer over the highest point its last section as a bridge, with no
+// perimeters around them. The slicer grows every top / bottom / bridge surface by a fixed 3 mm
+// into the layer's infill region (EXTERNAL_INFILL_MARGIN) and prints it solid, then repeats it
+// on the next top_solid_layers - 1 layers down (top) or bottom_solid_layers - 1 layers up
+// (bridge). So every void has two solid pucks, 3 mm and more in radius: T_top =
+// top_solid_layers h thick under its lowest point and T_bot = bottom_solid_layers h over its
+// highest point. The model: the horizontal bands z in [z_low - T_top, z_low] and [z_high,
+// z_high + T_bot] are solid across the void's own cell and its six face neighbours (a 3 mm
+// margin spans a face neighbour's section at the cell sizes used with sparse infill), where
+// those cells are otherwise infill: in cell c, with X = C - B_s + B_s n E its solid-or-void
+// part (above) and U the union of the bands of its own and its face neighbours' voids,
+//     R_c = V - (1 - f) (X + (B_s n U) - (B_s n E n U))
+// (B_s n U: boxBandMoments of the box B_s over each merged band; exact).
+//
+// Non-carvable neighbours. The cells next to the carvable ones (the band between them and the
+// outer perimeters, up to a cell thick) are not in the grid, so no cell evaluation counts what
+// a void makes solid there; the optimiser puts its voids exactly there (at the edge of the
+// carvable region). So a cell with a void also removes, for each face k whose neighbour N_k
+// is not carvable (nb[k] == nullptr),
+//     - (1 - f) (P_k + (N_k n U_own) - (P_k n U_own)),   P_k = the slab of N_k along the shared
+// face, max(p' - t_k, 0) thick (t_k = own wall on face k), U_own = the own void's caps. N_k is
+// taken whole: it may reach outside the body or into the outer solid layer S (counted twice
+// there), and two voids next to the same non-carvable cell both count their caps in it (their
+// union is not local).
+//
+// Neglected: the pucks'
+// reach beyond the face neighbours (edge and corner neighbours at the band's height, so the
+// model counts part of each puck), their limit to 3 mm where a face neighbour is wider,
+// layer quantisation (the bands start at a layer boundary in the print), the bridge flow's
+// own density (thick bridges), and the caps inside merged cavities (a void whose lowest point
+// opens into the void below gets none in the print). The continuous solve's uniform factors
+// (cellFactors) do not have the caps; dither, refine and every reported figure do.
 //
 // Perimeter thickness. A PrusaSlicer line of width w and height h extrudes h (w - h (1 - pi/4))
 // mm^3 per mm (its Flow model: a rectangle with semicircular ends), so K loops are the mass of a
@@ -92,22 +130,37 @@ struct PrintModel {
   double infill = 1.0;    // f in [0, 1]; 1 = solid (the removed moments are the voids)
   double wall_lat = 0.0;  // p', LATTICE units: solid layer around a void, perpendicular to a face
   double wall_mm = 0.0;   // p' * delta, mm (perpendicular)
+  // Vertical thickness of the solid caps (see "Solid caps"), world mm: under a void's lowest
+  // point (top_solid_layers x layer height) and over its highest point (bottom_solid_layers x
+  // layer height). 0 = no caps (the perimeter-only model).
+  double cap_below_mm = 0.0;
+  double cap_above_mm = 0.0;
   bool solid() const { return !(infill < 1.0); }
 
-  // p' = perimeterThicknessMm(ps) * |n_xy| / delta with n the unit normal of face u_0 = 0.
+  // p' = perimeterThicknessMm(ps) * |n_xy| / delta with n the unit normal of face u_0 = 0;
+  // caps topSkinMm(ps) below and bottomSkinMm(ps) above every void (0 when solid).
   static PrintModel make(const PrintSettings& ps, const LatticeGeometry& geom);
 };
 
+// Moments of the lattice box [lo, hi] (lattice coordinates) intersected with the horizontal
+// band z1 <= z <= z2 (world mm), relative to `ref`: exact (inclusion-exclusion of the 8 corner
+// simplices cut by the plane z = const). Zero for an empty box or band. Requires no lattice
+// edge to be horizontal (A(2, i) != 0; true for alpha in (0, 60]).
+Moments boxBandMoments(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
+                       const Eigen::Vector3d& hi, double z1, double z2,
+                       const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
+
 // Removed moments R = V - (1 - f) E of `cell` with per-face offsets `off`, the cell alone (no
-// perimeters from its neighbours). Zero when the cell has no void. pm.solid(): exactly
+// perimeters from its neighbours, no caps). Zero when the cell has no void. pm.solid(): exactly
 // hollowBoxMoments(geom, cell, off, ref).
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
                        const PrintModel& pm, const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
 
 // Neighbour-aware removed moments of `cell` (see "Perimeters across a face"): nb[k] are the
 // offsets of the face neighbour across face k (k = 2a: at -e_a, its wall is nb[k][2a+1];
-// k = 2a+1: at +e_a, its wall is nb[k][2a]), nullptr when it is not carvable. pm.solid():
-// exactly hollowBoxMoments(geom, cell, off, ref).
+// k = 2a+1: at +e_a, its wall is nb[k][2a]), nullptr when it is not carvable. Includes the
+// solid caps of the cell's own void and of its face neighbours' voids. pm.solid(): exactly
+// hollowBoxMoments(geom, cell, off, ref).
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
                        const std::array<const FaceOffsets*, 6>& nb, const PrintModel& pm,
                        const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
