@@ -49,7 +49,8 @@ double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOp
   const ContactRegion c = contactRegion(m.outer, ContactOptions{co.contact_eps_mm});
   SolveOptions so;
   so.goal = Goal::kStand;
-  so.target = co.target ? *co.target : c.centroid;
+  // co.target is in the input frame, the prepared model in its own (prepare.h).
+  so.target = co.target ? Eigen::Vector2d(*co.target - m.origin_mm.head<2>()) : c.centroid;
   so.tau_start = co.tau_start;
   so.max_iterations = co.solver_iterations;
   so.num_threads = co.num_threads;

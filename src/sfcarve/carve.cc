@@ -78,11 +78,13 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   const auto grid = std::const_pointer_cast<const CellGrid>(model.lattice.grid);
   const size_t n = grid->size();
   r.contact = contactRegion(model.outer, ContactOptions{opt.contact_eps_mm});
-  r.target = opt.target ? *opt.target : r.contact.centroid;
+  // The options' points are in the input frame, the result's in the model frame (prepare.h).
+  r.target = opt.target ? Eigen::Vector2d(*opt.target - model.origin_mm.head<2>())
+                        : r.contact.centroid;
   r.spin_point = Eigen::Vector3d(r.target.x(), r.target.y(), r.contact.ground_z);
   if (isSpinGoal(opt.goal)) {
-    r.spin_point =
-        opt.spin_point ? *opt.spin_point : defaultSpinPoint(model.outer, r.contact, opt.spin_axis);
+    r.spin_point = opt.spin_point ? Eigen::Vector3d(*opt.spin_point - model.origin_mm)
+                                  : defaultSpinPoint(model.outer, r.contact, opt.spin_axis);
     r.target = r.spin_point.head<2>();
   }
 

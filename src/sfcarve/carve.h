@@ -58,7 +58,8 @@ constexpr double kDefaultWAxis = 1000.0;
 
 struct CarveOptions {
   Goal goal = Goal::kStand;
-  std::optional<Eigen::Vector2d> target;  // stand: world xy mm; default the contact centroid
+  // Stand: xy, mm, in the input frame (prepare.h); default the contact centroid.
+  std::optional<Eigen::Vector2d> target;
   double contact_eps_mm = 0.1;            // height band above the lowest z that touches ground
   // Stand goal: reached only when the centre of mass is at least this far inside the support
   // polygon, mm (a centre of mass 0.1 mm inside tips over on a real printed base).
@@ -69,7 +70,7 @@ struct CarveOptions {
   int solver_iterations = 200;            // Ceres iterations per solve
   int num_threads = 1;                    // Ceres threads (TBB is set by the caller)
   // Spin / yoyo (spin.h): the spin axis (2 = z for spin; 0 = x or 1 = y for yoyo), the spin
-  // point (world mm; default defaultSpinPoint()), the weights of E_spin, E_com (1/mm^2) and
+  // point (mm, input frame; default defaultSpinPoint()), the weights of E_spin, E_com (1/mm^2) and
   // E_axis (objectives.h) and the goal tolerances (checked on the written mesh's moments).
   int spin_axis = 2;
   std::optional<Eigen::Vector3d> spin_point;
@@ -131,6 +132,9 @@ struct IterationRecord {
   double solve_seconds = 0.0, dither_seconds = 0.0, refine_seconds = 0.0;
 };
 
+// Every position in CarveResult (contact, target, spin point, coms, moments, mesh, grids) is in
+// the model frame of the prepared model (prepare.h): add PrepareResult::origin_mm for the
+// input frame (report.h does).
 struct CarveResult {
   ContactRegion contact;
   Eigen::Vector2d target = Eigen::Vector2d::Zero();    // stand target / spin point xy, mm
@@ -190,6 +194,8 @@ bool spinOptionsValid(const CarveOptions& options, std::string* error);
 // tolerances, the table-3 figures (spinFiguresJson) of input, idealized, naive and dithered
 // (predicted by the exact model) and measured on the written mesh, and the goal check.
 // carve_spin.cc.
-nlohmann::ordered_json spinReportJson(const CarveOptions& options, const CarveResult& result);
+// Positions are shifted by `origin_mm` (model frame -> input frame).
+nlohmann::ordered_json spinReportJson(const CarveOptions& options, const CarveResult& result,
+                                      const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
 
 }  // namespace sfcarve

@@ -70,20 +70,22 @@ bool spinOptionsValid(const CarveOptions& o, std::string* error) {
   return o.spin_tol.IsValid(error);
 }
 
-nlohmann::ordered_json spinReportJson(const CarveOptions& o, const CarveResult& r) {
+nlohmann::ordered_json spinReportJson(const CarveOptions& o, const CarveResult& r,
+                                      const Eigen::Vector3d& origin) {
   using J = nlohmann::ordered_json;
   J j;
   j["axis"] = spinAxisName(o.goal == Goal::kSpin ? 2 : o.spin_axis);
-  j["spin_point_mm"] = J::array({r.spin_point.x(), r.spin_point.y(), r.spin_point.z()});
+  const Eigen::Vector3d sp = toInputFrame(r.spin_point, origin);
+  j["spin_point_mm"] = J::array({sp.x(), sp.y(), sp.z()});
   j["spin_point_given"] = o.spin_point.has_value();
   j["pointed_bottom"] = r.contact.pointed();
   j["weights"] = {{"w_spin", o.w_spin}, {"w_com_per_mm2", o.w_com}, {"w_axis", o.w_axis}};
   j["tolerance"] = {{"axis_deg", o.spin_tol.axis_deg}, {"com_mm", o.spin_tol.com_mm}};
-  j["table3"] = {{"input", spinFiguresJson(r.input.spin)},
-                 {"idealized", spinFiguresJson(r.idealized.spin)},
-                 {"naive", spinFiguresJson(r.naive.spin)},
-                 {"dithered", spinFiguresJson(r.dithered.spin)}};
-  j["measured_on_mesh"] = spinFiguresJson(r.measured_spin);
+  j["table3"] = {{"input", spinFiguresJson(r.input.spin, origin)},
+                 {"idealized", spinFiguresJson(r.idealized.spin, origin)},
+                 {"naive", spinFiguresJson(r.naive.spin, origin)},
+                 {"dithered", spinFiguresJson(r.dithered.spin, origin)}};
+  j["measured_on_mesh"] = spinFiguresJson(r.measured_spin, origin);
   const SpinPolish& p = r.polish;
   J polish;
   polish["ran"] = p.ran;
@@ -91,8 +93,8 @@ nlohmann::ordered_json spinReportJson(const CarveOptions& o, const CarveResult& 
   if (p.ran) {
     polish["w_com_per_mm2"] = p.w_com;
     polish["w_axis"] = p.w_axis;
-    polish["before"] = spinFiguresJson(p.before);
-    polish["after"] = spinFiguresJson(p.after);
+    polish["before"] = spinFiguresJson(p.before, origin);
+    polish["after"] = spinFiguresJson(p.after, origin);
     polish["passes"] = p.refine.passes;
     polish["moves_accepted"] = p.refine.moves_accepted;
   }

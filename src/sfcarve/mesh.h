@@ -40,4 +40,22 @@ inline bool TriMesh::bounds(Eigen::Vector3d* lo, Eigen::Vector3d* hi) const {
   return true;
 }
 
+// Model frame -> input frame (prepare.h): x + origin, per coordinate, leaving x untouched
+// where the origin is 0 (so -0.0 stays -0.0 and a model at the origin reports the same bits).
+inline double toInputFrame(double x, double origin) { return origin == 0.0 ? x : x + origin; }
+template <int N>
+Eigen::Matrix<double, N, 1> toInputFrame(const Eigen::Matrix<double, N, 1>& p,
+                                         const Eigen::Vector3d& origin) {
+  Eigen::Matrix<double, N, 1> q = p;
+  for (int i = 0; i < N; ++i) q[i] = toInputFrame(p[i], origin[i]);
+  return q;
+}
+// A copy of `mesh` in the input frame (the mesh itself when origin is zero).
+inline TriMesh toInputFrame(const TriMesh& mesh, const Eigen::Vector3d& origin) {
+  TriMesh out = mesh;
+  if (!origin.isZero())
+    for (auto& v : out.vertices) v = toInputFrame<3>(v, origin);
+  return out;
+}
+
 }  // namespace sfcarve

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <sstream>
 
 #include "sfcarve/atomic_file.h"
@@ -294,8 +295,8 @@ std::string objBytes(const TriMesh& mesh) {
   out.reserve(out.size() + 40 * mesh.vertices.size() + 24 * mesh.triangles.size());
   char buf[128];
   for (const auto& v : mesh.vertices) {
-    const int n = std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", v.x(), v.y(), v.z());
-    out.append(buf, static_cast<size_t>(n));
+    out += "v " + formatMeshCoordinate(v.x()) + " " + formatMeshCoordinate(v.y()) + " " +
+           formatMeshCoordinate(v.z()) + "\n";
   }
   for (const auto& t : mesh.triangles) {
     const int n = std::snprintf(buf, sizeof buf, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
@@ -479,6 +480,26 @@ void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format,
         break;
     }
   });
+}
+
+std::string formatMeshCoordinate(double v) {
+  char buf[40];
+  // Below 1e4 mm: 9 significant digits (< 1e-5 mm rounding), as always; beyond, every double
+  // exactly, so a model far from the origin keeps its shape.
+  std::snprintf(buf, sizeof buf, std::abs(v) < 1e4 ? "%.9g" : "%.17g", v);
+  return buf;
+}
+
+double meshCoordinateRoundingMm(MeshFormat format, double abs_mm) {
+  const double a = std::abs(abs_mm);
+  if (!std::isfinite(a)) return std::numeric_limits<double>::infinity();
+  if (format == MeshFormat::kStl) {
+    const float f = static_cast<float>(a);
+    if (!std::isfinite(f)) return std::numeric_limits<double>::infinity();
+    return 0.5 * (double(std::nextafter(f, std::numeric_limits<float>::infinity())) - double(f));
+  }
+  if (a < 1e4) return a > 0 ? 0.5 * std::pow(10.0, std::floor(std::log10(a)) - 8) : 0.0;
+  return 0.5 * (std::nextafter(a, std::numeric_limits<double>::infinity()) - a);
 }
 
 }  // namespace sfcarve

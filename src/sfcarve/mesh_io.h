@@ -44,13 +44,22 @@ MeshFormat parseMeshFormat(const std::string& name);
 const char* extensionOf(MeshFormat f);  // ".stl" ...
 
 // Writes atomically (temporary + rename). Binary STL by default. Byte-for-byte deterministic.
-// STL: float32 coordinates, fixed 80-byte header. OBJ: "%.9g" coordinates. 3MF (threemf.h):
-// "%.9g" coordinates, and the print settings `print` as PrusaSlicer per-object config
+// STL: float32 coordinates, fixed 80-byte header. OBJ: "%.9g" coordinates below 1e4 mm in
+// magnitude, "%.17g" (every double exactly) from 1e4 mm on. 3MF (threemf.h): the same
+// coordinates as OBJ, and the print settings `print` as PrusaSlicer per-object config
 // (Metadata/Slic3r_PE_model.config), so the slicer prints the model with the infill it was
 // optimised for. STL and OBJ carry no settings and ignore `print`.
 // Throws Error(kIo) when the file cannot be written (e.g. the directory does not exist),
 // Error(kBadOptions) for invalid print settings (3MF only).
 void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format = MeshFormat::kStl,
                const PrintSettings& print = PrintSettings());
+
+// The largest rounding (half the step between representable values), mm, that `format` applies
+// to a coordinate of magnitude `abs_mm`: float32 for STL (0.5 mm at 1e7 mm, 4 mm at 1e8 mm),
+// 9 significant digits below 1e4 mm and double precision above for OBJ and 3MF.
+double meshCoordinateRoundingMm(MeshFormat format, double abs_mm);
+
+// Text for the text formats: "%.9g" below 1e4 mm, "%.17g" from there on (see writeMesh).
+std::string formatMeshCoordinate(double v);
 
 }  // namespace sfcarve

@@ -1,5 +1,6 @@
 #include "sfcarve/prepare.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -36,6 +37,24 @@ static std::string lower(std::string s) {
   return s;
 }
 
+Eigen::Vector3d recentringOrigin(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                 double voxel_mm) {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  const double far = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
+  if (!(voxel_mm > 0) || !std::isfinite(far) || far <= kRecentreVoxels * voxel_mm) return origin;
+  // A whole number of mm, a power of ten p >= 4 extents: the same model shifted by a round
+  // amount gets the same model frame.
+  const double extent = (hi - lo).maxCoeff();
+  const double p = std::pow(10.0, std::max(0.0, std::ceil(std::log10(4 * extent))));
+  for (int i = 0; i < 3; ++i) {
+    const double c = 0.5 * (lo[i] + hi[i]);
+    // |c| > 4 p: |origin| > 3.5 p and every vertex is within p of it, so v - origin is exact
+    // (Sterbenz); nearer axes need no translation.
+    if (std::abs(c) > 4 * p) origin[i] = p * std::round(c / p);
+  }
+  return origin;
+}
+
 PrepareResult prepare(const std::string& path, const PrepareOptions& o, const StageCallback& cb) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
@@ -56,6 +75,23 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     r.outer = std::move(mr.mesh);
     r.warnings = mr.warnings;
     mesh_ok = mr.topology.closed() && mr.topology.oriented();
+  }
+  {
+    // Recentre a model far from the origin (see PrepareResult). The voxel is estimated as the
+    // level set will choose it (the base cut below changes the bounds a little only).
+    Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+    r.outer.bounds(&lo, &hi);
+    double voxel = o.shell.voxel_mm;
+    if (!(voxel > 0)) {
+      const double v = std::abs(meshMoments(r.outer).v);  // centred: exact far away too
+      double cell = o.lattice.cell_mm > 0 ? o.lattice.cell_mm
+                                          : autoCellSize(v, o.lattice.alpha_deg, o.target_cells);
+      if (!(o.lattice.cell_mm > 0) && cell < o.min_auto_cell_mm) cell = o.min_auto_cell_mm;
+      voxel = v > 0 && std::isfinite(cell) ? autoVoxelSize(hi - lo, cell) : 0.0;
+    }
+    r.origin_mm = recentringOrigin(lo, hi, voxel);
+    if (!r.origin_mm.isZero())
+      for (auto& p : r.outer.vertices) p -= r.origin_mm;
   }
   if (o.base_cut.depth_mm > 0) {
     // An open input gets its holes filled first, so the section loops close.

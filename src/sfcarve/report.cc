@@ -20,16 +20,17 @@ nlohmann::ordered_json vec(const Eigen::VectorXd& v) {
   return a;
 }
 
-nlohmann::ordered_json stageJson(const StageFigure& f) {
+nlohmann::ordered_json stageJson(const StageFigure& f, const Eigen::Vector3d& origin) {
   nlohmann::ordered_json j;
   j["distance_mm"] = f.distance_mm;
   j["energy"] = f.energy;
-  j["com_mm"] = vec(f.com);
+  j["com_mm"] = vec(toInputFrame(f.com, origin));
   return j;
 }
 
 // What the predictions assume when the print model is not solid (print_model.h).
-nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult& r) {
+nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult& r,
+                                      const Eigen::Vector3d& origin) {
   using J = nlohmann::ordered_json;
   const PrintSettings& ps = opt.print;
   J j;
@@ -50,11 +51,12 @@ nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult
   j["skin_bottom_mm"] = bottomSkinMm(ps);
   j["sample_mm"] = r.print_body.sample_mm;
   j["uncarved_print"] = {{"volume_mm3", r.print_body.base.v},
-                         {"com_mm", vec(r.print_body.base.centreOfMass())},
+                         {"com_mm", vec(toInputFrame(Eigen::Vector3d(r.print_body.base.centreOfMass()), origin))},
                          {"solid_layer_volume_mm3", r.print_body.solid_layer.v},
                          {"perimeter_volume_mm3", r.print_body.perimeters.v}};
   j["printed_volume_mm3"] = r.predicted.v;
-  j["solid_model"] = {{"com_mm", vec(r.solid_predicted.centreOfMass())},
+  j["solid_model"] = {{"com_mm", vec(toInputFrame(Eigen::Vector3d(r.solid_predicted.centreOfMass()),
+                                                  origin))},
                       {"volume_mm3", r.solid_predicted.v},
                       {"support_margin_mm",
                        signedMargin(r.contact.hull, r.solid_predicted.centreOfMass().head<2>())}};
@@ -69,11 +71,13 @@ nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult
 std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt, const CarveResult& r,
                             const std::string& input_path, bool timings) {
   using J = nlohmann::ordered_json;
+  const Eigen::Vector3d& o = model.origin_mm;  // model frame -> input frame (prepare.h)
   J j;
   j["sfcarve_version"] = kVersion;
   j["input"] = input_path;
   j["goal"] = opt.goal == Goal::kStand ? "stand" : opt.goal == Goal::kSpin ? "spin" : "yoyo";
   j["units"] = "mm";
+  if (!o.isZero()) j["recentred_by_mm"] = vec(o);
   const auto& g = model.lattice.grid->geom;
   j["lattice"] = {{"cell_mm", g.edge_mm}, {"alpha_deg", g.alpha_deg}, {"delta_mm", g.delta()},
                   {"voxel_mm", model.shell.voxel_mm}, {"cells", model.lattice.grid->size()},
@@ -84,26 +88,26 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"refine", opt.refine},
                   {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
   J contact;
-  contact["ground_z_mm"] = r.contact.ground_z;
-  contact["centroid_mm"] = vec(r.contact.centroid);
+  contact["ground_z_mm"] = toInputFrame(r.contact.ground_z, o.z());
+  contact["centroid_mm"] = vec(toInputFrame(r.contact.centroid, o));
   contact["area_mm2"] = r.contact.area_mm2;
   J hull = J::array();
-  for (const auto& p : r.contact.hull) hull.push_back(vec(p));
+  for (const auto& p : r.contact.hull) hull.push_back(vec(toInputFrame(p, o)));
   contact["support_polygon_mm"] = hull;
   j["contact"] = contact;
   if (model.base_cut_applied)
-    j["base_cut"] = {{"depth_mm", model.base_cut.depth_mm}, {"plane_z_mm", model.base_cut.plane_z},
+    j["base_cut"] = {{"depth_mm", model.base_cut.depth_mm}, {"plane_z_mm", toInputFrame(model.base_cut.plane_z, o.z())},
                      {"removed_volume_mm3", model.base_cut.removed_volume_mm3},
                      {"cap_area_mm2", model.base_cut.cap_area_mm2},
                      {"cap_loops", model.base_cut.cap_loops}, {"cap_holes", model.base_cut.cap_holes}};
-  j["target_mm"] = vec(r.target);
+  j["target_mm"] = vec(toInputFrame(r.target, o));
   J its = J::array();
   for (const auto& it : r.iterations) {
     J e;
     e["iteration"] = it.iteration;
     e["free_cells"] = it.free_cells;
-    e["continuous"] = stageJson(it.continuous);
-    e["dithered"] = stageJson(it.dithered);
+    e["continuous"] = stageJson(it.continuous, o);
+    e["dithered"] = stageJson(it.dithered, o);
     e["ghosts"] = it.ghosts;
     e["cavities"] = it.cavities;
     e["opened_faces"] = it.opened_faces;
@@ -112,7 +116,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
     e["solver_iterations"] = it.solver_iterations;
     if (it.refined) {
       J rf;
-      rf["unrefined"] = stageJson(it.unrefined);
+      rf["unrefined"] = stageJson(it.unrefined, o);
       rf["energy_before"] = it.refine.energy_before;
       rf["energy_after"] = it.refine.energy_after;
       rf["passes"] = it.refine.passes;
@@ -139,18 +143,18 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
     its.push_back(e);
   }
   j["iterations"] = its;
-  j["table2"] = {{"input", stageJson(r.input)}, {"idealized", stageJson(r.idealized)},
-                 {"naive", stageJson(r.naive)}, {"dithered", stageJson(r.dithered)},
+  j["table2"] = {{"input", stageJson(r.input, o)}, {"idealized", stageJson(r.idealized, o)},
+                 {"naive", stageJson(r.naive, o)}, {"dithered", stageJson(r.dithered, o)},
                  {"result_is_naive", r.used_naive}};
-  if (isSpinGoal(opt.goal)) j["spin"] = spinReportJson(opt, r);
+  if (isSpinGoal(opt.goal)) j["spin"] = spinReportJson(opt, r, o);
   j["support_free"] = r.support_free;
   j["snapped_small_voids"] = r.snapped_small_voids;
   J pred;
-  pred["com_mm"] = vec(r.predicted.centreOfMass());
+  pred["com_mm"] = vec(toInputFrame(Eigen::Vector3d(r.predicted.centreOfMass()), o));
   pred["volume_mm3"] = r.predicted.v;
   j["predicted"] = pred;
   J meas;
-  meas["com_mm"] = vec(r.measured.centreOfMass());
+  meas["com_mm"] = vec(toInputFrame(Eigen::Vector3d(r.measured.centreOfMass()), o));
   meas["volume_mm3"] = r.measured.v;
   meas["com_difference_mm"] = r.com_difference_mm;
   meas["support_margin_mm"] = r.measured_margin_mm;
@@ -173,7 +177,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                     {"lattice", model.lattice.seconds}, {"solve", r.solve_seconds},
                     {"dither", r.dither_seconds}, {"refine", r.refine_seconds}, {"voids_fill", r.voids.fill_seconds},
                     {"voids_mesh", r.voids.mesh_seconds}, {"carve_total", r.total_seconds}};
-  if (!r.print_model.solid()) j["print_model"] = printModelJson(opt, r);
+  if (!r.print_model.solid()) j["print_model"] = printModelJson(opt, r, o);
   J warn = J::array();
   for (const auto& w : model.warnings) warn.push_back(w);
   j["warnings"] = warn;
@@ -200,13 +204,17 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
   };
   try {
     // A 3MF carries the print settings the sparse-infill prediction assumes (solid: as before).
-    writeMesh(out.mesh_path + part, r.mesh, fmt, r.print_model.solid() ? PrintSettings() : r.print);
+    // Everything is written in the input frame (model frame + origin_mm, prepare.h).
+    const Eigen::Vector3d& o = model.origin_mm;
+    const PrintSettings ps = r.print_model.solid() ? PrintSettings() : r.print;
+    if (o.isZero()) writeMesh(out.mesh_path + part, r.mesh, fmt, ps);
+    else writeMesh(out.mesh_path + part, toInputFrame(r.mesh, o), fmt, ps);
     openvdb::GridPtrVec grids;
-    grids.push_back(model.shell.interior);
-    grids.push_back(makeCellsGrid(r.structure));
-    if (r.voids.grid) grids.push_back(r.voids.grid);
+    grids.push_back(inInputFrame(model.shell.interior, o));
+    grids.push_back(makeCellsGrid(r.structure, o));
+    if (r.voids.grid) grids.push_back(inInputFrame(r.voids.grid, o));
     openvdb::MetaMap meta;
-    addLatticeMetadata(meta, model.lattice.grid->geom);
+    addLatticeMetadata(meta, model.lattice.grid->geom, o);
     writeVdb(out.vdb_path + part, grids, meta);
     writeAtomically(out.json_path + part, [&](const std::string& tmp) {
       std::ofstream f(tmp, std::ios::binary);

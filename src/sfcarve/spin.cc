@@ -119,7 +119,7 @@ SpinGoalCheck checkSpinGoal(const SpinFigures& f, const SpinTolerance& tol) {
   return c;
 }
 
-nlohmann::ordered_json spinFiguresJson(const SpinFigures& f) {
+nlohmann::ordered_json spinFiguresJson(const SpinFigures& f, const Eigen::Vector3d& origin_mm) {
   nlohmann::ordered_json j;
   j["e_spin"] = f.e_spin;
   j["e_axis"] = f.e_axis;
@@ -127,7 +127,7 @@ nlohmann::ordered_json spinFiguresJson(const SpinFigures& f) {
   j["axis_angle_deg"] = f.axis_angle_deg;
   j["principal_moments_mm5"] = vec(f.principal_moments);
   j["largest_principal_axis"] = vec(f.largest_axis);
-  j["com_mm"] = vec(f.com);
+  j["com_mm"] = vec(toInputFrame(f.com, origin_mm));
   return j;
 }
 

@@ -65,7 +65,9 @@ struct SpinGoalCheck {
 SpinGoalCheck checkSpinGoal(const SpinFigures& f, const SpinTolerance& tol);
 
 // {"e_spin", "e_axis", "com_offset_mm", "axis_angle_deg", "principal_moments_mm5",
-//  "largest_principal_axis", "com_mm"} (deterministic key order).
-nlohmann::ordered_json spinFiguresJson(const SpinFigures& f);
+//  "largest_principal_axis", "com_mm"} (deterministic key order). com_mm is shifted by
+// `origin_mm` (model frame -> input frame, prepare.h).
+nlohmann::ordered_json spinFiguresJson(const SpinFigures& f,
+                                       const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
 
 }  // namespace sfcarve

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sfcarve/error.h"
+#include "sfcarve/mesh_io.h"
 
 namespace sfcarve {
 namespace {
@@ -29,11 +30,7 @@ std::string xmlEscape(const std::string& s) {
   return out;
 }
 
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
+std::string num(double v) { return formatMeshCoordinate(v); }
 
 std::string shortNum(double v) {
   char buf[32];

@@ -61,7 +61,10 @@ openvdb::math::Transform::Ptr latticeTransform(const LatticeGeometry& g, int n, 
   return openvdb::math::Transform::createLinearTransform(m);
 }
 
-void addLatticeMetadata(openvdb::MetaMap& meta, const LatticeGeometry& g) {
+void addLatticeMetadata(openvdb::MetaMap& meta, const LatticeGeometry& geom,
+                        const Eigen::Vector3d& origin_mm) {
+  LatticeGeometry g = geom;
+  g.origin = toInputFrame(g.origin, origin_mm);
   meta.insertMeta("sfcarve_version", openvdb::StringMetadata(kVersion));
   meta.insertMeta("units", openvdb::StringMetadata("mm"));
   meta.insertMeta("alpha_deg", openvdb::DoubleMetadata(g.alpha_deg));
@@ -72,10 +75,22 @@ void addLatticeMetadata(openvdb::MetaMap& meta, const LatticeGeometry& g) {
                     openvdb::Vec3DMetadata(openvdb::Vec3d(g.A(0, k), g.A(1, k), g.A(2, k))));
 }
 
-openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s) {
+openvdb::GridBase::Ptr inInputFrame(const openvdb::GridBase::Ptr& grid,
+                                    const Eigen::Vector3d& origin_mm) {
+  if (!grid || origin_mm.isZero()) return grid;
+  openvdb::GridBase::Ptr out = grid->copyGrid();
+  openvdb::math::Transform::Ptr xf = grid->transform().copy();
+  xf->postTranslate(openvdb::Vec3d(origin_mm.x(), origin_mm.y(), origin_mm.z()));
+  out->setTransform(xf);
+  return out;
+}
+
+openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s, const Eigen::Vector3d& origin_mm) {
   auto grid = openvdb::FloatGrid::create(0.5f);
   grid->setName("cells");
-  grid->setTransform(latticeTransform(s.grid->geom, 1, 0.5));
+  LatticeGeometry g = s.grid->geom;
+  g.origin = toInputFrame(g.origin, origin_mm);
+  grid->setTransform(latticeTransform(g, 1, 0.5));
   grid->setGridClass(openvdb::GRID_UNKNOWN);
   auto acc = grid->getAccessor();
   for (size_t n = 0; n < s.grid->size(); ++n) {
@@ -84,7 +99,7 @@ openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s) {
     for (double v : s.off[n]) sum += v;
     acc.setValueOn(openvdb::Coord(c.x(), c.y(), c.z()), float(sum / 6.0));
   }
-  addLatticeMetadata(*grid, s.grid->geom);
+  addLatticeMetadata(*grid, s.grid->geom, origin_mm);
   grid->insertMeta("value", openvdb::StringMetadata("mean wall offset tau, lattice units (0.5 = solid)"));
   grid->insertMeta("index_to_world", openvdb::StringMetadata("origin + A*(index + 0.5): the cell centre"));
   return grid;

@@ -41,10 +41,11 @@ static Eigen::Vector3d parseXYZ(const std::string& s) {
 }
 
 // The table-3 lines of a spin / yoyo carve.
-static void printSpinFigures(const CarveResult& r) {
+static void printSpinFigures(const CarveResult& r, const Eigen::Vector3d& origin) {
   const SpinFigures& m = r.measured_spin;
-  std::printf("spin axis      %s through (%.3f, %.3f, %.3f) mm\n", spinAxisName(m.axis), r.spin_point.x(),
-              r.spin_point.y(), r.spin_point.z());
+  const Eigen::Vector3d sp = toInputFrame(r.spin_point, origin);
+  std::printf("spin axis      %s through (%.3f, %.3f, %.3f) mm\n", spinAxisName(m.axis), sp.x(),
+              sp.y(), sp.z());
   auto row = [](const char* name, const SpinFigures& f) {
     std::printf("  %-12s E_spin %.4f | com %.4f mm from the axis | largest axis %.3f deg | "
                 "moments %.5g %.5g %.5g mm^5\n",
@@ -161,6 +162,25 @@ int runCarve(int argc, char** argv) {
     }
     hint = boundBaseCut(in, p0, co, *uncut, bs, progress);
   }
+  {
+    // A far model (prepare.h) keeps its input-frame coordinates: say when the mesh format
+    // cannot hold them to 1% of a voxel (binary STL is float32).
+    Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+    r.mesh.bounds(&lo, &hi);
+    const double far = std::max(toInputFrame(lo, model.origin_mm).cwiseAbs().maxCoeff(),
+                                toInputFrame(hi, model.origin_mm).cwiseAbs().maxCoeff());
+    const double err = meshCoordinateRoundingMm(parseMeshFormat(format), far);
+    if (err > 0.01 * model.shell.voxel_mm) {
+      char b[320];
+      std::snprintf(b, sizeof b,
+                    "the model lies %.3g mm from the origin: the %s output rounds its coordinates "
+                    "by up to %.3g mm (voxel %.3g mm); use --format obj or 3mf, which keep them, or "
+                    "move the model near the origin",
+                    far, format.c_str(), err, model.shell.voxel_mm);
+      std::fprintf(stderr, "sfcarve: warning: %s\n", b);
+      model.warnings.push_back(b);
+    }
+  }
   std::string report = carveReportJson(model, co, r, in);
   if (search || hint) {
     auto j = nlohmann::ordered_json::parse(report);
@@ -185,10 +205,11 @@ int runCarve(int argc, char** argv) {
   std::printf("distance (mm)  input %.3f | idealized %.3f | naive %.3f | dithered %.3f%s\n", r.input.distance_mm,
               r.idealized.distance_mm, r.naive.distance_mm, r.dithered.distance_mm,
               r.used_naive ? " (naive was better: used)" : "");
+  const Eigen::Vector3d com =
+      toInputFrame(Eigen::Vector3d(r.predicted.centreOfMass()), model.origin_mm);
   std::printf("com predicted  (%.3f, %.3f, %.3f) mm, measured on mesh differs by %.4f mm\n",
-              r.predicted.centreOfMass().x(), r.predicted.centreOfMass().y(), r.predicted.centreOfMass().z(),
-              r.com_difference_mm);
-  if (isSpinGoal(co.goal)) printSpinFigures(r);
+              com.x(), com.y(), com.z(), r.com_difference_mm);
+  if (isSpinGoal(co.goal)) printSpinFigures(r, model.origin_mm);
   else std::printf("support margin %.3f mm (measured %.3f mm)\n", r.margin_mm, r.measured_margin_mm);
   std::printf("voids          %.6g mm^3 (%.1f%% of the body), %zu cavities, %zu void triangles\n",
               r.void_volume_mm3, 100 * r.void_volume_mm3 / model.body.v, r.voids.cavities, r.voids.triangles);
@@ -200,7 +221,8 @@ int runCarve(int argc, char** argv) {
   std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
   if (model.base_cut_applied)
     std::printf("base cut       %.4g mm (plane z %.4g mm): removed %.6g mm^3, cap %.6g mm^2, %zu loops\n",
-                model.base_cut.depth_mm, model.base_cut.plane_z, model.base_cut.removed_volume_mm3,
+                model.base_cut.depth_mm, toInputFrame(model.base_cut.plane_z, model.origin_mm.z()),
+                model.base_cut.removed_volume_mm3,
                 model.base_cut.cap_area_mm2, model.base_cut.cap_loops);
   if (search)
     for (const auto& t : search->trials)

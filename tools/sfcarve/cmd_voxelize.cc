@@ -49,10 +49,10 @@ int runVoxelize(int argc, char** argv) {
   for (const auto& w : r.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
   Structure s = Structure::uniform(r.lattice.grid, 0.5);
   openvdb::GridPtrVec grids;
-  grids.push_back(r.shell.interior);
-  grids.push_back(makeCellsGrid(s));
+  grids.push_back(inInputFrame(r.shell.interior, r.origin_mm));  // input frame (prepare.h)
+  grids.push_back(makeCellsGrid(s, r.origin_mm));
   openvdb::MetaMap meta;
-  addLatticeMetadata(meta, r.lattice.grid->geom);
+  addLatticeMetadata(meta, r.lattice.grid->geom, r.origin_mm);
   meta.insertMeta("shell_mm", openvdb::DoubleMetadata(f.prepare.shell.shell_mm));
   meta.insertMeta("voxel_mm", openvdb::DoubleMetadata(r.shell.voxel_mm));
   Stopwatch w;
@@ -67,7 +67,7 @@ int runVoxelize(int argc, char** argv) {
   std::printf("body volume  %.6g mm^3\n", r.body.v);
   if (r.base_cut_applied)
     std::printf("base cut     %.4g mm at z %.4g mm: removed %.6g mm^3, cap %.6g mm^2 (%zu loops)\n",
-                r.base_cut.depth_mm, r.base_cut.plane_z, r.base_cut.removed_volume_mm3,
+                r.base_cut.depth_mm, toInputFrame(r.base_cut.plane_z, r.origin_mm.z()), r.base_cut.removed_volume_mm3,
                 r.base_cut.cap_area_mm2, r.base_cut.cap_loops);
   std::printf("carvable     %.6g mm^3 (%.1f%% of the body)\n", r.lattice.carvable_volume_mm3, 100 * frac);
   std::printf("time         read %.3f s, shell %.3f s, lattice %.3f s, write %.3f s, total %.3f s\n",
