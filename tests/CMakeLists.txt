@@ -53,7 +53,8 @@ sfcarve_test(carve     DEPS sfcarve_carve sfcarve_mesh_io sfcarve_verify)
 sfcarve_test(cli       DEPS sfcarve_core sfcarve_cli OpenVDB::openvdb)
 sfcarve_test(gcode     DEPS sfcarve_gcode sfcarve_body)
 sfcarve_test(section   DEPS sfcarve_section OpenVDB::openvdb)
-sfcarve_test(reliability DEPS sfcarve_prepare sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb)
+sfcarve_test(reliability DEPS sfcarve_prepare sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb
+             nlohmann_json::nlohmann_json)
 sfcarve_test(prusa_slicer DEPS sfcarve_gcode sfcarve_mesh_io sfcarve_body)
 
 # Blender (tools/blender/sfcarve_inspect.py) on a coarse tower carve; the assertions run inside

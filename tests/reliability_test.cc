@@ -3,6 +3,7 @@
 // value that fits; SIGINT / SIGTERM stop a carve with 130 / 143 and leave no partial file;
 // the strict STL / PLY readers; .vdb inputs honour --up / --units; fuzz regression inputs.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <signal.h>
@@ -356,12 +357,126 @@ TEST(Reliability, EstimateScalesWithTheCellAndVoxelSize) {
   EXPECT_GT(c.bytes, a.bytes);
 }
 
-TEST(Reliability, FarFromTheOriginGivesTheRightReason) {
+// Vertex positions of an OBJ written by sfcarve.
+std::vector<Eigen::Vector3d> objVertices(const fs::path& p) {
+  std::vector<Eigen::Vector3d> v;
+  std::istringstream in(slurp(p));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("v ", 0) != 0) continue;
+    std::istringstream l(line.substr(2));
+    Eigen::Vector3d x;
+    l >> x.x() >> x.y() >> x.z();
+    v.push_back(x);
+  }
+  return v;
+}
+
+openvdb::FloatGrid::Ptr vdbGrid(const fs::path& p, const std::string& name) {
+  openvdb::initialize();
+  openvdb::io::File f(p.string());
+  f.open();
+  auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid(name));
+  f.close();
+  return g;
+}
+
+// A model at 1e8 mm carves like the same model at the origin (it is carved in a recentred
+// frame); every output is in the input's frame. The box corners are exact in float32 (STL).
+TEST(Reliability, FarFromTheOriginCarvesLikeAtTheOrigin) {
   const fs::path d = work();
-  writeMesh((d / "far.stl").string(), testing::makeBox({3e7, 0, 0}, {3e7 + 20, 20, 20}));
-  const Outcome o = runCli({"carve", (d / "far.stl").string(), "-o", (d / "out").string()}, d);
-  EXPECT_EQ(o.code, 2) << o.err;
-  EXPECT_NE(o.err.find("from the origin"), std::string::npos) << o.err;
+  const double X = 1e8;
+  writeMesh((d / "near.stl").string(), testing::makeBox({0, 0, 0}, {32, 32, 32}));
+  writeMesh((d / "far.stl").string(), testing::makeBox({X, 0, 0}, {X + 32, 32, 32}));
+  const std::vector<std::string> common = {"--format", "obj", "--cell", "3", "--threads", "1"};
+  auto run = [&](const std::string& name, const std::string& target) {
+    std::vector<std::string> a = {"carve", (d / (name + ".stl")).string(), "-o",
+                                  (d / name).string(), "--target", target};
+    a.insert(a.end(), common.begin(), common.end());
+    return runCli(a, d);
+  };
+  const Outcome near = run("near", "12,16");
+  const Outcome far = run("far", "100000012,16");  // --target is in the input frame
+  ASSERT_TRUE(near.exited && far.exited);
+  ASSERT_TRUE(near.code == 0 || near.code == 3) << near.err;
+  EXPECT_EQ(far.code, near.code) << far.err;
+
+  const auto jn = nlohmann::json::parse(slurp(d / "near" / "near.json"));
+  const auto jf = nlohmann::json::parse(slurp(d / "far" / "far.json"));
+  EXPECT_FALSE(jn.contains("recentred_by_mm"));
+  ASSERT_TRUE(jf.contains("recentred_by_mm"));
+  EXPECT_EQ(jf["recentred_by_mm"], nlohmann::json::array({X, 0.0, 0.0}));
+  EXPECT_EQ(jf["lattice"]["cells"], jn["lattice"]["cells"]);
+  EXPECT_GT(jn["lattice"]["cells"].get<double>(), 100);
+  const double vn = jn["void_volume_mm3"], vf = jf["void_volume_mm3"];
+  EXPECT_GT(vn, 0.0);
+  EXPECT_NEAR(vf, vn, 1e-9 * vn);
+  EXPECT_EQ(jf["mesh"]["triangles"], jn["mesh"]["triangles"]);
+  EXPECT_EQ(jf["mesh"]["cavities"], jn["mesh"]["cavities"]);
+  EXPECT_EQ(jf["support_margin_mm"], jn["support_margin_mm"]);
+  // World-frame figures shifted by exactly the offset (double resolution at 1e8: 1.5e-8 mm).
+  const Eigen::Vector3d shift(X, 0, 0);
+  auto expectShifted = [&](const nlohmann::json& a, const nlohmann::json& b, const char* what) {
+    ASSERT_EQ(a.size(), b.size()) << what;
+    for (size_t i = 0; i < a.size(); ++i)
+      EXPECT_NEAR(b[i].get<double>() - shift[int(i)], a[i].get<double>(), 1e-7) << what << i;
+  };
+  expectShifted(jn["predicted"]["com_mm"], jf["predicted"]["com_mm"], "predicted com ");
+  expectShifted(jn["measured_on_mesh"]["com_mm"], jf["measured_on_mesh"]["com_mm"], "mesh com ");
+  expectShifted(jn["target_mm"], jf["target_mm"], "target ");
+  expectShifted(jn["contact"]["centroid_mm"], jf["contact"]["centroid_mm"], "contact ");
+  EXPECT_EQ(jf["target_mm"][0].get<double>(), X + 12);
+  EXPECT_EQ(jf["contact"]["ground_z_mm"], jn["contact"]["ground_z_mm"]);
+
+  // The mesh: the same vertices, shifted by the offset (OBJ keeps every double at 1e8 mm).
+  const auto mn = objVertices(d / "near" / "near.obj"), mf = objVertices(d / "far" / "far.obj");
+  ASSERT_EQ(mn.size(), mf.size());
+  ASSERT_FALSE(mn.empty());
+  double dev = 0;
+  for (size_t i = 0; i < mn.size(); ++i) dev = std::max(dev, (mf[i] - shift - mn[i]).norm());
+  EXPECT_LT(dev, 1e-6);
+
+  // The grids: the same voxels and values; index -> world shifted by the offset.
+  for (const char* name : {"cells", "shell"}) {
+    const auto gn = vdbGrid(d / "near" / "near.vdb", name);
+    const auto gf = vdbGrid(d / "far" / "far.vdb", name);
+    ASSERT_TRUE(gn && gf) << name;
+    EXPECT_EQ(gf->activeVoxelCount(), gn->activeVoxelCount()) << name;
+    size_t differ = 0;
+    auto af = gf->getConstAccessor();
+    for (auto it = gn->cbeginValueOn(); it; ++it)
+      if (!af.isValueOn(it.getCoord()) || af.getValue(it.getCoord()) != *it) ++differ;
+    EXPECT_EQ(differ, 0u) << name;
+    const openvdb::Vec3d ijk(3, -2, 5);
+    const openvdb::Vec3d wn = gn->indexToWorld(ijk), wf = gf->indexToWorld(ijk);
+    EXPECT_NEAR(wf.x() - X, wn.x(), 1e-7) << name;
+    EXPECT_NEAR(wf.y(), wn.y(), 1e-12) << name;
+    EXPECT_NEAR(wf.z(), wn.z(), 1e-12) << name;
+  }
+}
+
+// Binary STL is float32: 8 mm steps at 1e8 mm. The carve still runs; the warning says so.
+TEST(Reliability, FarFromTheOriginWarnsThatStlCannotHoldIt) {
+  const fs::path d = work();
+  writeMesh((d / "far.stl").string(), testing::makeBox({1e8, 0, 0}, {1e8 + 32, 32, 32}));
+  const Outcome o = runCli({"carve", (d / "far.stl").string(), "-o", (d / "out").string(),
+                            "--cell", "4", "--threads", "1"}, d);
+  ASSERT_TRUE(o.exited);
+  EXPECT_TRUE(o.code == 0 || o.code == 3) << o.err;
+  EXPECT_NE(o.err.find("warning: the model lies"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("--format obj"), std::string::npos) << o.err;
+  EXPECT_TRUE(fs::exists(d / "out" / "far.stl"));
+}
+
+// A model near the origin is not recentred, whatever its size: its outputs stay as they were.
+TEST(Reliability, RecentringLeavesModelsNearTheOriginAlone) {
+  const Eigen::Vector3d lo(-50, 100, 0), hi(150, 300, 80);
+  EXPECT_TRUE(recentringOrigin(lo, hi, 0.1).isZero());  // 300 mm < 16384 voxels
+  const Eigen::Vector3d far = recentringOrigin(lo + Eigen::Vector3d(3e7, 0, 0),
+                                               hi + Eigen::Vector3d(3e7, 0, 0), 0.1);
+  EXPECT_EQ(far, Eigen::Vector3d(3e7, 0, 0));  // the extent's power of ten (1000 mm) rounds
+  // An axis whose centre is near 0 is left alone even when another is far.
+  EXPECT_EQ(recentringOrigin({-5, -5, 1e6}, {5, 5, 1e6 + 10}, 0.1), Eigen::Vector3d(0, 0, 1e6));
 }
 
 // ---- signals -------------------------------------------------------------------------------
