@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "sfcarve/body.h"
 #include "sfcarve/lattice_geometry.h"
+#include "sfcarve/progress.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -91,6 +93,38 @@ TEST(Body, ContactRegionOfABox) {
   const Eigen::Vector2d c = m.centreOfMass().head<2>();
   EXPECT_NEAR(signedMargin(cr.hull, c), 1.0, 1e-12);
   EXPECT_NEAR(signedMargin(cr.hull, Eigen::Vector2d(6, 1)), -2.0, 1e-12);
+}
+
+TEST(WorkProgress, SecondsLeftFollowsTheRateSoFar) {
+  WorkProgress p;
+  p.done = 3;
+  p.total = 8;
+  p.seconds = 6.0;
+  EXPECT_DOUBLE_EQ(p.secondsLeft(), 10.0);  // 2 s a unit, 5 units left
+  p.done = 0;
+  EXPECT_TRUE(std::isinf(p.secondsLeft()));
+}
+
+TEST(WorkProgress, MeterReportsEachUnitButTheLastToTheSink) {
+  std::vector<WorkProgress> seen;
+  setWorkProgressSink([&](const WorkProgress& p) { seen.push_back(p); }, 0.0);
+  {
+    WorkMeter m("voids", "colours", 3);
+    m.add(1);
+    m.add(1);
+    m.add(1);  // the last: the stage's end line follows, no progress line
+  }
+  setWorkProgressSink(nullptr);
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].stage, "voids");
+  EXPECT_EQ(seen[0].unit, "colours");
+  EXPECT_EQ(seen[0].done, 1);
+  EXPECT_EQ(seen[1].done, 2);
+  EXPECT_EQ(seen[1].total, 3);
+  EXPECT_FALSE(seen[1].total_is_bound);
+  WorkMeter quiet("solve", "iterations", 5, true);  // no sink: nothing to call
+  quiet.add(2);
+  EXPECT_EQ(seen.size(), 2u);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "sfcarve/cancel.h"
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
+#include "sfcarve/progress.h"
 #include "sfcarve/refine_search.h"
 #include "sfcarve/support.h"
 
@@ -378,11 +379,14 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   {
     Refiner rf(body, spec, s, options);
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
+    WorkMeter meter("refine", "passes", options.max_passes, true);  // progress.h
     const auto greedy = [&] {
       for (int p = 0; p < options.max_passes; ++p) {
         throwIfCancelled();
         ++r.passes;
-        if (rf.pass(&r) == 0) break;
+        const bool moved = rf.pass(&r) != 0;
+        meter.add(1);
+        if (!moved) break;
       }
     };
     greedy();

@@ -3,6 +3,7 @@
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
+#include <atomic>
 #include <chrono>
 #include <map>
 #include <cmath>
@@ -11,9 +12,30 @@
 #include "sfcarve/cancel_hooks.h"
 #include "sfcarve/body.h"
 #include "sfcarve/error.h"
+#include "sfcarve/progress.h"
 #include "sfcarve/topology.h"
 
 namespace sfcarve {
+
+namespace {
+
+// Polls the cancel flag (cancel_hooks.h) and counts meshToVolume's percentages on a WorkMeter
+// (progress.h).
+struct ProgressInterrupter final : openvdb::util::NullInterrupter {
+  WorkMeter meter{"shell (distance field)", "%", 100};
+  std::atomic<int> last{0};
+  bool wasInterrupted(int percent = -1) override {
+    if (percent > 0) {
+      int prev = last.load();
+      while (percent > prev && !last.compare_exchange_weak(prev, percent)) {
+      }
+      if (percent > prev) meter.add(percent - prev);
+    }
+    return cancelRequested();
+  }
+};
+
+}  // namespace
 
 bool ShellOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
@@ -156,7 +178,7 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   const float ex = 3.0f;
   const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
-  CancelInterrupter stop;
+  ProgressInterrupter stop;
   r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(stop, adapter, *xform, ex, in);
   throwIfCancelled();
   r.surface->setName("surface");

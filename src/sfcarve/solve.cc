@@ -13,6 +13,7 @@
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/print_model.h"
+#include "sfcarve/progress.h"
 
 namespace sfcarve {
 
@@ -45,6 +46,19 @@ class CostBelow final : public ceres::IterationCallback {
 
  private:
   double tolerance_;
+};
+
+// Counts solver iterations on a WorkMeter (progress.h).
+class CountIterations final : public ceres::IterationCallback {
+ public:
+  explicit CountIterations(WorkMeter* meter) : meter_(meter) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    meter_->add(1);
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  WorkMeter* meter_;
 };
 
 double meanOffset(const FaceOffsets& o) {
@@ -174,6 +188,10 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     if (options.cost_tolerance > 0.0) sopt.callbacks.push_back(&cost_below);
     CancelIterationCallback cancel_cb;
     sopt.callbacks.push_back(&cancel_cb);
+    // Progress: the iterations of the first round are a bound (later rounds are short).
+    WorkMeter meter("solve", "iterations", options.max_iterations, true);
+    CountIterations count_cb(&meter);
+    sopt.callbacks.push_back(&count_cb);
     std::string ceres_error;
     if (!sopt.IsValid(&ceres_error))
       throwError(ErrorCode::kInternal, "solve: ceres options: " + ceres_error);

@@ -15,6 +15,7 @@
 
 #include "sfcarve/error.h"
 #include "sfcarve/mesh_cleanup.h"
+#include "sfcarve/progress.h"
 #include "sfcarve/topology.h"
 #include "sfcarve/union_find.h"
 #include "sfcarve/void_sdf.h"
@@ -420,9 +421,11 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   // Colours are independent: meshed in parallel (each also uses TBB inside), merged in colour
   // order, so the result does not depend on the thread count.
   std::vector<ColourOut> outs(size_t(std::max(ncol, 0)));
+  WorkMeter meter("voids", "colours", ncol);  // progress.h
   tbb::parallel_for(tbb::blocked_range<int>(0, ncol, 1), [&](const tbb::blocked_range<int>& cr) {
     for (int col = cr.begin(); col != cr.end(); ++col) {
       outs[size_t(col)] = meshColour(ctx, col, grid.geom, options);
+      meter.add(1);
     }
   });
   bool allClosed = true;

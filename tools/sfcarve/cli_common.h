@@ -3,12 +3,16 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <string>
 #include <thread>
+
+#include "sfcarve/progress.h"
 
 namespace sfcarve::cli {
 
@@ -29,6 +33,24 @@ inline bool progressEnabled() {
 
 inline void progress(const std::string& msg) {
   if (progressEnabled()) std::fprintf(stderr, "sfcarve: %s\n", msg.c_str());
+}
+
+// Installs the library's work-progress sink (progress.h) when progress lines are on:
+// "sfcarve: voids 3/8 colours, 4.1 s, about 6 s left" (at most once a second, for a stage
+// that has run a second). A stage whose amount of work is a bound (solver iterations, refine
+// passes) says "of at most" and "at most ... left".
+inline void installWorkProgress() {
+  if (!progressEnabled()) return;
+  sfcarve::setWorkProgressSink([](const sfcarve::WorkProgress& p) {
+    const double left = p.secondsLeft();
+    char eta[64] = "";
+    if (std::isfinite(left))
+      std::snprintf(eta, sizeof eta, ", %s %.0f s left", p.total_is_bound ? "at most" : "about",
+                    std::max(1.0, left));
+    std::fprintf(stderr, "sfcarve: %s %lld%s%lld %s, %.1f s%s\n", p.stage.c_str(),
+                 static_cast<long long>(p.done), p.total_is_bound ? " of at most " : "/",
+                 static_cast<long long>(p.total), p.unit.c_str(), p.seconds, eta);
+  });
 }
 
 struct Stopwatch {

@@ -128,6 +128,7 @@ int runCarve(int argc, char** argv) {
     checkWritable((std::filesystem::path(outdir) / "probe").string());
   }
   auto tc = setThreads(f.threads);
+  installWorkProgress();
   FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings are not for users
   Stopwatch total;
   auto stage = [](const std::string& s, double sec) {

@@ -39,6 +39,7 @@ int runVoxelize(int argc, char** argv) {
     throw Error(ErrorCode::kBadOptions, "--base-cut auto needs a goal: use it with sfcarve carve");
   checkWritable(out);
   auto tc = setThreads(f.threads);
+  installWorkProgress();
   Stopwatch total;
   auto stage = [](const std::string& s, double sec) {
     char b[96];
