@@ -584,5 +584,16 @@ TEST(MeshIo, ShippedSamples) {
   }
 }
 
+TEST(MeshIo, TextCoordinatesKeepFarModels) {
+  EXPECT_EQ(formatMeshCoordinate(1.0 / 3.0), "0.333333333");  // below 1e4 mm: as before
+  EXPECT_EQ(formatMeshCoordinate(-12.5), "-12.5");
+  EXPECT_EQ(formatMeshCoordinate(1e8 + 0.125), "100000000.125");  // every double from 1e4 on
+  EXPECT_EQ(std::stod(formatMeshCoordinate(1e8 + 1.0 / 3.0)), 1e8 + 1.0 / 3.0);
+  EXPECT_EQ(meshCoordinateRoundingMm(MeshFormat::kStl, 1e8), 4.0);  // float32: 8 mm steps
+  EXPECT_EQ(meshCoordinateRoundingMm(MeshFormat::kStl, 1e7), 0.5);
+  EXPECT_LT(meshCoordinateRoundingMm(MeshFormat::kObj, 1e8), 1e-8);
+  EXPECT_NEAR(meshCoordinateRoundingMm(MeshFormat::k3mf, 50.0), 5e-8, 1e-20);
+}
+
 }  // namespace
 }  // namespace sfcarve
