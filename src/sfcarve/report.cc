@@ -51,7 +51,9 @@ nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult
   j["skin_bottom_mm"] = bottomSkinMm(ps);
   j["sample_mm"] = r.print_body.sample_mm;
   j["uncarved_print"] = {{"volume_mm3", r.print_body.base.v},
-                         {"com_mm", vec(toInputFrame(Eigen::Vector3d(r.print_body.base.centreOfMass()), origin))},
+                         {"com_mm",
+                          vec(toInputFrame(Eigen::Vector3d(r.print_body.base.centreOfMass()),
+                                           origin))},
                          {"solid_layer_volume_mm3", r.print_body.solid_layer.v},
                          {"perimeter_volume_mm3", r.print_body.perimeters.v}};
   j["printed_volume_mm3"] = r.predicted.v;
@@ -96,7 +98,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   contact["support_polygon_mm"] = hull;
   j["contact"] = contact;
   if (model.base_cut_applied)
-    j["base_cut"] = {{"depth_mm", model.base_cut.depth_mm}, {"plane_z_mm", toInputFrame(model.base_cut.plane_z, o.z())},
+    j["base_cut"] = {{"depth_mm", model.base_cut.depth_mm},
+                     {"plane_z_mm", toInputFrame(model.base_cut.plane_z, o.z())},
                      {"removed_volume_mm3", model.base_cut.removed_volume_mm3},
                      {"cap_area_mm2", model.base_cut.cap_area_mm2},
                      {"cap_loops", model.base_cut.cap_loops}, {"cap_holes", model.base_cut.cap_holes}};

@@ -174,9 +174,9 @@ int runCarve(int argc, char** argv) {
     if (err > 0.01 * model.shell.voxel_mm) {
       char b[320];
       std::snprintf(b, sizeof b,
-                    "the model lies %.3g mm from the origin: the %s output rounds its coordinates "
-                    "by up to %.3g mm (voxel %.3g mm); use --format obj or 3mf, which keep them, or "
-                    "move the model near the origin",
+                    "the model lies %.3g mm from the origin: the %s output rounds its "
+                    "coordinates by up to %.3g mm (voxel %.3g mm); use --format obj or 3mf, "
+                    "which keep them, or move the model near the origin",
                     far, format.c_str(), err, model.shell.voxel_mm);
       std::fprintf(stderr, "sfcarve: warning: %s\n", b);
       model.warnings.push_back(b);

@@ -68,7 +68,8 @@ int runVoxelize(int argc, char** argv) {
   std::printf("body volume  %.6g mm^3\n", r.body.v);
   if (r.base_cut_applied)
     std::printf("base cut     %.4g mm at z %.4g mm: removed %.6g mm^3, cap %.6g mm^2 (%zu loops)\n",
-                r.base_cut.depth_mm, toInputFrame(r.base_cut.plane_z, r.origin_mm.z()), r.base_cut.removed_volume_mm3,
+                r.base_cut.depth_mm, toInputFrame(r.base_cut.plane_z, r.origin_mm.z()),
+                r.base_cut.removed_volume_mm3,
                 r.base_cut.cap_area_mm2, r.base_cut.cap_loops);
   std::printf("carvable     %.6g mm^3 (%.1f%% of the body)\n", r.lattice.carvable_volume_mm3, 100 * frac);
   std::printf("time         read %.3f s, shell %.3f s, lattice %.3f s, write %.3f s, total %.3f s\n",
