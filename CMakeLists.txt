@@ -50,10 +50,13 @@ if(SFCARVE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Before tools/: tools/fuzz registers its bounded fuzz runs as tests.
+if(SFCARVE_BUILD_TESTS)
+  enable_testing()
+endif()
 add_subdirectory(src)
 add_subdirectory(tools)
 if(SFCARVE_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
   # The install rules give a working PREFIX/bin/sfcarve.
   add_test(NAME Install.Help

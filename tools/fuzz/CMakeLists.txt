@@ -3,10 +3,12 @@
 add_executable(fuzz_readers fuzz_readers.cc)
 target_link_libraries(fuzz_readers PRIVATE sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb sfcarve_warnings)
 target_compile_definitions(fuzz_readers PRIVATE SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_test(NAME FuzzReaders.Bounded COMMAND fuzz_readers --iterations 2000 --seed 1
-         --formats obj,stl,ply,off,3mf)
-set_tests_properties(FuzzReaders.Bounded PROPERTIES TIMEOUT 900)
-# .vdb inputs are probed in a child process each (isolate.h); some corrupt ones keep OpenVDB
-# busy until the probe's timeout, so the bounded run is short.
-add_test(NAME FuzzReaders.Vdb COMMAND fuzz_readers --iterations 20 --seed 1 --formats vdb)
-set_tests_properties(FuzzReaders.Vdb PROPERTIES TIMEOUT 900)
+if(SFCARVE_BUILD_TESTS)
+  add_test(NAME FuzzReaders.Bounded COMMAND fuzz_readers --iterations 2000 --seed 1
+           --formats obj,stl,ply,off,3mf)
+  set_tests_properties(FuzzReaders.Bounded PROPERTIES TIMEOUT 900)
+  # .vdb inputs are probed in a child process each (isolate.h); some corrupt ones keep OpenVDB
+  # busy until the probe's timeout, so the bounded run is short.
+  add_test(NAME FuzzReaders.Vdb COMMAND fuzz_readers --iterations 20 --seed 1 --formats vdb)
+  set_tests_properties(FuzzReaders.Vdb PROPERTIES TIMEOUT 900)
+endif()
