@@ -38,6 +38,8 @@ bool RefineOptions::IsValid(std::string* error) const {
     return fail("refine: min_void_width must be >= 0 lattice units");
   if (max_passes < 1) return fail("refine: max_passes must be >= 1");
   if (compound_rounds < 0) return fail("refine: compound_rounds must be >= 0");
+  if (!(local_fraction >= 0.0 && local_fraction <= 1.0))
+    return fail("refine: local_fraction must be in [0, 1]");
   return true;
 }
 
@@ -55,22 +57,38 @@ Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
   tau_min_ = o.tau_min;
   w_req_ = std::min(o.min_void_width, 1.0 - 2.0 * o.tau_min) - 1e-12;
   refused_.assign(3 * g_.size(), 0);
+  dirty_.assign(g_.size(), 0);
   box_.resize(g_.size());
   for (size_t c = 0; c < g_.size(); ++c) box_[c] = boxOf(int32_t(c), s_.off[c]);
   if (!opt_.print.solid())  // neighbour-aware model (print_model.h)
     for (size_t c = 0; c < g_.size(); ++c) box_[c] = cellRemoved(int32_t(c), nullptr);
 }
 
-int64_t Refiner::pass(RefineResult* r) {
+int64_t Refiner::pass(RefineResult* r, bool full) {
   recomputeTotal();
   const size_t n = g_.size();
-  std::vector<Move> cand(n * kMaxCandidates);
-  std::vector<uint8_t> count(n, 0);
+  // The cells to score: all, or the dirty ones in increasing id.
+  std::vector<int32_t> cells;
+  if (!full) {
+    cells = dirty_list_;
+    std::sort(cells.begin(), cells.end());
+  }
+  clearDirty();
+  local_ok_ = true;
+  const size_t m = full ? n : cells.size();
+  if (full)
+    ++r->full_passes;
+  else
+    ++r->local_passes;
+  r->cells_scored += int64_t(m);
+  std::vector<Move> cand(m * kMaxCandidates);
+  std::vector<uint8_t> count(m, 0);
   const double e0 = energy_;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256),
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, m, 256),
                     [&](const tbb::blocked_range<size_t>& rg) {
     Change ch;
-    for (size_t c = rg.begin(); c != rg.end(); ++c) {
+    for (size_t i = rg.begin(); i != rg.end(); ++i) {
+      const int32_t c = full ? int32_t(i) : cells[i];
       uint8_t k = 0;
       for (int kind = 0; kind < kNumRefineMoves; ++kind) {
         if (!opt_.moves[size_t(kind)]) continue;
@@ -78,20 +96,22 @@ int64_t Refiner::pass(RefineResult* r) {
                               ? 3
                               : kind == int(RefineMove::kThinWall) ? 6 : 1;
         for (int a = 0; a < nargs; ++a) {
-          const Move m{0.0, int32_t(c), uint8_t(kind), uint8_t(a)};
-          if (!build(m, &ch)) continue;
+          const Move mv{0.0, c, uint8_t(kind), uint8_t(a)};
+          if (!build(mv, &ch)) continue;
           const double e = energyAfter(ch);
           if (e < e0 - kRelTol * std::abs(e0)) {
-            cand[c * kMaxCandidates + k++] = Move{e, m.cell, m.kind, m.arg};
+            cand[i * kMaxCandidates + k++] = Move{e, mv.cell, mv.kind, mv.arg};
           }
         }
       }
-      count[c] = k;
+      count[i] = k;
     }
   });
   heap_.clear();
-  for (size_t c = 0; c < n; ++c)
-    for (uint8_t k = 0; k < count[c]; ++k) heap_.push_back(cand[c * kMaxCandidates + k]);
+  for (size_t i = 0; i < m; ++i)
+    for (uint8_t k = 0; k < count[i]; ++k) heap_.push_back(cand[i * kMaxCandidates + k]);
+  // `worse` is a total order on distinct moves: the apply order below does not depend on the
+  // order the candidates were collected in (nor on the thread count).
   std::make_heap(heap_.begin(), heap_.end(), worse);
   int64_t accepted = 0;
   Change ch;
@@ -118,6 +138,7 @@ int64_t Refiner::pass(RefineResult* r) {
       }
       // Closing adds support anywhere above: every refused opening may be possible again.
       std::fill(refused_.begin(), refused_.end(), 0);
+      local_ok_ = false;
     }
     commit(ch);
     energy_ = e;
@@ -134,6 +155,27 @@ void Refiner::restore(const Snapshot& sn) {
   st_ = sn.st;
   recomputeTotal();
   std::fill(refused_.begin(), refused_.end(), 0);
+  local_ok_ = false;
+}
+
+void Refiner::markDirty(int32_t c) {
+  const auto mark = [&](int32_t x) {
+    if (x < 0 || dirty_[size_t(x)]) return;
+    dirty_[size_t(x)] = 1;
+    dirty_list_.push_back(x);
+  };
+  mark(c);
+  for (const int32_t d : st_.neighbors(c)) {
+    mark(d);
+    // Under a print model a move's energy reads the offsets of its cells' neighbours too.
+    if (d >= 0 && !opt_.print.solid())
+      for (const int32_t e : st_.neighbors(d)) mark(e);
+  }
+}
+
+void Refiner::clearDirty() {
+  for (const int32_t c : dirty_list_) dirty_[size_t(c)] = 0;
+  dirty_list_.clear();
 }
 
 double Refiner::currentEnergy() {
@@ -205,6 +247,7 @@ void Refiner::pushFollowUps(const Change& ch) {
         const int32_t sl = st_.slot(h);
         if (sl < 0) continue;
         refused_[size_t(sl)] = 0;  // the face it held (maybe the reason) is gone
+        markDirty(sl / 3);
         pushIfImproving(Move{0.0, sl / 3, open, uint8_t(sl % 3)});
       }
     }
@@ -253,6 +296,7 @@ double Refiner::energyAfter(const Change& ch) const {
 }
 
 void Refiner::commit(const Change& ch) {
+  for (int i = 0; i < ch.n; ++i) markDirty(ch.cell[size_t(i)]);
   if (!opt_.print.solid()) {
     std::array<int32_t, 49> aff;
     const int na = affected(ch, &aff);
@@ -378,11 +422,22 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   {
     Refiner rf(body, spec, s, options);
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
+    // Single-move passes: a full scan, then local passes over the dirty cells while they
+    // accept moves; when one accepts nothing (or a local pass is not possible) the next is a
+    // full scan again. Ends when a full scan accepts nothing, or after max_passes full scans.
     const auto greedy = [&] {
-      for (int p = 0; p < options.max_passes; ++p) {
+      bool full = true;
+      int full_done = 0;
+      while (full_done < options.max_passes) {
         throwIfCancelled();
         ++r.passes;
-        if (rf.pass(&r) == 0) break;
+        if (full) ++full_done;
+        const int64_t acc = rf.pass(&r, full);
+        if (acc == 0 && full) break;
+        // Local passes only in the tail (few moves accepted): early passes move the centre of
+        // mass far, and picking the best moves globally there is what the quality rests on.
+        full = !options.local_passes || acc == 0 || !rf.localPassOk() ||
+               double(acc) > options.local_fraction * double(s->grid->size());
       }
     };
     greedy();

@@ -18,11 +18,18 @@
 // A move is accepted only if the energy decreases (by more than a relative 1e-13, so the search
 // terminates) and, when it changes face presence, the support rule (support.h) still holds:
 // checked incrementally with SupportState (tryOpen for openings; setPresent + allSupported +
-// undo for closings), never by re-checking the whole structure. Every pass scores every
-// candidate move of every cell at the current state (in parallel with TBB; the scores do not
-// depend on the thread count), sorts the improving ones by exact gain (ties by cell id and move
-// kind) and applies them in that order, re-evaluating each against the current state. Passes
-// repeat until one accepts nothing, or max_passes.
+// undo for closings), never by re-checking the whole structure. A pass scores candidate moves
+// at the current state (in parallel with TBB; the scores do not depend on the thread count),
+// sorts the improving ones by exact gain (ties by cell id and move kind) and applies them in
+// that order, re-evaluating each against the current state. A FULL pass scores every move of
+// every cell; a LOCAL pass only the moves of the cells an accepted move of the previous pass
+// changed and of their face neighbours (two layers under a non-solid print model), whose
+// candidate moves changed locally. (The energy is global through the moments, so other moves'
+// gains change slightly too: those are picked up by the next full pass.) After a pass that
+// accepted moves, but at most local_fraction x cells of them, a local pass follows; else (and
+// after an accepted closing, which may make any refused opening possible) a full pass. The search
+// ends when a full pass accepts nothing, or after max_passes full passes; so the result is, as
+// before, a state where no single move applies (unless max_passes ends it).
 //
 // Compound move "open all, repair" (compound_rounds > 0, after the single moves converge):
 // single moves get stuck on wall chains that hold the lower edges of downward tips of cavity
@@ -66,7 +73,16 @@ struct RefineOptions {
   // Hollow boxes created or changed by a move are at least min(min_void_width, 1 - 2 tau_min)
   // wide on every axis (LATTICE units, >= 0): the meshing limit (carve.h min_void_samples / N).
   double min_void_width = 0.0;
-  int max_passes = 30;  // >= 1
+  // Full-scan passes (every candidate move of every cell scored), >= 1. Between two full scans
+  // any number of local passes (only the cells changed by the last pass and their neighbours
+  // rescored) may run; see local_passes.
+  int max_passes = 30;
+  // Local passes (see above). false: every pass is a full scan (the search before the local
+  // passes; slower on large lattices, for comparison).
+  bool local_passes = true;
+  // A local pass follows a pass only when that accepted at most this fraction of the cells
+  // (else a full pass follows), [0, 1].
+  double local_fraction = 0.01;
   // Move kinds that may be used (indexed by RefineMove).
   std::array<bool, kNumRefineMoves> moves = {true, true, true, true, true};
   // Rounds of the compound move "open all, repair" (see above), each followed by single-move
@@ -81,7 +97,10 @@ struct RefineOptions {
 };
 
 struct RefineResult {
-  int passes = 0;
+  int passes = 0;        // all passes: full_passes + local_passes
+  int full_passes = 0;   // passes that scored every cell
+  int local_passes = 0;  // passes that scored only the dirty cells
+  int64_t cells_scored = 0;  // summed over passes: cells whose candidate moves were scored
   std::array<int64_t, kNumRefineMoves> tried{};     // per kind: moves re-evaluated for applying
   std::array<int64_t, kNumRefineMoves> accepted{};  // per kind
   std::array<int64_t, kNumRefineMoves> refused_support{};  // per kind: improving but refused

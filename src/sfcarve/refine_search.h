@@ -40,8 +40,15 @@ class Refiner {
   bool supportFree() const { return st_.allSupported(); }
   int64_t evaluations() const { return st_.evaluations(); }
 
-  // One pass; returns the number of accepted moves.
-  int64_t pass(RefineResult* r);
+  // One pass; returns the number of accepted moves. full: score every cell; else only the
+  // dirty cells (those whose candidate moves a move accepted since the last scan changed
+  // locally: the changed cells and their face neighbours, two layers under a print model).
+  // A local pass is only allowed when localPassOk().
+  int64_t pass(RefineResult* r, bool full);
+  // True when the dirty list covers every local change since the last scan: false after a
+  // full-structure change (restore, a compound round) or an accepted closing (which may make
+  // any refused opening possible again).
+  bool localPassOk() const { return local_ok_; }
 
   // Everything a compound round changes, for restoring it when it does not pay.
   struct Snapshot {
@@ -110,6 +117,8 @@ class Refiner {
   void recomputeTotal();
   double energyAfter(const Change& ch) const;
   void commit(const Change& ch);
+  void markDirty(int32_t c);
+  void clearDirty();
   void add(Change* ch, int32_t c, const FaceOffsets& o) const;
   // Fills *ch for move m at the current state; false when the move does not apply.
   bool build(const Move& m, Change* ch) const;
@@ -128,6 +137,10 @@ class Refiner {
   // change that verdict has happened since (a face it holds opened, or any face closed).
   // Presence alone decides support, so skipping these is exact, not a heuristic.
   std::vector<uint8_t> refused_;
+  // Cells to rescore in the next local pass (unique; dirty_[c] != 0 iff c is listed).
+  std::vector<uint8_t> dirty_;
+  std::vector<int32_t> dirty_list_;
+  bool local_ok_ = false;
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
   std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries)

@@ -116,6 +116,9 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
       rf["energy_before"] = it.refine.energy_before;
       rf["energy_after"] = it.refine.energy_after;
       rf["passes"] = it.refine.passes;
+      rf["full_passes"] = it.refine.full_passes;
+      rf["local_passes"] = it.refine.local_passes;
+      rf["cells_scored"] = it.refine.cells_scored;
       rf["moves_tried"] = it.refine.moves_tried;
       rf["moves_accepted"] = it.refine.moves_accepted;
       J acc, ref;
