@@ -1,5 +1,9 @@
 // The compound move "open all, repair" of refine (refine.h): Refiner members that open
 // every improving face at once and restore support bottom-up.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <functional>
 #include <utility>
@@ -14,16 +18,24 @@ namespace refine_internal {
 bool Refiner::openAllAndRepair(RefineResult* r) {
   recomputeTotal();
   std::fill(refused_.begin(), refused_.end(), 0);
+  buildHolders();  // before any (parallel) closeCost()
   const size_t n = g_.size();
   // 1. Every opening that alone would lower the energy, support ignored, all at once.
+  // Scored in parallel (each against the same state), collected in slot order.
+  std::vector<uint8_t> want(3 * n, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 256),
+                    [&](const tbb::blocked_range<size_t>& rg) {
+    Change c_ch;
+    for (size_t c = rg.begin(); c != rg.end(); ++c)
+      for (int a = 0; a < 3; ++a) {
+        const Move m{0.0, int32_t(c), uint8_t(RefineMove::kOpenFace), uint8_t(a)};
+        if (build(m, &c_ch) && energyAfter(c_ch) < energy_) want[3 * c + size_t(a)] = 1;
+      }
+  });
   std::vector<int32_t> open;
+  for (size_t sl = 0; sl < 3 * n; ++sl)
+    if (want[sl]) open.push_back(int32_t(sl));
   Change ch;
-  for (size_t c = 0; c < n; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      if (!build(Move{0.0, int32_t(c), uint8_t(RefineMove::kOpenFace), uint8_t(a)}, &ch)) continue;
-      if (energyAfter(ch) < energy_) open.push_back(ch.open_slot);
-    }
-  }
   for (const int32_t sl : open) {
     if (!build(Move{0.0, sl / 3, uint8_t(RefineMove::kOpenFace), uint8_t(sl % 3)}, &ch)) continue;
     commit(ch);
@@ -63,16 +75,22 @@ int Refiner::chooseHolder(const std::array<int32_t, 2>& h) {
   if (!can0 || !can1) return can0 ? 0 : can1 ? 1 : -1;
   double c[2] = {kInfCost, kInfCost};
   for (int d = 2; d <= kRepairMaxDepth; d *= 2) {
-    for (int k = 0; k < 2; ++k) {
-      newMemo();
-      c[k] = closeCost(h[size_t(k)], d);
+    const auto search = [&](int k) {
+      newMemo(&memo_[size_t(k)]);
+      c[k] = closeCost(h[size_t(k)], d, &memo_[size_t(k)]);
+    };
+    if (d >= 8) {  // deep searches visit thousands of faces: worth a task each
+      tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
+    } else {
+      search(0);
+      search(1);
     }
     if (c[0] < kInfCost || c[1] < kInfCost) break;
   }
   return c[1] < c[0] ? 1 : 0;
 }
 
-std::array<int32_t, 2> Refiner::holdersOf(int32_t sl, int t) {
+void Refiner::buildHolders() {
   if (hold_.empty()) {
     const size_t ns = 6 * g_.size();
     hold_.assign(4 * ns, -1);
@@ -91,6 +109,9 @@ std::array<int32_t, 2> Refiner::holdersOf(int32_t sl, int t) {
       }
     }
   }
+}
+
+std::array<int32_t, 2> Refiner::holdersOf(int32_t sl, int t) const {
   return {hold_[4 * size_t(sl) + size_t(2 * t)], hold_[4 * size_t(sl) + size_t(2 * t + 1)]};
 }
 
@@ -112,29 +133,30 @@ bool Refiner::closable(int32_t sl) const {
   return okWith(s_.off[size_t(c)], size_t(2 * a)) && okWith(s_.off[size_t(d)], size_t(2 * a + 1));
 }
 
-double Refiner::closeCost(int32_t sl, int depth) {
-  if (sl >= 0 && memo_stamp_[size_t(sl)] == memo_epoch_) return memo_val_[size_t(sl)];
+double Refiner::closeCost(int32_t sl, int depth, Memo* memo) const {
+  if (sl >= 0 && memo->stamp[size_t(sl)] == memo->epoch) return memo->val[size_t(sl)];
   if (ok(sl)) return 0;
   if (!closable(sl) || depth == 0) return kInfCost;
-  memo_stamp_[size_t(sl)] = memo_epoch_;
+  memo->stamp[size_t(sl)] = memo->epoch;
   double cost = 1.0;
   for (int t = 0; t < 2 && cost < kInfCost; ++t) {
     const auto h = holdersOf(sl, t);
-    const double below = std::min(closeCost(h[0], depth - 1), closeCost(h[1], depth - 1));
+    const double below =
+        std::min(closeCost(h[0], depth - 1, memo), closeCost(h[1], depth - 1, memo));
     cost = std::min(cost + below, kInfCost);
   }
-  memo_val_[size_t(sl)] = cost;
+  memo->val[size_t(sl)] = cost;
   return cost;
 }
 
-void Refiner::newMemo() {
-  if (memo_stamp_.empty()) {
-    memo_stamp_.assign(6 * g_.size(), 0);
-    memo_val_.assign(6 * g_.size(), 0.0);
+void Refiner::newMemo(Memo* memo) const {
+  if (memo->stamp.empty()) {
+    memo->stamp.assign(6 * g_.size(), 0);
+    memo->val.assign(6 * g_.size(), 0.0);
   }
-  if (++memo_epoch_ == 0) {
-    std::fill(memo_stamp_.begin(), memo_stamp_.end(), 0);
-    memo_epoch_ = 1;
+  if (++memo->epoch == 0) {
+    std::fill(memo->stamp.begin(), memo->stamp.end(), 0);
+    memo->epoch = 1;
   }
 }
 

@@ -77,7 +77,8 @@ class Refiner {
   int chooseHolder(const std::array<int32_t, 2>& h);
   // Tracked slots of the two holders of lower edge t (0: (v, e_b), 1: (v, e_c)) of the face of
   // tracked slot sl (support.h); -1 = a shell face (always holds). Tabulated on first use.
-  std::array<int32_t, 2> holdersOf(int32_t sl, int t);
+  std::array<int32_t, 2> holdersOf(int32_t sl, int t) const;
+  void buildHolders();
   bool ok(int32_t sl) const { return sl < 0 || (st_.present(sl) && st_.supported(sl)); }
   // An absent interior face that can get tau_min on both sides (widthOk() of both boxes).
   bool closable(int32_t sl) const;
@@ -85,8 +86,15 @@ class Refiner {
   // 0 when it already is; else 1 (if closable, else kInfCost) plus, per lower edge, the smaller
   // cost of its two holders (a tree bound: faces shared below are counted per path). kInfCost
   // when support is not reached within `depth` levels. Memoized per newMemo().
-  double closeCost(int32_t sl, int depth);
-  void newMemo();
+  // closeCost() memo, valid where stamp == epoch. chooseHolder() searches the two holders with
+  // separate memos, in parallel when the search is deep (the costs are the same either way).
+  struct Memo {
+    std::vector<uint32_t> stamp;
+    std::vector<double> val;
+    uint32_t epoch = 0;
+  };
+  double closeCost(int32_t sl, int depth, Memo* memo) const;
+  void newMemo(Memo* memo) const;
   void closeFace(int32_t sl);
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
@@ -143,11 +151,8 @@ class Refiner {
   bool local_ok_ = false;
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
-  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries)
-  // closeCost() memo, valid where memo_stamp_ == memo_epoch_.
-  std::vector<uint32_t> memo_stamp_;
-  std::vector<double> memo_val_;
-  uint32_t memo_epoch_ = 0;
+  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries), buildHolders()
+  std::array<Memo, 2> memo_;  // per holder searched by chooseHolder()
 };
 
 }  // namespace refine_internal
