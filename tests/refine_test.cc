@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <vector>
@@ -129,6 +130,9 @@ TEST(Refine, OptionsValidation) {
   EXPECT_FALSE(o.IsValid(&err));
   o = RefineOptions();
   o.max_passes = 0;
+  EXPECT_FALSE(o.IsValid(&err));
+  o = RefineOptions();
+  o.local_fraction = 1.5;
   EXPECT_FALSE(o.IsValid(&err));
   const auto g = makeGrid({Ijk(0, 0, 0)});
   Structure s = Structure::uniform(g, 0.3);
@@ -384,6 +388,78 @@ TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
   EXPECT_GT(per_kind[size_t(RefineMove::kHollow)], 0);
   EXPECT_GT(per_kind[size_t(RefineMove::kSolidify)] + per_kind[size_t(RefineMove::kCloseFace)], 0);
   EXPECT_GT(compound_accepted, 0) << "no compound round paid on any random case";
+}
+
+// Local passes (only the cells changed by the last pass rescored) against full rescans on every
+// pass, on dithered random structures, stand and spin goals. local_fraction 1 makes every pass
+// after an improving one local (the most local search). Each result is support-free, the same
+// at 1 and 2 threads, ends where no single move applies (a further single-move refine with
+// full passes accepts nothing), and its energy is within 5 % (or 1e-6 of the starting energy)
+// of the full-rescan result (the two searches apply moves in different orders, so neither is
+// always lower).
+TEST(Refine, LocalPassesMatchFullRescans) {
+  int64_t local_passes = 0, local_lower_or_equal = 0, runs = 0;
+  for (const unsigned seed : {11u, 12u, 13u, 14u, 15u, 16u}) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const auto grid = randomGrid(&rng, 10 + int(seed % 3), int(seed % 2));
+    const auto tau = randomTau(&rng, *grid);
+    DitherOptions dopt;
+    dopt.tau_min = kTauMin;
+    const DitherResult dithered = dither(grid, tau, dopt);
+    ASSERT_TRUE(isSupportFree(dithered.structure));
+    const Eigen::Vector3d lo(-3, 2, 8), hi(3, 6 + 4 * u(rng), 10);
+    const Moments body = bodyOf(*grid, lo, hi);
+    const Eigen::Vector3d com = body.centreOfMass();
+    for (const int goal : {0, 1}) {
+      SCOPED_TRACE(::testing::Message() << "seed " << seed << " goal " << goal);
+      ObjectiveSpec spec;
+      if (goal == 0) {
+        spec = standAt(com.head<2>() + Eigen::Vector2d(4 * u(rng), 4 * u(rng)));
+      } else {
+        spec.goal = Goal::kSpin;
+        spec.spin_point = com + Eigen::Vector3d(u(rng), u(rng), -5.0);
+      }
+      RefineOptions full = opts();
+      full.local_passes = false;
+      RefineOptions local = opts();
+      local.local_fraction = 1.0;
+      Structure s_full = dithered.structure;
+      const RefineResult r_full = refine(body, spec, &s_full, full);
+      EXPECT_EQ(r_full.local_passes, 0);
+      Structure s1 = dithered.structure, s2 = dithered.structure;
+      RefineResult r1;
+      {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+        r1 = refine(body, spec, &s1, local);
+      }
+      {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+        refine(body, spec, &s2, local);
+      }
+      EXPECT_EQ(s1.off, s2.off) << "thread count changed the local-pass result";
+      EXPECT_TRUE(isSupportFree(s1));
+      expectPrintable(s1, kTauMin);
+      EXPECT_EQ(r1.passes, r1.full_passes + r1.local_passes);
+      local_passes += r1.local_passes;
+      const double e_full = energy(body, s_full, spec), e_local = energy(body, s1, spec);
+      const double e0 = energy(body, dithered.structure, spec);
+      EXPECT_LE(e_local, e0);
+      // Near zero energy (a stand target reached) the ratio means nothing: 1e-6 of the start.
+      EXPECT_LE(e_local, e_full * 1.05 + 1e-6 * e0);
+      local_lower_or_equal += e_local <= e_full;
+      ++runs;
+      RefineOptions check = full;
+      check.compound_rounds = 0;
+      Structure s3 = s1;
+      const RefineResult r3 = refine(body, spec, &s3, check);
+      EXPECT_EQ(r3.moves_accepted, 0) << "a single move still applied after local passes";
+      EXPECT_EQ(r3.passes, 1);
+    }
+  }
+  EXPECT_GT(local_passes, 0) << "no local pass ran";
+  std::printf("local <= full on %lld of %lld runs\n", (long long)local_lower_or_equal,
+              (long long)runs);
 }
 
 // A structure already at zero energy is left alone: two solid cells with the target under
