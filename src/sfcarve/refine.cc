@@ -81,35 +81,38 @@ int64_t Refiner::pass(RefineResult* r, bool full) {
   else
     ++r->local_passes;
   r->cells_scored += int64_t(m);
-  std::vector<Move> cand(m * kMaxCandidates);
-  std::vector<uint8_t> count(m, 0);
+  // Improving moves per block of cells (only those are stored), concatenated in block order.
+  constexpr size_t kBlock = 2048;
+  std::vector<std::vector<Move>> cand((m + kBlock - 1) / kBlock);
   const double e0 = energy_;
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, m, 256),
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, cand.size(), 1),
                     [&](const tbb::blocked_range<size_t>& rg) {
     Change ch;
-    for (size_t i = rg.begin(); i != rg.end(); ++i) {
-      const int32_t c = full ? int32_t(i) : cells[i];
-      uint8_t k = 0;
-      for (int kind = 0; kind < kNumRefineMoves; ++kind) {
-        if (!opt_.moves[size_t(kind)]) continue;
-        const int nargs = kind == int(RefineMove::kOpenFace) || kind == int(RefineMove::kCloseFace)
-                              ? 3
-                              : kind == int(RefineMove::kThinWall) ? 6 : 1;
-        for (int a = 0; a < nargs; ++a) {
-          const Move mv{0.0, c, uint8_t(kind), uint8_t(a)};
-          if (!build(mv, &ch)) continue;
-          const double e = energyAfter(ch);
-          if (e < e0 - kRelTol * std::abs(e0)) {
-            cand[i * kMaxCandidates + k++] = Move{e, mv.cell, mv.kind, mv.arg};
+    for (size_t b = rg.begin(); b != rg.end(); ++b) {
+      std::vector<Move>& out = cand[b];
+      for (size_t i = b * kBlock; i < std::min(m, (b + 1) * kBlock); ++i) {
+        const int32_t c = full ? int32_t(i) : cells[i];
+        for (int kind = 0; kind < kNumRefineMoves; ++kind) {
+          if (!opt_.moves[size_t(kind)]) continue;
+          const int nargs = kind == int(RefineMove::kOpenFace) ||
+                                    kind == int(RefineMove::kCloseFace)
+                                ? 3
+                                : kind == int(RefineMove::kThinWall) ? 6 : 1;
+          for (int a = 0; a < nargs; ++a) {
+            const Move mv{0.0, c, uint8_t(kind), uint8_t(a)};
+            if (!build(mv, &ch)) continue;
+            const double e = energyAfter(ch);
+            if (e < e0 - kRelTol * std::abs(e0)) out.push_back(Move{e, mv.cell, mv.kind, mv.arg});
           }
         }
       }
-      count[i] = k;
     }
   });
   heap_.clear();
-  for (size_t i = 0; i < m; ++i)
-    for (uint8_t k = 0; k < count[i]; ++k) heap_.push_back(cand[i * kMaxCandidates + k]);
+  for (std::vector<Move>& v : cand) {
+    heap_.insert(heap_.end(), v.begin(), v.end());
+    std::vector<Move>().swap(v);
+  }
   // `worse` is a total order on distinct moves: the apply order below does not depend on the
   // order the candidates were collected in (nor on the thread count).
   std::make_heap(heap_.begin(), heap_.end(), worse);
