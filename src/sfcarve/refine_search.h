@@ -40,8 +40,15 @@ class Refiner {
   bool supportFree() const { return st_.allSupported(); }
   int64_t evaluations() const { return st_.evaluations(); }
 
-  // One pass; returns the number of accepted moves.
-  int64_t pass(RefineResult* r);
+  // One pass; returns the number of accepted moves. full: score every cell; else only the
+  // dirty cells (those whose candidate moves a move accepted since the last scan changed
+  // locally: the changed cells and their face neighbours, two layers under a print model).
+  // A local pass is only allowed when localPassOk().
+  int64_t pass(RefineResult* r, bool full);
+  // True when the dirty list covers every local change since the last scan: false after a
+  // full-structure change (restore, a compound round) or an accepted closing (which may make
+  // any refused opening possible again).
+  bool localPassOk() const { return local_ok_; }
 
   // Everything a compound round changes, for restoring it when it does not pay.
   struct Snapshot {
@@ -70,7 +77,8 @@ class Refiner {
   int chooseHolder(const std::array<int32_t, 2>& h);
   // Tracked slots of the two holders of lower edge t (0: (v, e_b), 1: (v, e_c)) of the face of
   // tracked slot sl (support.h); -1 = a shell face (always holds). Tabulated on first use.
-  std::array<int32_t, 2> holdersOf(int32_t sl, int t);
+  std::array<int32_t, 2> holdersOf(int32_t sl, int t) const;
+  void buildHolders();
   bool ok(int32_t sl) const { return sl < 0 || (st_.present(sl) && st_.supported(sl)); }
   // An absent interior face that can get tau_min on both sides (widthOk() of both boxes).
   bool closable(int32_t sl) const;
@@ -78,8 +86,15 @@ class Refiner {
   // 0 when it already is; else 1 (if closable, else kInfCost) plus, per lower edge, the smaller
   // cost of its two holders (a tree bound: faces shared below are counted per path). kInfCost
   // when support is not reached within `depth` levels. Memoized per newMemo().
-  double closeCost(int32_t sl, int depth);
-  void newMemo();
+  // closeCost() memo, valid where stamp == epoch. chooseHolder() searches the two holders with
+  // separate memos, in parallel when the search is deep (the costs are the same either way).
+  struct Memo {
+    std::vector<uint32_t> stamp;
+    std::vector<double> val;
+    uint32_t epoch = 0;
+  };
+  double closeCost(int32_t sl, int depth, Memo* memo) const;
+  void newMemo(Memo* memo) const;
   void closeFace(int32_t sl);
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
@@ -110,6 +125,8 @@ class Refiner {
   void recomputeTotal();
   double energyAfter(const Change& ch) const;
   void commit(const Change& ch);
+  void markDirty(int32_t c);
+  void clearDirty();
   void add(Change* ch, int32_t c, const FaceOffsets& o) const;
   // Fills *ch for move m at the current state; false when the move does not apply.
   bool build(const Move& m, Change* ch) const;
@@ -128,13 +145,14 @@ class Refiner {
   // change that verdict has happened since (a face it holds opened, or any face closed).
   // Presence alone decides support, so skipping these is exact, not a heuristic.
   std::vector<uint8_t> refused_;
+  // Cells to rescore in the next local pass (unique; dirty_[c] != 0 iff c is listed).
+  std::vector<uint8_t> dirty_;
+  std::vector<int32_t> dirty_list_;
+  bool local_ok_ = false;
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
-  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries)
-  // closeCost() memo, valid where memo_stamp_ == memo_epoch_.
-  std::vector<uint32_t> memo_stamp_;
-  std::vector<double> memo_val_;
-  uint32_t memo_epoch_ = 0;
+  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries), buildHolders()
+  std::array<Memo, 2> memo_;  // per holder searched by chooseHolder()
 };
 
 }  // namespace refine_internal
