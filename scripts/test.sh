@@ -10,7 +10,9 @@ TEST_PKGS=(prusa-slicer blender python3-openvdb)
 bash scripts/install-missing.sh test "${TEST_PKGS[@]}"
 # The benchmarks are not part of the test command (setup.sh builds them; docs/performance.md).
 bash scripts/setup.sh build -DSFCARVE_BUILD_BENCH=OFF
-(cd build && ctest --output-on-failure -j"$(nproc)")
+# The bounded fuzz runs (FuzzReaders.*) run in the sanitizer build only, where a memory error
+# is found and not only a crash.
+(cd build && ctest --output-on-failure -j"$(nproc)" -E 'FuzzReaders\.')
 bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF
 # Of the full-size sample carves (Samples/CarveSample.*) only the tower runs sanitized (31 s
 # there, and it covers the same code paths); spheres and ellipsoid (44 s and 40 s sanitized)
@@ -24,6 +26,10 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # objectives_test, base_cut_test and CarveCli.UnspinnableModelExitsThreeAndWritesBest.
 # Every other test, including the carve pipeline tests on smaller models, the reliability
 # tests and the bounded fuzz runs (FuzzReaders.*), runs sanitized.
-(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+# LSan: tests/lsan.supp lists the one third-party leak (assimp's 3MF error path).
+# allocator_may_return_null=1: a corrupt file's absurd size (e.g. OpenVDB's blosc header) makes
+# `new` throw std::bad_alloc as in the Release build, instead of ASan aborting the process.
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
+   LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp":print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j"$(nproc)" \
      -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrusaSlicer\.|Blender\.')

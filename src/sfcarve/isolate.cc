@@ -35,6 +35,13 @@ void probeInChildProcess(const std::string& path, const std::string& what,
   int st = 0;
   while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
   }
+  // The child exits 0 (read) or 3 (the reader threw: the parent's own read reports it); any
+  // other exit is a crash too (a sanitizer build ends a crashing child with exit 1, not a
+  // signal).
+  if (WIFEXITED(st) && WEXITSTATUS(st) != 0 && WEXITSTATUS(st) != 3)
+    throwError(ErrorCode::kBadInput, "cannot read '" + path + "': " + what +
+                                         " is corrupt (its reader crashed on it: exit " +
+                                         std::to_string(WEXITSTATUS(st)) + ")");
   if (WIFSIGNALED(st)) {
     const int sig = WTERMSIG(st);
     throwError(ErrorCode::kBadInput,
