@@ -17,6 +17,7 @@
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/topology.h"
 #include "sfcarve/verify.h"
+#include "test_cli.h"
 
 namespace sfcarve {
 namespace {
@@ -34,28 +35,8 @@ fs::path work() {
 
 fs::path scanPath() { return fs::path(SFCARVE_SOURCE_DIR) / "vdb_samples" / "scan.obj"; }
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-CliRun runCli(const std::string& args) {
-  const fs::path o = work() / "stdout.txt", e = work() / "stderr.txt";
-  const std::string cmd = std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >" +
-                          o.string() + " 2>" + e.string();
-  const int st = std::system(cmd.c_str());
-  CliRun r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  auto slurp = [](const fs::path& p) {
-    std::ifstream f(p);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-  };
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
-}
+using testing::CliRun;
+CliRun runCli(const std::string& args) { return testing::runSfcarve(args, work()); }
 
 nlohmann::json readJson(const fs::path& p) {
   std::ifstream f(p);

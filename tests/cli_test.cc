@@ -17,13 +17,13 @@
 #include "cli_run.h"
 #include "sfcarve/error.h"
 #include "sfcarve/mesh.h"
+#include "test_cli.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
 namespace {
 namespace fs = std::filesystem;
 
-const std::string kCli = SFCARVE_BINARY_DIR "/bin/sfcarve";
 
 fs::path work() {
   // One directory per test: ctest runs the tests of this file in parallel processes.
@@ -33,28 +33,8 @@ fs::path work() {
   return d;
 }
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-CliRun run(const std::string& args) {
-  const fs::path dir = work();
-  const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
-  const std::string cmd = kCli + " " + args + " >" + o + " 2>" + e;
-  const int st = std::system(cmd.c_str());
-  CliRun r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  auto slurp = [](const std::string& p) {
-    std::ifstream f(p);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-  };
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
-}
+using testing::CliRun;
+CliRun run(const std::string& args) { return testing::runSfcarve(args, work()); }
 
 
 void writeObj(const fs::path& p, const TriMesh& m) {

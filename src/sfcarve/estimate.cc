@@ -52,6 +52,21 @@ struct Inputs {
   double area = 0, volume = 0, alpha = 30, shell = 0;
 };
 
+// The estimate's inputs from the model; *lo / *hi get its bounding box, mm.
+Inputs inputsOf(const TriMesh& outer, double volume_mm3, double alpha_deg, double shell_mm,
+                Eigen::Vector3d* lo, Eigen::Vector3d* hi) {
+  *lo = Eigen::Vector3d::Zero();
+  *hi = Eigen::Vector3d::Zero();
+  outer.bounds(lo, hi);
+  Inputs in;
+  in.size = *hi - *lo;
+  in.area = surfaceArea(outer);
+  in.volume = volume_mm3;
+  in.alpha = alpha_deg;
+  in.shell = shell_mm;
+  return in;
+}
+
 WorkEstimate estimateFrom(const Inputs& in, double cell, double voxel) {
   WorkEstimate e;
   const LatticeGeometry g = LatticeGeometry::make(cell, in.alpha);
@@ -108,14 +123,8 @@ double availableMemoryBytes() {
 
 WorkEstimate estimateWork(const TriMesh& outer, double volume_mm3, double cell_mm,
                           double alpha_deg, double voxel_mm, double shell_mm) {
-  Inputs in;
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
-  outer.bounds(&lo, &hi);
-  in.size = hi - lo;
-  in.area = surfaceArea(outer);
-  in.volume = volume_mm3;
-  in.alpha = alpha_deg;
-  in.shell = std::max(0.0, shell_mm);
+  Eigen::Vector3d lo, hi;
+  const Inputs in = inputsOf(outer, volume_mm3, alpha_deg, std::max(0.0, shell_mm), &lo, &hi);
   return estimateFrom(in, cell_mm, voxel_mm);
 }
 
@@ -124,14 +133,8 @@ WorkEstimate checkWorkEstimate(const TriMesh& outer, double volume_mm3, double c
                                const WorkLimits& limits, bool voxel_auto) {
   std::string why;
   if (!limits.IsValid(&why)) throwError(ErrorCode::kBadOptions, why);
-  Inputs in;
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
-  outer.bounds(&lo, &hi);
-  in.size = hi - lo;
-  in.area = surfaceArea(outer);
-  in.volume = volume_mm3;
-  in.alpha = alpha_deg;
-  in.shell = shell_mm;
+  Eigen::Vector3d lo, hi;
+  const Inputs in = inputsOf(outer, volume_mm3, alpha_deg, shell_mm, &lo, &hi);
   const double far = std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff());
   if (far / voxel_mm > kMaxIndexCoordinate) {
     std::ostringstream m;
