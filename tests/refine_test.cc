@@ -68,6 +68,47 @@ ObjectiveSpec standAt(const Eigen::Vector2d& target) {
   return s;
 }
 
+// A dithered random structure on randomGrid(n, shape) and a body with extra mass on top (one
+// draw from *rng for its height), for the randomized refine tests.
+struct DitheredCase {
+  std::shared_ptr<CellGrid> grid;
+  std::vector<double> tau;  // the continuous walls that were dithered
+  DitherOptions dopt;
+  DitherResult dithered;
+  Moments body;
+};
+DitheredCase ditheredCase(std::mt19937* rng, int n, int shape) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  DitheredCase c;
+  c.grid = randomGrid(rng, n, shape);
+  c.tau = randomTau(rng, *c.grid);
+  c.dopt.tau_min = kTauMin;
+  c.dithered = dither(c.grid, c.tau, c.dopt);
+  const Eigen::Vector3d lo(-3, 2, 8), hi(3, 6 + 4 * u(*rng), 10);
+  c.body = bodyOf(*c.grid, lo, hi);
+  return c;
+}
+
+// goal 0: stand at a random target within 4 mm of the centre of mass `com`; goal 1: spin about
+// a random point about 5 mm below it.
+ObjectiveSpec randomGoalSpec(int goal, const Eigen::Vector3d& com, std::mt19937* rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  // The draws as the tests made them inline (same expressions, same order of evaluation).
+  if (goal == 0) return standAt(com.head<2>() + Eigen::Vector2d(4 * u(*rng), 4 * u(*rng)));
+  ObjectiveSpec spec;
+  spec.goal = Goal::kSpin;
+  spec.spin_point = com + Eigen::Vector3d(u(*rng), u(*rng), -5.0);
+  return spec;
+}
+
+// refine() with TBB limited to `threads`.
+template <class S>
+RefineResult refineWithThreads(int threads, const Moments& body, const ObjectiveSpec& spec, S* s,
+                               const RefineOptions& o) {
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads);
+  return refine(body, spec, s, o);
+}
+
 // Printable walls: every offset in [0, 1/2], 0 only on an opened face (both sides 0), else
 // >= tau_min.
 void expectPrintable(const Structure& s, double tau_min) {
@@ -310,39 +351,24 @@ TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
   std::array<int64_t, kNumRefineMoves> per_kind{};
   for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
     std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    const auto grid = randomGrid(&rng, 9 + int(seed % 4), int(seed % 2));
-    const auto tau = randomTau(&rng, *grid);
-    DitherOptions dopt;
-    dopt.tau_min = kTauMin;
-    const DitherResult dithered = dither(grid, tau, dopt);
+    const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
+    const auto& grid = dc.grid;
+    const auto& tau = dc.tau;
+    const DitherOptions& dopt = dc.dopt;
+    const DitherResult& dithered = dc.dithered;
     ASSERT_TRUE(isSupportFree(dithered.structure));
-    const Eigen::Vector3d lo(-3, 2, 8), hi(3, 6 + 4 * u(rng), 10);  // extra mass on top
-    const Moments body = bodyOf(*grid, lo, hi);
+    const Moments& body = dc.body;
     const Eigen::Vector3d com = body.centreOfMass();
     for (const int goal : {0, 1}) {
       SCOPED_TRACE(::testing::Message() << "seed " << seed << " goal " << goal);
-      ObjectiveSpec spec;
-      if (goal == 0) {
-        spec = standAt(com.head<2>() + Eigen::Vector2d(4 * u(rng), 4 * u(rng)));
-      } else {
-        spec.goal = Goal::kSpin;
-        spec.spin_point = com + Eigen::Vector3d(u(rng), u(rng), -5.0);
-      }
+      const ObjectiveSpec spec = randomGoalSpec(goal, com, &rng);
       RefineOptions o = opts();
       o.min_void_width = 0.9;  // capped at 1 - 2 tau_min: every touched box is >= 0.8 wide
       DitherResult d = dithered;
       const double before = energy(body, d.structure, spec);
-      RefineResult r;
-      {
-        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
-        r = refine(body, spec, &d, o);
-      }
+      const RefineResult r = refineWithThreads(1, body, spec, &d, o);
       DitherResult d2 = dithered;
-      {
-        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
-        refine(body, spec, &d2, o);
-      }
+      refineWithThreads(2, body, spec, &d2, o);
       EXPECT_EQ(d.structure.off, d2.structure.off) << "thread count changed the result";
       {  // compound rounds only ever lower the single-move result
         RefineOptions o0 = o;
@@ -401,25 +427,14 @@ TEST(Refine, LocalPassesMatchFullRescans) {
   int64_t local_passes = 0, local_lower_or_equal = 0, runs = 0;
   for (const unsigned seed : {11u, 12u, 13u, 14u, 15u, 16u}) {
     std::mt19937 rng(seed);
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    const auto grid = randomGrid(&rng, 10 + int(seed % 3), int(seed % 2));
-    const auto tau = randomTau(&rng, *grid);
-    DitherOptions dopt;
-    dopt.tau_min = kTauMin;
-    const DitherResult dithered = dither(grid, tau, dopt);
+    const DitheredCase dc = ditheredCase(&rng, 10 + int(seed % 3), int(seed % 2));
+    const DitherResult& dithered = dc.dithered;
     ASSERT_TRUE(isSupportFree(dithered.structure));
-    const Eigen::Vector3d lo(-3, 2, 8), hi(3, 6 + 4 * u(rng), 10);
-    const Moments body = bodyOf(*grid, lo, hi);
+    const Moments& body = dc.body;
     const Eigen::Vector3d com = body.centreOfMass();
     for (const int goal : {0, 1}) {
       SCOPED_TRACE(::testing::Message() << "seed " << seed << " goal " << goal);
-      ObjectiveSpec spec;
-      if (goal == 0) {
-        spec = standAt(com.head<2>() + Eigen::Vector2d(4 * u(rng), 4 * u(rng)));
-      } else {
-        spec.goal = Goal::kSpin;
-        spec.spin_point = com + Eigen::Vector3d(u(rng), u(rng), -5.0);
-      }
+      const ObjectiveSpec spec = randomGoalSpec(goal, com, &rng);
       RefineOptions full = opts();
       full.local_passes = false;
       RefineOptions local = opts();
@@ -428,15 +443,8 @@ TEST(Refine, LocalPassesMatchFullRescans) {
       const RefineResult r_full = refine(body, spec, &s_full, full);
       EXPECT_EQ(r_full.local_passes, 0);
       Structure s1 = dithered.structure, s2 = dithered.structure;
-      RefineResult r1;
-      {
-        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
-        r1 = refine(body, spec, &s1, local);
-      }
-      {
-        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
-        refine(body, spec, &s2, local);
-      }
+      const RefineResult r1 = refineWithThreads(1, body, spec, &s1, local);
+      refineWithThreads(2, body, spec, &s2, local);
       EXPECT_EQ(s1.off, s2.off) << "thread count changed the local-pass result";
       EXPECT_TRUE(isSupportFree(s1));
       expectPrintable(s1, kTauMin);
