@@ -18,6 +18,7 @@
 #include "sfcarve/support.h"
 #include "sfcarve/topology.h"
 #include "sfcarve/verify.h"
+#include "test_meshes.h"
 
 namespace sfcarve {
 namespace {
@@ -34,16 +35,7 @@ fs::path work() {
 // A leaning parallelepiped: base [0,20]^2 at z = 0, top shifted by `shift` mm in x at height h.
 fs::path writeLean(const std::string& name, double shift, double h) {
   const fs::path p = work() / (name + ".obj");
-  std::ofstream f(p);
-  for (int c = 0; c < 8; ++c) {
-    const double x = (c & 1 ? 20.0 : 0.0) + (c & 4 ? shift : 0.0);
-    f << "v " << x << " " << (c & 2 ? 20.0 : 0.0) << " " << (c & 4 ? h : 0.0) << "\n";
-  }
-  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (auto& a : q) {
-    f << "f " << a[0] + 1 << " " << a[1] + 1 << " " << a[2] + 1 << "\n";
-    f << "f " << a[0] + 1 << " " << a[2] + 1 << " " << a[3] + 1 << "\n";
-  }
+  testing::writeLeaningBlockObj(p, shift, h);
   return p;
 }
 

@@ -11,6 +11,7 @@
 #include "sfcarve/print_body.h"
 #include "sfcarve/print_model.h"
 #include "sfcarve/support.h"
+#include "test_meshes.h"
 
 namespace sfcarve {
 namespace {
@@ -21,16 +22,7 @@ fs::path writeLean(double shift, double h) {
   const fs::path d = fs::temp_directory_path() / "sfcarve_print_carve_test";
   fs::create_directories(d);
   const fs::path p = d / "lean.obj";
-  std::ofstream f(p);
-  for (int c = 0; c < 8; ++c) {
-    const double x = (c & 1 ? 20.0 : 0.0) + (c & 4 ? shift : 0.0);
-    f << "v " << x << " " << (c & 2 ? 20.0 : 0.0) << " " << (c & 4 ? h : 0.0) << "\n";
-  }
-  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (auto& a : q) {
-    f << "f " << a[0] + 1 << " " << a[1] + 1 << " " << a[2] + 1 << "\n";
-    f << "f " << a[0] + 1 << " " << a[2] + 1 << " " << a[3] + 1 << "\n";
-  }
+  testing::writeLeaningBlockObj(p, shift, h);
   return p;
 }
 

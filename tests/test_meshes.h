@@ -1,6 +1,8 @@
 // Meshes built in code for tests (closed, outward oriented, world mm).
 #pragma once
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <utility>
 
@@ -51,6 +53,21 @@ inline TriMesh makeIcosphere(double r, int subdiv, const Eigen::Vector3d& c = Ei
   }
   for (auto& p : m.vertices) p = c + r * p;
   return m;
+}
+
+// Writes a leaning parallelepiped as OBJ to `path`: base [0,20]^2 mm at z = 0, the top face
+// shifted by `shift` mm in x at height h mm (quads split in two triangles).
+inline void writeLeaningBlockObj(const std::filesystem::path& path, double shift, double h) {
+  std::ofstream f(path);
+  for (int c = 0; c < 8; ++c) {
+    const double x = (c & 1 ? 20.0 : 0.0) + (c & 4 ? shift : 0.0);
+    f << "v " << x << " " << (c & 2 ? 20.0 : 0.0) << " " << (c & 4 ? h : 0.0) << "\n";
+  }
+  const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (auto& a : q) {
+    f << "f " << a[0] + 1 << " " << a[1] + 1 << " " << a[2] + 1 << "\n";
+    f << "f " << a[0] + 1 << " " << a[2] + 1 << " " << a[3] + 1 << "\n";
+  }
 }
 
 }  // namespace sfcarve::testing
