@@ -13,7 +13,10 @@ bash scripts/setup.sh build -DSFCARVE_BUILD_BENCH=OFF
 # The bounded fuzz runs (FuzzReaders.*) run in the sanitizer build only, where a memory error
 # is found and not only a crash.
 (cd build && ctest --output-on-failure -j"$(nproc)" -E 'FuzzReaders\.')
-bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF
+# 500 mutated inputs per mesh format in the sanitized fuzz run (FuzzReaders.Bounded; 2,000 by
+# default, about 150 s sanitized): the test command's time budget (README).
+bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF \
+  -DSFCARVE_FUZZ_ITERATIONS=500
 # Of the full-size sample carves (Samples/CarveSample.*) only the tower runs sanitized (31 s
 # there, and it covers the same code paths); spheres and ellipsoid (44 s and 40 s sanitized)
 # run in the Release suite above only, to keep the whole command under 15 minutes on 2 cores.
@@ -24,6 +27,9 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # and the base-cut search on the scan sample (BaseCutSearch.AutoCut*: about 15 full carves) run in the
 # Release suite only; the spin goal and the base cut are covered sanitized by spin_test,
 # objectives_test, base_cut_test and CarveCli.UnspinnableModelExitsThreeAndWritesBest.
+# The four brute-force integral checks of the print model (PrintModel.*BruteForce*: 160^3
+# samples each, 30-70 s sanitized) run in the Release suite only; they check arithmetic against
+# arithmetic, and print_model.cc runs sanitized in the other PrintModel.* and PrintCarve.* tests.
 # Every other test, including the carve pipeline tests on smaller models, the reliability
 # tests and the bounded fuzz runs (FuzzReaders.*), runs sanitized.
 # LSan: tests/lsan.supp lists the one third-party leak (assimp's 3MF error path).
@@ -32,4 +38,4 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
    LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp":print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j"$(nproc)" \
-     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrusaSlicer\.|Blender\.')
+     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrintModel\..*BruteForce|PrusaSlicer\.|Blender\.')

@@ -15,6 +15,9 @@ function(sfcarve_test name)
   add_executable(${name}_test ${name}_test.cc)
   add_dependencies(${name}_test sfcarve)  # tests that run the CLI need it built
   target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main sfcarve_warnings)
+  # The test code itself at -O1 in a Release build (the library it tests stays at -O3): about a
+  # fifth less compile time for the 30-odd test files, which are most of the build.
+  target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1>)
   target_compile_definitions(${name}_test PRIVATE
     SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SFCARVE_BINARY_DIR="${PROJECT_BINARY_DIR}")

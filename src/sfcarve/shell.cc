@@ -179,7 +179,11 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
   ProgressInterrupter stop;
-  r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(stop, adapter, *xform, ex, in);
+  // Passed as its base class: OpenVDB's library holds the explicit instantiation of meshToVolume
+  // for util::NullInterrupter& (MeshToVolume.h), so this file does not compile a copy of its own
+  // (minutes of build time); wasInterrupted is virtual, so the progress and the cancel still work.
+  openvdb::util::NullInterrupter& interrupter = stop;
+  r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(interrupter, adapter, *xform, ex, in);
   throwIfCancelled();
   r.surface->setName("surface");
   r.surface->setGridClass(openvdb::GRID_LEVEL_SET);

@@ -12,6 +12,14 @@
 #include <limits>
 #include <numeric>
 
+#ifdef OPENVDB_USE_EXPLICIT_INSTANTIATION
+// OpenVDB's library holds VolumeToMesh::operator() for FloatGrid (its explicit instantiation of
+// volumeToMesh, VolumeToMesh.h, instantiates it); declared extern, this file does not compile a
+// copy of its own, which was the most expensive translation unit of the build.
+extern template void openvdb::tools::VolumeToMesh::operator()<openvdb::FloatGrid>(
+    const openvdb::FloatGrid&);
+#endif
+
 namespace sfcarve {
 
 bool VoidContext::gather(const Ijk& c, int filter, std::vector<IndexBox>* boxes,

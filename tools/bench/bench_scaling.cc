@@ -24,6 +24,13 @@
 // iterations), dither, refine, voids (void SDF fill + meshing + mesh moments), outputs (JSON
 // report + .stl/.vdb/.json written), total (the child's wall time from before prepare to after
 // the outputs).
+//
+// The minimum wall: `sfcarve carve` refuses a --tmin thicker than half a cell, and the default
+// (0.25 mm) is thicker than that below about 0.6 mm cells. Each run uses
+// t_min = min(0.25 mm, --tmin-per-cell x cell) (default 0.3233, which gives the default 0.25 mm
+// at the 40k-cell rung of the tower), so the thinnest wall is the same fraction of a cell on
+// every rung and the carve chooses the same number of void samples per cell; the table and the
+// CSV give the t_min of each row (`sfcarve carve MODEL --cell C --tmin T --threads N`).
 #include <tbb/global_control.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -80,7 +87,7 @@ double vmHwmMb() {
 }
 
 // One run inside the child.
-RunRecord runOnce(const std::string& model_path, double cell_mm, int threads,
+RunRecord runOnce(const std::string& model_path, double cell_mm, double tmin_mm, int threads,
                   const std::string& dir) {
   RunRecord rec;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -94,6 +101,7 @@ RunRecord runOnce(const std::string& model_path, double cell_mm, int threads,
   rec.cells = static_cast<long long>(model.lattice.grid->size());
   sfcarve::CarveOptions co;
   co.num_threads = threads;
+  co.t_min_mm = tmin_mm;
   sfcarve::CarveResult r = sfcarve::carve(model, co);
   rec.stage[4] = r.solve_seconds;
   rec.stage[5] = r.dither_seconds;
@@ -114,7 +122,8 @@ RunRecord runOnce(const std::string& model_path, double cell_mm, int threads,
 }
 
 // Forks, runs runOnce in the child, returns its record.
-RunRecord runInChild(const std::string& model_path, double cell_mm, int threads) {
+RunRecord runInChild(const std::string& model_path, double cell_mm, double tmin_mm,
+                     int threads) {
   int fds[2];
   if (pipe(fds) != 0) {
     std::perror("pipe");
@@ -133,7 +142,7 @@ RunRecord runInChild(const std::string& model_path, double cell_mm, int threads)
     const std::string dir = "/dev/shm/bench_scaling." + std::to_string(getpid());
     try {
       std::filesystem::create_directories(dir);
-      rec = runOnce(model_path, cell_mm, threads, dir);
+      rec = runOnce(model_path, cell_mm, tmin_mm, threads, dir);
     } catch (const std::exception& e) {
       rec.ok = 0;
       std::snprintf(rec.error, sizeof rec.error, "%s", e.what());
@@ -188,7 +197,7 @@ std::vector<double> parseList(const std::string& s) {
 
 // Row of medians for one size and thread count.
 struct Row {
-  double target = 0.0, cell_mm = 0.0;
+  double target = 0.0, cell_mm = 0.0, tmin_mm = 0.0;
   long long cells = 0;
   int threads = 0, repeats = 0, iterations = 0, samples_per_cell = 0;
   double stage[kNumStages] = {};
@@ -199,8 +208,10 @@ struct Row {
 void usage() {
   std::fprintf(stderr,
                "usage: bench_scaling [MODEL] [--quick] [--cells N1,N2,...] [--repeat K]\n"
-               "                     [--threads 1,2] [--csv FILE] [--json FILE]\n"
+               "                     [--threads 1,2] [--tmin-per-cell F] [--csv FILE]\n"
+               "                     [--json FILE]\n"
                "  MODEL     default vdb_samples/tower.obj\n"
+               "  --tmin-per-cell  t_min = min(0.25 mm, F x cell) (default 0.3233)\n"
                "  --quick   cells 5000,16000,40000 (default ladder: 5k,16k,40k,200k,1M)\n"
                "  --repeat  paired runs per size; figures are medians (default 1)\n");
 }
@@ -212,6 +223,7 @@ int main(int argc, char** argv) {
   std::vector<double> targets = {5000, 16000, 40000, 200000, 1000000};
   std::vector<double> thread_list = {1, 2};
   int repeat = 1;
+  double tmin_per_cell = 0.3233;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -224,6 +236,7 @@ int main(int argc, char** argv) {
     if (a == "--quick") targets = {5000, 16000, 40000};
     else if (a == "--cells") targets = parseList(next());
     else if (a == "--threads") thread_list = parseList(next());
+    else if (a == "--tmin-per-cell") tmin_per_cell = std::atof(next().c_str());
     else if (a == "--repeat") repeat = std::max(1, std::atoi(next().c_str()));
     else if (a == "--csv") csv = next();
     else if (a == "--json") json = next();
@@ -237,7 +250,7 @@ int main(int argc, char** argv) {
       model = a;
     }
   }
-  if (targets.empty() || thread_list.empty()) {
+  if (targets.empty() || thread_list.empty() || !(tmin_per_cell > 0)) {
     usage();
     return 2;
   }
@@ -289,18 +302,22 @@ int main(int argc, char** argv) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.4g", c);
     c = std::atof(buf);
+    std::snprintf(buf, sizeof buf, "%.4g",
+                  std::min(sfcarve::CarveOptions().t_min_mm, tmin_per_cell * c));
+    const double tmin = std::atof(buf);
     std::vector<Row> size_rows(thread_list.size());
     for (int k = 0; k < repeat; ++k) {
       for (size_t t = 0; t < thread_list.size(); ++t) {
         const int threads = int(thread_list[t]);
-        const RunRecord rec = runInChild(model, c, threads);
+        const RunRecord rec = runInChild(model, c, tmin, threads);
         if (!rec.ok) {
-          std::fprintf(stderr, "bench_scaling: --cell %g --threads %d failed: %s\n", c, threads,
-                       rec.error);
+          std::fprintf(stderr, "bench_scaling: --cell %g --tmin %g --threads %d failed: %s\n", c,
+                       tmin, threads, rec.error);
           return 1;
         }
-        std::fprintf(stderr, "  run: --cell %g --threads %d: %lld cells, %.2f s, %.0f MB\n", c,
-                     threads, rec.cells, rec.stage[kNumStages - 1], rec.peak_mb);
+        std::fprintf(stderr,
+                     "  run: --cell %g --tmin %g --threads %d: %lld cells, %.2f s, %.0f MB\n", c,
+                     tmin, threads, rec.cells, rec.stage[kNumStages - 1], rec.peak_mb);
         size_rows[t].runs.push_back(rec);
       }
     }
@@ -308,6 +325,7 @@ int main(int argc, char** argv) {
       Row& row = size_rows[t];
       row.target = target;
       row.cell_mm = c;
+      row.tmin_mm = tmin;
       row.threads = int(thread_list[t]);
       row.repeats = repeat;
       row.cells = row.runs.front().cells;
@@ -325,21 +343,21 @@ int main(int argc, char** argv) {
     }
     // The table rows of this size, printed as soon as it is done.
     if (rows.size() == thread_list.size()) {
-      std::printf("\n%9s %7s %3s %2s %3s", "cells", "cell_mm", "thr", "N", "it");
+      std::printf("\n%9s %7s %7s %3s %2s %3s", "cells", "cell_mm", "tmin_mm", "thr", "N", "it");
       for (int s = 0; s < kNumStages; ++s) std::printf(" %9s", kStages[s]);
       std::printf(" %8s\n", "peak_MB");
     }
     for (size_t t = 0; t < thread_list.size(); ++t) {
       const Row& row = rows[rows.size() - thread_list.size() + t];
-      std::printf("%9lld %7.4g %3d %2d %3d", row.cells, row.cell_mm, row.threads,
-                  row.samples_per_cell, row.iterations);
+      std::printf("%9lld %7.4g %7.4g %3d %2d %3d", row.cells, row.cell_mm, row.tmin_mm,
+                  row.threads, row.samples_per_cell, row.iterations);
       for (int s = 0; s < kNumStages; ++s) std::printf(" %9.3f", row.stage[s]);
       std::printf(" %8.0f\n", row.peak_mb);
     }
     if (thread_list.size() > 1) {
       const Row& a = rows[rows.size() - thread_list.size()];
       const Row& b = rows.back();
-      std::printf("%9s %7s %3s %2s %3s", "", "speedup", "", "", "");
+      std::printf("%9s %7s %7s %3s %2s %3s", "", "speedup", "", "", "", "");
       for (int s = 0; s < kNumStages; ++s)
         std::printf(" %8.2fx", b.stage[s] > 0 ? a.stage[s] / b.stage[s] : 0.0);
       std::printf("\n");
@@ -349,12 +367,13 @@ int main(int argc, char** argv) {
 
   if (!csv.empty()) {
     std::ofstream out(csv);
-    out << "target_cells,cells,cell_mm,threads,repeats,samples_per_cell,iterations";
+    out << "target_cells,cells,cell_mm,tmin_mm,threads,repeats,samples_per_cell,iterations";
     for (int s = 0; s < kNumStages; ++s) out << "," << kStages[s] << "_s";
     out << ",peak_mb\n";
     char buf[64];
     for (const Row& row : rows) {
-      out << (long long)row.target << "," << row.cells << "," << row.cell_mm << "," << row.threads
+      out << (long long)row.target << "," << row.cells << "," << row.cell_mm << "," << row.tmin_mm
+          << "," << row.threads
           << "," << row.repeats << "," << row.samples_per_cell << "," << row.iterations;
       for (int s = 0; s < kNumStages; ++s) {
         std::snprintf(buf, sizeof buf, ",%.4f", row.stage[s]);
@@ -373,7 +392,8 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < rows.size(); ++i) {
       const Row& row = rows[i];
       out << "    {\"target_cells\": " << (long long)row.target << ", \"cells\": " << row.cells
-          << ", \"cell_mm\": " << row.cell_mm << ", \"threads\": " << row.threads
+          << ", \"cell_mm\": " << row.cell_mm << ", \"tmin_mm\": " << row.tmin_mm
+          << ", \"threads\": " << row.threads
           << ", \"samples_per_cell\": " << row.samples_per_cell
           << ", \"iterations\": " << row.iterations << ",\n     \"median_s\": {";
       for (int s = 0; s < kNumStages; ++s) {

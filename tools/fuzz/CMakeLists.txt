@@ -3,8 +3,11 @@
 add_executable(fuzz_readers fuzz_readers.cc)
 target_link_libraries(fuzz_readers PRIVATE sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb sfcarve_warnings)
 target_compile_definitions(fuzz_readers PRIVATE SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Mutated inputs per mesh format in the bounded ctest run (scripts/test.sh sets fewer, to stay
+# within the test command's time budget; a longer run is `fuzz_readers --iterations N`).
+set(SFCARVE_FUZZ_ITERATIONS 2000 CACHE STRING "Mutated inputs per format in ctest FuzzReaders.Bounded")
 if(SFCARVE_BUILD_TESTS)
-  add_test(NAME FuzzReaders.Bounded COMMAND fuzz_readers --iterations 2000 --seed 1
+  add_test(NAME FuzzReaders.Bounded COMMAND fuzz_readers --iterations ${SFCARVE_FUZZ_ITERATIONS} --seed 1
            --formats obj,stl,ply,off,3mf)
   set_tests_properties(FuzzReaders.Bounded PROPERTIES TIMEOUT 900)
   # .vdb inputs are probed in a child process each (isolate.h); some corrupt ones keep OpenVDB
