@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -195,54 +196,94 @@ std::vector<LadderStep> fallbackLadder(const VoidMeshOptions& options) {
   return ladder;
 }
 
-// A meshed try: the output form and its checks.
+// One extraction of a colour's grid with every vertex snapped (when the step snaps): the index
+// mesh, the points before snapping, and per vertex the deviation and the snap region.
+struct SnappedMesh {
+  IndexMesh cm;
+  std::vector<Eigen::Vector3d> unsnapped;
+  std::vector<double> dev;
+  std::vector<SnapInfo> info;
+};
+
+SnappedMesh extractSnapped(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
+                           const LadderStep& step, const openvdb::BoolTree::Ptr& noMerge) {
+  SnappedMesh sm;
+  sm.cm = extractIndexMesh(cg, step.adaptivity, noMerge);
+  IndexMesh& cm = sm.cm;
+  sm.unsnapped = cm.xs;
+  sm.dev.assign(cm.xs.size(), 0.0);
+  sm.info.resize(cm.xs.size());
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    std::vector<IndexBox> boxes, walls;
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      if (step.snap > 0) {
+        int block = step.snap;
+        if (noMerge) {
+          const openvdb::Coord v(int(std::floor(cm.xs[i].x() - kSampleShift)),
+                                 int(std::floor(cm.xs[i].y() - kSampleShift)),
+                                 int(std::floor(cm.xs[i].z() - kSampleShift)));
+          if (noMerge->isValueOn(v)) block = 1;
+        }
+        cm.xs[i] = snapVertex(ctx, col, cm.xs[i], block, &sm.info[i]);
+      }
+      sm.dev[i] = voidSurfaceDistance(ctx, col, cm.xs[i], &boxes, &walls);
+    }
+  });
+  return sm;
+}
+
+// A meshed try: the output form and its checks. A try whose vertices already deviate too far
+// (before the output form, which only adds pinch movement) cannot pass; its output form is
+// built only when the choice among failed tries needs it (`pending` until then).
 struct Candidate {
   TriMesh world;
   MeshTopology topo;
   double dev = 0.0;     // largest vertex deviation + pinch movement, index units
   bool topoOk = false;  // closed, oriented, every shell inward
+  std::shared_ptr<const SnappedMesh> pending;  // set while world/topo/topoOk are not built
 };
+
+// Builds the output form of cand->pending and checks it.
+void finishCandidate(const LatticeGeometry& geom, int n, bool simplify, Candidate* cand) {
+  double pinchMove = 0.0;
+  cand->world = cleanMesh(cand->pending->cm, cand->pending->unsnapped, geom, n, simplify,
+                          &pinchMove);
+  cand->pending.reset();
+  cand->dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
+  cand->topo = analyzeTopology(cand->world);
+  cand->topoOk = cand->topo.closed() && cand->topo.oriented();
+  for (const auto& sh : cand->topo.shells) cand->topoOk = cand->topoOk && sh.is_void;
+}
 
 // Meshes colour `col` (grid `cg`) with one ladder step. With snapping and step.refine,
 // regions whose vertex would have to sit on two parallel planes (a step or a fin inside a
 // merged region) or that deviate too far are marked in a no-merge mask and the colour is
 // re-meshed (up to 3 times); marked voxels then get a vertex each, snapped in their own voxel.
+// *first: the first extraction (no mask) of the previous try; reused when that try had the same
+// adaptivity and snap block (the ladder's refining step repeats its predecessor's first round),
+// replaced by this try's first extraction otherwise.
 Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
                   const LadderStep& step, const LatticeGeometry& geom,
-                  const VoidMeshOptions& options) {
+                  const VoidMeshOptions& options, const LadderStep* prev,
+                  std::shared_ptr<const SnappedMesh>* first) {
   openvdb::BoolTree::Ptr noMerge;
-  IndexMesh cm;
-  std::vector<Eigen::Vector3d> unsnapped;
-  std::vector<double> dev;
+  std::shared_ptr<const SnappedMesh> sm;
   const int rounds = step.refine ? 4 : 1;
   for (int round = 0; round < rounds; ++round) {
-    cm = extractIndexMesh(cg, step.adaptivity, noMerge);
-    unsnapped = cm.xs;
-    dev.assign(cm.xs.size(), 0.0);
-    std::vector<SnapInfo> info(cm.xs.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
-                      [&](const tbb::blocked_range<size_t>& r) {
-      std::vector<IndexBox> boxes, walls;
-      for (size_t i = r.begin(); i != r.end(); ++i) {
-        if (step.snap > 0) {
-          int block = step.snap;
-          if (noMerge) {
-            const openvdb::Coord v(int(std::floor(cm.xs[i].x() - kSampleShift)),
-                                   int(std::floor(cm.xs[i].y() - kSampleShift)),
-                                   int(std::floor(cm.xs[i].z() - kSampleShift)));
-            if (noMerge->isValueOn(v)) block = 1;
-          }
-          cm.xs[i] = snapVertex(ctx, col, cm.xs[i], block, &info[i]);
-        }
-        dev[i] = voidSurfaceDistance(ctx, col, cm.xs[i], &boxes, &walls);
-      }
-    });
+    if (round == 0 && *first && prev && prev->adaptivity == step.adaptivity &&
+        prev->snap == step.snap) {
+      sm = *first;
+    } else {
+      sm = std::make_shared<const SnappedMesh>(extractSnapped(ctx, col, cg, step, noMerge));
+      if (round == 0) *first = sm;
+    }
     if (round + 1 == rounds) break;
     bool marked = false;
     if (!noMerge) noMerge = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
-    for (size_t i = 0; i < info.size(); ++i) {
-      const SnapInfo& si = info[i];
-      if (si.d <= 1 || !(si.step || dev[i] > options.max_deviation_samples)) continue;
+    for (size_t i = 0; i < sm->info.size(); ++i) {
+      const SnapInfo& si = sm->info[i];
+      if (si.d <= 1 || !(si.step || sm->dev[i] > options.max_deviation_samples)) continue;
       for (int z = 0; z < si.d; ++z)
         for (int y = 0; y < si.d; ++y)
           for (int x = 0; x < si.d; ++x) {
@@ -256,13 +297,11 @@ Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
     if (!marked) break;
   }
   Candidate cand;
-  for (double d : dev) cand.dev = std::max(cand.dev, d);
-  double pinchMove = 0.0;
-  cand.world = cleanMesh(cm, unsnapped, geom, ctx.n, options.simplify, &pinchMove);
-  cand.dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
-  cand.topo = analyzeTopology(cand.world);
-  cand.topoOk = cand.topo.closed() && cand.topo.oriented();
-  for (const auto& sh : cand.topo.shells) cand.topoOk = cand.topoOk && sh.is_void;
+  for (double d : sm->dev) cand.dev = std::max(cand.dev, d);
+  cand.pending = sm;
+  if (cand.dev <= options.max_deviation_samples) {
+    finishCandidate(geom, ctx.n, options.simplify, &cand);
+  }
   return cand;
 }
 
@@ -287,13 +326,22 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
   const std::vector<LadderStep> ladder = fallbackLadder(options);
   const double maxDev = options.max_deviation_samples;
   std::vector<Candidate> tried;
+  std::shared_ptr<const SnappedMesh> first;
   size_t chosen = SIZE_MAX;
   for (size_t step = 0; step < ladder.size() && chosen == SIZE_MAX; ++step) {
-    Candidate cand = meshTry(ctx, col, *cg, ladder[step], geom, options);
-    if (cand.topoOk && cand.topo.degenerate_triangles == 0 && cand.dev <= maxDev) {
+    Candidate cand = meshTry(ctx, col, *cg, ladder[step], geom, options,
+                             step > 0 ? &ladder[step - 1] : nullptr, &first);
+    if (!cand.pending && cand.topoOk && cand.topo.degenerate_triangles == 0 &&
+        cand.dev <= maxDev) {
       chosen = tried.size();
     }
     tried.push_back(std::move(cand));
+  }
+  first.reset();
+  if (chosen == SIZE_MAX) {  // the choice among failed tries needs every output form
+    for (Candidate& c : tried) {
+      if (c.pending) finishCandidate(geom, ctx.n, options.simplify, &c);
+    }
   }
   // None passed: the first closed, oriented one within the deviation limit (zero-area
   // triangles with distinct float32 points allowed); else (features thinner than a sample,
