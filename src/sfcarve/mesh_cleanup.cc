@@ -3,10 +3,11 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <unordered_map>
+#include <utility>
 
 namespace sfcarve {
 namespace {
@@ -19,31 +20,52 @@ uint64_t bitsOf(double x) {
   return u;
 }
 
-struct ExactKey {
-  uint64_t x, y, z;
-  bool operator==(const ExactKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct ExactKeyHash {
-  size_t operator()(const ExactKey& k) const {
-    uint64_t h = k.x * 0x9E3779B97F4A7C15ull;
-    h ^= (k.y + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2)) * 0xC2B2AE3D27D4EB4Full;
-    h ^= (k.z + 0x165667B19E3779F9ull + (h << 6) + (h >> 2)) * 0x94D049BB133111EBull;
-    return static_cast<size_t>(h ^ (h >> 31));
-  }
-};
-
-// A cell of the welding grid (cell size tol).
+// A cell of the welding grid.
 struct CellKey {
   int64_t i, j, k;
   bool operator==(const CellKey& o) const { return i == o.i && j == o.j && k == o.k; }
 };
-struct CellKeyHash {
-  size_t operator()(const CellKey& c) const {
-    uint64_t h = static_cast<uint64_t>(c.i) * 73856093ull;
-    h ^= static_cast<uint64_t>(c.j) * 19349663ull + 0x9E3779B97F4A7C15ull + (h << 6);
-    h ^= static_cast<uint64_t>(c.k) * 83492791ull + (h >> 2);
-    return static_cast<size_t>(h * 0xC2B2AE3D27D4EB4Full);
+inline uint64_t hashCell(const CellKey& c) {
+  uint64_t h = static_cast<uint64_t>(c.i) * 0x9E3779B97F4A7C15ull;
+  h ^= (static_cast<uint64_t>(c.j) + 0x7F4A7C159E3779B9ull + (h << 6) + (h >> 2)) *
+       0xC2B2AE3D27D4EB4Full;
+  h ^= (static_cast<uint64_t>(c.k) + 0x165667B19E3779F9ull + (h << 6) + (h >> 2)) *
+       0x94D049BB133111EBull;
+  return h ^ (h >> 31);
+}
+
+// Open-addressing map from grid cell to the head of a list of point indices (no erase).
+class CellTable {
+ public:
+  explicit CellTable(size_t expected) {
+    size_t cap = 16;
+    while (cap < 2 * expected) cap *= 2;
+    keys_.resize(cap);
+    heads_.assign(cap, -1);
+    mask_ = cap - 1;
   }
+  // The list head of cell c, -1 when the cell has none.
+  int32_t find(const CellKey& c) const {
+    for (size_t s = hashCell(c) & mask_;; s = (s + 1) & mask_) {
+      if (heads_[s] < 0) return -1;
+      if (keys_[s] == c) return heads_[s];
+    }
+  }
+  // The head slot of cell c, created empty (-1) when missing. Keep at most `expected` cells.
+  int32_t* slot(const CellKey& c) {
+    for (size_t s = hashCell(c) & mask_;; s = (s + 1) & mask_) {
+      if (heads_[s] < 0) {
+        keys_[s] = c;
+        return &heads_[s];
+      }
+      if (keys_[s] == c) return &heads_[s];
+    }
+  }
+
+ private:
+  std::vector<CellKey> keys_;
+  std::vector<int32_t> heads_;
+  size_t mask_ = 0;
 };
 
 inline uint64_t edgeKey(int32_t a, int32_t b) {
@@ -88,37 +110,54 @@ inline double minSine(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const 
 }  // namespace
 
 std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double tol) {
-  std::vector<int32_t> rep(xs.size());
+  const size_t np = xs.size();
+  std::vector<int32_t> rep(np);
   if (!(tol > 0.0)) {
-    std::unordered_map<ExactKey, int32_t, ExactKeyHash> index;
-    index.reserve(xs.size());
-    for (size_t i = 0; i < xs.size(); ++i) {
-      const ExactKey key{bitsOf(xs[i].x()), bitsOf(xs[i].y()), bitsOf(xs[i].z())};
-      rep[i] = index.emplace(key, int32_t(i)).first->second;
+    // Sort by bit pattern (then index): each run of identical coordinates joins its first point.
+    std::vector<std::array<uint64_t, 4>> keys(np);
+    for (size_t i = 0; i < np; ++i) {
+      keys[i] = {bitsOf(xs[i].x()), bitsOf(xs[i].y()), bitsOf(xs[i].z()), uint64_t(i)};
+    }
+    std::sort(keys.begin(), keys.end());
+    for (size_t i = 0; i < np;) {
+      size_t j = i;
+      while (j < np && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
+             keys[j][2] == keys[i][2]) {
+        rep[keys[j][3]] = int32_t(keys[i][3]);
+        ++j;
+      }
+      i = j;
     }
     return rep;
   }
-  // Grid of cell size tol: a point within tol of a representative lies in one of the 27
-  // neighbouring cells.
-  std::unordered_map<CellKey, std::vector<int32_t>, CellKeyHash> cells;
-  cells.reserve(xs.size());
-  const double inv = 1.0 / tol, tol2 = tol * tol;
-  for (size_t i = 0; i < xs.size(); ++i) {
-    const CellKey c{int64_t(std::floor(xs[i].x() * inv)), int64_t(std::floor(xs[i].y() * inv)),
-                    int64_t(std::floor(xs[i].z() * inv))};
+  // Representatives in a grid of cell size 4 tol, each cell a list through `next`: a point
+  // within tol of x lies in the cells meeting [x - 1.5 tol, x + 1.5 tol] per axis (at most two
+  // per axis; the margin covers rounding of the cell coordinates).
+  CellTable cells(np);
+  std::vector<int32_t> next(np, -1);
+  const double inv = 1.0 / (4.0 * tol), tol2 = tol * tol, m = 1.5 * tol;
+  for (size_t i = 0; i < np; ++i) {
+    const Eigen::Vector3d& x = xs[i];
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = int64_t(std::floor((x[a] - m) * inv));
+      hi[a] = int64_t(std::floor((x[a] + m) * inv));
+    }
     int32_t best = -1;
-    for (int64_t dz = -1; dz <= 1; ++dz)
-      for (int64_t dy = -1; dy <= 1; ++dy)
-        for (int64_t dx = -1; dx <= 1; ++dx) {
-          const auto it = cells.find({c.i + dx, c.j + dy, c.k + dz});
-          if (it == cells.end()) continue;
-          for (int32_t r : it->second) {
-            if ((xs[r] - xs[i]).squaredNorm() <= tol2 && (best < 0 || r < best)) best = r;
+    for (int64_t cz = lo[2]; cz <= hi[2]; ++cz)
+      for (int64_t cy = lo[1]; cy <= hi[1]; ++cy)
+        for (int64_t cx = lo[0]; cx <= hi[0]; ++cx) {
+          for (int32_t r = cells.find({cx, cy, cz}); r >= 0; r = next[r]) {
+            if ((xs[r] - x).squaredNorm() <= tol2 && (best < 0 || r < best)) best = r;
           }
         }
     if (best < 0) {
       best = int32_t(i);
-      cells[c].push_back(best);
+      const CellKey c{int64_t(std::floor(x.x() * inv)), int64_t(std::floor(x.y() * inv)),
+                      int64_t(std::floor(x.z() * inv))};
+      int32_t* head = cells.slot(c);
+      next[i] = *head;
+      *head = best;
     }
     rep[i] = best;
   }
@@ -127,6 +166,7 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
 
 TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
   TriangleList tris;
+  tris.reserve(in.size());
   for (const auto& t : in) {
     if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) tris.push_back(t);
   }
@@ -141,18 +181,25 @@ TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
   }
   std::sort(keys.begin(), keys.end());
   std::vector<uint8_t> drop(nt, 0);
+  std::vector<int32_t> pos, neg;
   for (size_t i = 0; i < nt;) {
-    size_t j = i;
+    size_t j = i + 1;
     while (j < nt && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
            keys[j][2] == keys[i][2]) {
       ++j;
     }
-    std::vector<int32_t> pos, neg;
-    for (size_t k = i; k < j; ++k) (sign[keys[k][3]] > 0 ? pos : neg).push_back(keys[k][3]);
-    for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) drop[pos[k]] = drop[neg[k]] = 1;
+    if (j - i > 1) {
+      pos.clear();
+      neg.clear();
+      for (size_t k = i; k < j; ++k) (sign[keys[k][3]] > 0 ? pos : neg).push_back(keys[k][3]);
+      for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) {
+        drop[pos[k]] = drop[neg[k]] = 1;
+      }
+    }
     i = j;
   }
   TriangleList out;
+  out.reserve(nt);
   for (size_t i = 0; i < nt; ++i) {
     if (!drop[i]) out.push_back(tris[i]);
   }
@@ -160,44 +207,64 @@ TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
 }
 
 std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
-  std::unordered_map<uint64_t, int> count;
-  count.reserve(3 * tris.size());
+  std::vector<uint64_t> edges;
+  edges.reserve(3 * tris.size());
   for (const auto& t : tris)
     for (int e = 0; e < 3; ++e) {
       const int32_t a = t[e], b = t[(e + 1) % 3];
-      ++count[edgeKey(std::min(a, b), std::max(a, b))];
+      edges.push_back(edgeKey(std::min(a, b), std::max(a, b)));
     }
+  std::sort(edges.begin(), edges.end());
   std::vector<uint8_t> bad(np, 0);
-  for (const auto& [k, c] : count) {
-    if (c <= 2) continue;
-    bad[k >> 32] = 1;
-    bad[k & 0xffffffffu] = 1;
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i + 1;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i > 2) {
+      bad[edges[i] >> 32] = 1;
+      bad[edges[i] & 0xffffffffu] = 1;
+    }
+    i = j;
   }
   // Pinch points: a vertex whose triangles form more than one fan (two sheets of the cavity
-  // touching at a point, e.g. at the end of a pinched box edge).
-  std::vector<std::vector<int32_t>> inc(np);
+  // touching at a point, e.g. at the end of a pinched box edge). Incidences in CSR form.
+  std::vector<int32_t> start(np + 1, 0);
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) ++start[size_t(t[k]) + 1];
+  for (size_t u = 0; u < np; ++u) start[u + 1] += start[u];
+  std::vector<int32_t> inc(start.back()), fill(start.begin(), start.end() - 1);
   for (size_t f = 0; f < tris.size(); ++f)
-    for (int k = 0; k < 3; ++k) inc[tris[f][k]].push_back(int32_t(f));
-  std::unordered_map<int32_t, int32_t> next;
+    for (int k = 0; k < 3; ++k) inc[fill[tris[f][k]]++] = int32_t(f);
+  std::vector<std::pair<int32_t, int32_t>> next;  // (a, b) of each triangle (u, a, b)
   for (size_t u = 0; u < np; ++u) {
-    if (bad[u] || inc[u].size() < 3) continue;
+    const int32_t n0 = start[u], n1 = start[u + 1];
+    if (bad[u] || n1 - n0 < 3) continue;
     next.clear();
     bool ok = true;
-    for (int32_t f : inc[u]) {
+    for (int32_t s = n0; s < n1 && ok; ++s) {
+      const auto& t = tris[inc[s]];
       int k = 0;
-      while (tris[f][k] != int32_t(u)) ++k;
-      if (!next.emplace(tris[f][(k + 1) % 3], tris[f][(k + 2) % 3]).second) ok = false;
+      while (t[k] != int32_t(u)) ++k;
+      const int32_t a = t[(k + 1) % 3];
+      for (const auto& p : next) ok = ok && p.first != a;
+      next.emplace_back(a, t[(k + 2) % 3]);
     }
-    if (ok) {
-      int32_t v = next.begin()->first;
+    if (ok) {  // one cycle through all of them
+      const int32_t v0 = next[0].first;
+      int32_t v = v0;
       size_t steps = 0;
       do {
-        const auto it = next.find(v);
-        if (it == next.end()) break;
-        v = it->second;
+        int32_t w = -1;
+        for (const auto& p : next) {
+          if (p.first == v) {
+            w = p.second;
+            break;
+          }
+        }
+        if (w < 0) break;
+        v = w;
         ++steps;
-      } while (v != next.begin()->first && steps <= next.size());
-      ok = steps == next.size() && v == next.begin()->first;
+      } while (v != v0 && steps <= next.size());
+      ok = steps == next.size() && v == v0;
     }
     if (!ok) bad[u] = 1;
   }
@@ -206,19 +273,34 @@ std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
 
 size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
   size_t repaired = 0;
+  std::vector<std::pair<uint64_t, int32_t>> owner;  // (directed edge, triangle), sorted
+  // The triangle of directed edge e (the last one in triangle order when several), or -1.
+  auto ownerOf = [&owner](uint64_t e) {
+    auto it = std::upper_bound(owner.begin(), owner.end(),
+                               std::make_pair(e, std::numeric_limits<int32_t>::max()));
+    if (it == owner.begin() || (it - 1)->first != e) return int32_t(-1);
+    return (it - 1)->second;
+  };
   for (int pass = 0; pass < 4; ++pass) {
-    std::unordered_map<uint64_t, int32_t> owner;  // directed edge -> triangle
+    // Only a pass with a collinear triangle can change anything.
+    std::vector<int32_t> caps;
+    for (size_t f = 0; f < tris->size(); ++f) {
+      const auto& t = (*tris)[f];
+      if (collinear(xs[t[0]], xs[t[1]], xs[t[2]])) caps.push_back(int32_t(f));
+    }
+    if (caps.empty()) break;
+    owner.clear();
     owner.reserve(3 * tris->size());
     for (size_t f = 0; f < tris->size(); ++f)
       for (int e = 0; e < 3; ++e)
-        owner[edgeKey((*tris)[f][e], (*tris)[f][(e + 1) % 3])] = int32_t(f);
+        owner.emplace_back(edgeKey((*tris)[f][e], (*tris)[f][(e + 1) % 3]), int32_t(f));
+    std::sort(owner.begin(), owner.end());
     std::vector<uint8_t> dead(tris->size(), 0), touched(tris->size(), 0);
     TriangleList added;
     bool changed = false;
-    for (size_t f = 0; f < tris->size(); ++f) {
+    for (int32_t f : caps) {
       if (touched[f]) continue;
       const auto t = (*tris)[f];
-      if (!collinear(xs[t[0]], xs[t[1]], xs[t[2]])) continue;
       // The longest edge (a, b); c, collinear, lies on it.
       int best = 0;
       double l = -1.0;
@@ -230,15 +312,14 @@ size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
         }
       }
       const int32_t a = t[best], b = t[(best + 1) % 3], c = t[(best + 2) % 3];
-      const auto it = owner.find(edgeKey(b, a));
-      if (it == owner.end() || touched[it->second]) continue;
-      const int32_t g = it->second;
+      const int32_t g = ownerOf(edgeKey(b, a));
+      if (g < 0 || touched[g]) continue;
       const auto& u = (*tris)[g];
       int32_t d = -1;
       for (int k = 0; k < 3; ++k) {
         if (u[k] != a && u[k] != b) d = u[k];
       }
-      if (d < 0 || d == c || owner.count(edgeKey(c, d)) || owner.count(edgeKey(d, c))) continue;
+      if (d < 0 || d == c || ownerOf(edgeKey(c, d)) >= 0 || ownerOf(edgeKey(d, c)) >= 0) continue;
       if (collinear(xs[b], xs[c], xs[d]) || collinear(xs[c], xs[a], xs[d])) continue;
       dead[f] = dead[g] = 1;
       touched[f] = touched[g] = 1;
@@ -249,6 +330,7 @@ size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
     }
     if (!changed) break;
     TriangleList next;
+    next.reserve(tris->size());
     for (size_t f = 0; f < tris->size(); ++f) {
       if (!dead[f]) next.push_back((*tris)[f]);
     }
@@ -284,7 +366,7 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
     out->erase(std::unique(out->begin(), out->end()), out->end());
   };
   size_t collapses = 0;
-  std::vector<int32_t> nu, nw, ring;
+  std::vector<int32_t> nu, nw, ring, cycle, moved;
   for (int pass = 0; pass < 16; ++pass) {
     size_t before = collapses;
     for (int32_t u = 0; u < int32_t(np); ++u) {
@@ -322,7 +404,7 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
         } while (v >= 0 && v != ring[0] && steps <= ring.size());
         ok = v == ring[0] && steps == ring.size();
       }
-      std::vector<int32_t> cycle;
+      cycle.clear();
       if (ok) {  // ring in fan order
         int32_t v = ring[0];
         for (size_t s = 0; s < ring.size(); ++s) {
@@ -385,7 +467,7 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
       if (bestW < 0) continue;
       // Collapse u -> bestW.
       const int32_t w = bestW;
-      std::vector<int32_t> moved;
+      moved.clear();
       for (int32_t f : fu) {
         bool hasW = false;
         for (int k = 0; k < 3; ++k) hasW = hasW || t[f][k] == w;
