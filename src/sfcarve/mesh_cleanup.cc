@@ -274,6 +274,7 @@ std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
 size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
   size_t repaired = 0;
   std::vector<std::pair<uint64_t, int32_t>> owner;  // (directed edge, triangle), sorted
+  std::vector<uint8_t> capPoint;
   // The triangle of directed edge e (the last one in triangle order when several), or -1.
   auto ownerOf = [&owner](uint64_t e) {
     auto it = std::upper_bound(owner.begin(), owner.end(),
@@ -289,11 +290,16 @@ size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
       if (collinear(xs[t[0]], xs[t[1]], xs[t[2]])) caps.push_back(int32_t(f));
     }
     if (caps.empty()) break;
+    // Every edge looked up below has a point of a cap triangle at one end: index just those.
+    capPoint.assign(xs.size(), 0);
+    for (int32_t f : caps)
+      for (int k = 0; k < 3; ++k) capPoint[(*tris)[f][k]] = 1;
     owner.clear();
-    owner.reserve(3 * tris->size());
     for (size_t f = 0; f < tris->size(); ++f)
-      for (int e = 0; e < 3; ++e)
-        owner.emplace_back(edgeKey((*tris)[f][e], (*tris)[f][(e + 1) % 3]), int32_t(f));
+      for (int e = 0; e < 3; ++e) {
+        const int32_t p = (*tris)[f][e], q = (*tris)[f][(e + 1) % 3];
+        if (capPoint[p] || capPoint[q]) owner.emplace_back(edgeKey(p, q), int32_t(f));
+      }
     std::sort(owner.begin(), owner.end());
     std::vector<uint8_t> dead(tris->size(), 0), touched(tris->size(), 0);
     TriangleList added;
@@ -355,18 +361,12 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
     signOf[f] = ax < 0 ? 0 : (area2(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], ax) > 0 ? 1 : -1);
   }
   // Scratch.
-  std::vector<int32_t> next(np, -1), mark(np, -1);
-  int32_t stamp = 0;
-  auto neighbours = [&](int32_t v, std::vector<int32_t>* out) {
-    out->clear();
-    for (int32_t f : inc[v])
-      for (int k = 0; k < 3; ++k)
-        if (t[f][k] != v) out->push_back(t[f][k]);
-    std::sort(out->begin(), out->end());
-    out->erase(std::unique(out->begin(), out->end()), out->end());
-  };
+  // mark[v] == stamp: v is a neighbour of the current u; seen[v] == stamp2: v was counted for
+  // the current target w.
+  std::vector<int32_t> next(np, -1), mark(np, -1), seen(np, -1);
+  int32_t stamp = 0, stamp2 = 0;
   size_t collapses = 0;
-  std::vector<int32_t> nu, nw, ring, cycle, moved;
+  std::vector<int32_t> ring, cycle, moved;
   for (int pass = 0; pass < 16; ++pass) {
     size_t before = collapses;
     for (int32_t u = 0; u < int32_t(np); ++u) {
@@ -414,9 +414,10 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
       }
       for (int32_t a : ring) next[a] = -1;
       if (!ok) continue;
-      neighbours(u, &nu);
       ++stamp;
-      for (int32_t v : nu) mark[v] = stamp;
+      for (int32_t f : fu)
+        for (int k = 0; k < 3; ++k)
+          if (t[f][k] != u) mark[t[f][k]] = stamp;
       int32_t bestW = -1;
       double bestQ = kMinSine;
       const size_t m = cycle.size();
@@ -430,14 +431,17 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
         // Link condition: common neighbours are exactly the fan neighbours of w in the ring.
         const int32_t l = cycle[(ci + m - 1) % m], r = cycle[(ci + 1) % m];
         if (l == r) continue;
-        neighbours(w, &nw);
         int common = 0;
         bool linkOk = true;
-        for (int32_t v : nw) {
-          if (mark[v] != stamp) continue;
-          ++common;
-          if (v != l && v != r) linkOk = false;
-        }
+        ++stamp2;
+        for (int32_t f : inc[w])
+          for (int k = 0; k < 3; ++k) {
+            const int32_t v = t[f][k];
+            if (v == w || mark[v] != stamp || seen[v] == stamp2) continue;
+            seen[v] = stamp2;
+            ++common;
+            if (v != l && v != r) linkOk = false;
+          }
         if (!linkOk || common != 2) continue;
         if (inc[l].size() <= 3 || inc[r].size() <= 3) continue;
         // Moved triangles keep orientation and shape.
