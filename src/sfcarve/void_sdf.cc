@@ -166,6 +166,42 @@ double edgeCrossing(const VoidContext& ctx, int filter, const int in[3], int a, 
   return clampT(dir > 0 ? nb.hi[a] : nb.lo[a]);
 }
 
+namespace {
+
+// flags[(k * m + j) * m + i] = insideSample(ctx, filter, base + (i, j, k)) for i, j, k in
+// [0, m), m <= 9, with one cell lookup per cell instead of one per sample.
+void insideBlock(const VoidContext& ctx, int filter, const int base[3], int m, bool* flags) {
+  const int n = ctx.n;
+  int c0[3], nc[3], cell[3][9];
+  double x[3][9];
+  for (int a = 0; a < 3; ++a) {
+    c0[a] = floorDiv(base[a], n);
+    nc[a] = floorDiv(base[a] + m - 1, n) - c0[a] + 1;  // <= 6 (m <= 9, n >= 2)
+    for (int i = 0; i < m; ++i) {
+      cell[a][i] = floorDiv(base[a] + i, n) - c0[a];
+      x[a][i] = base[a] + i + kSampleShift;
+    }
+  }
+  const IndexBox* box[6 * 6 * 6];  // per cell: its box when hollow and of colour `filter`
+  for (int k = 0; k < nc[2]; ++k)
+    for (int j = 0; j < nc[1]; ++j)
+      for (int i = 0; i < nc[0]; ++i) {
+        const int32_t id = ctx.grid->find(Ijk(c0[0] + i, c0[1] + j, c0[2] + k));
+        const bool in = id >= 0 && ctx.hollow[id] && (filter < 0 || ctx.colour[id] == filter);
+        box[(k * 6 + j) * 6 + i] = in ? &ctx.box[id] : nullptr;
+      }
+  for (int k = 0; k < m; ++k)
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < m; ++i) {
+        const IndexBox* b = box[(cell[2][k] * 6 + cell[1][j]) * 6 + cell[0][i]];
+        flags[(k * m + j) * m + i] = b && b->lo[0] < x[0][i] && x[0][i] < b->hi[0] &&
+                                     b->lo[1] < x[1][j] && x[1][j] < b->hi[1] &&
+                                     b->lo[2] < x[2][k] && x[2][k] < b->hi[2];
+      }
+}
+
+}  // namespace
+
 Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
                            int dmax, SnapInfo* info) {
   bool flags[9 * 9 * 9];
@@ -182,12 +218,7 @@ Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vect
       }
       if (insideCorners == 0 || insideCorners == 8) continue;
     }
-    for (int k = 0; k < m; ++k)
-      for (int j = 0; j < m; ++j)
-        for (int i = 0; i < m; ++i) {
-          const int p[3] = {base[0] + i, base[1] + j, base[2] + k};
-          flags[(k * m + j) * m + i] = insideSample(ctx, filter, p);
-        }
+    insideBlock(ctx, filter, base, m, flags);
     double sum[3] = {0, 0, 0}, lo[3], hi[3];
     int cnt[3] = {0, 0, 0};
     for (int k = 0; k < m; ++k)
