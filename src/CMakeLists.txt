@@ -18,7 +18,7 @@ endfunction()
 
 sfcarve_module(core      SOURCES error.cc cancel.cc progress.cc isolate.cc lattice_geometry.cc atomic_file.cc format_text.cc DEPS Eigen3::Eigen)
 sfcarve_module(body      SOURCES body.cc DEPS sfcarve_core)
-sfcarve_module(mesh_cleanup SOURCES mesh_cleanup.cc DEPS sfcarve_core)
+sfcarve_module(mesh_cleanup SOURCES mesh_cleanup.cc DEPS sfcarve_core TBB::tbb)
 sfcarve_module(topology  SOURCES topology.cc DEPS sfcarve_core sfcarve_mesh_cleanup)
 find_package(ZLIB REQUIRED)  # 3MF zip entries (threemf.cc)
 sfcarve_module(mesh_io   SOURCES mesh_io.cc mesh_readers.cc threemf.cc DEPS sfcarve_core sfcarve_topology assimp::assimp ZLIB::ZLIB)

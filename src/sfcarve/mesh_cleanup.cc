@@ -1,6 +1,10 @@
 // Mesh clean-up: weld (hash grid), cancelling faces, pinch points, caps, planar collapses.
 #include "sfcarve/mesh_cleanup.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
@@ -118,7 +122,7 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
     for (size_t i = 0; i < np; ++i) {
       keys[i] = {bitsOf(xs[i].x()), bitsOf(xs[i].y()), bitsOf(xs[i].z()), uint64_t(i)};
     }
-    std::sort(keys.begin(), keys.end());
+    tbb::parallel_sort(keys.begin(), keys.end());  // keys are distinct: one order
     for (size_t i = 0; i < np;) {
       size_t j = i;
       while (j < np && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
@@ -179,7 +183,7 @@ TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
     sign[i] = t[1] < t[2] ? 1 : -1;
     keys[i] = {t[0], std::min(t[1], t[2]), std::max(t[1], t[2]), int32_t(i)};
   }
-  std::sort(keys.begin(), keys.end());
+  tbb::parallel_sort(keys.begin(), keys.end());  // keys are distinct: one order
   std::vector<uint8_t> drop(nt, 0);
   std::vector<int32_t> pos, neg;
   for (size_t i = 0; i < nt;) {
@@ -214,7 +218,7 @@ std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
       const int32_t a = t[e], b = t[(e + 1) % 3];
       edges.push_back(edgeKey(std::min(a, b), std::max(a, b)));
     }
-  std::sort(edges.begin(), edges.end());
+  tbb::parallel_sort(edges.begin(), edges.end());
   std::vector<uint8_t> bad(np, 0);
   for (size_t i = 0; i < edges.size();) {
     size_t j = i + 1;
@@ -234,40 +238,46 @@ std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
   std::vector<int32_t> inc(start.back()), fill(start.begin(), start.end() - 1);
   for (size_t f = 0; f < tris.size(); ++f)
     for (int k = 0; k < 3; ++k) inc[fill[tris[f][k]]++] = int32_t(f);
-  std::vector<std::pair<int32_t, int32_t>> next;  // (a, b) of each triangle (u, a, b)
-  for (size_t u = 0; u < np; ++u) {
-    const int32_t n0 = start[u], n1 = start[u + 1];
-    if (bad[u] || n1 - n0 < 3) continue;
-    next.clear();
-    bool ok = true;
-    for (int32_t s = n0; s < n1 && ok; ++s) {
-      const auto& t = tris[inc[s]];
-      int k = 0;
-      while (t[k] != int32_t(u)) ++k;
-      const int32_t a = t[(k + 1) % 3];
-      for (const auto& p : next) ok = ok && p.first != a;
-      next.emplace_back(a, t[(k + 2) % 3]);
-    }
-    if (ok) {  // one cycle through all of them
-      const int32_t v0 = next[0].first;
-      int32_t v = v0;
-      size_t steps = 0;
-      do {
-        int32_t w = -1;
-        for (const auto& p : next) {
-          if (p.first == v) {
-            w = p.second;
-            break;
+  // Fan test per point (reads only the edge flags of other points): parallel over points.
+  std::vector<uint8_t> pinch(np, 0);
+  auto fans = [&](const tbb::blocked_range<size_t>& r) {
+    std::vector<std::pair<int32_t, int32_t>> next;  // (a, b) of each triangle (u, a, b)
+    for (size_t u = r.begin(); u != r.end(); ++u) {
+      const int32_t n0 = start[u], n1 = start[u + 1];
+      if (bad[u] || n1 - n0 < 3) continue;
+      next.clear();
+      bool ok = true;
+      for (int32_t s = n0; s < n1 && ok; ++s) {
+        const auto& t = tris[inc[s]];
+        int k = 0;
+        while (t[k] != int32_t(u)) ++k;
+        const int32_t a = t[(k + 1) % 3];
+        for (const auto& p : next) ok = ok && p.first != a;
+        next.emplace_back(a, t[(k + 2) % 3]);
+      }
+      if (ok) {  // one cycle through all of them
+        const int32_t v0 = next[0].first;
+        int32_t v = v0;
+        size_t steps = 0;
+        do {
+          int32_t w = -1;
+          for (const auto& p : next) {
+            if (p.first == v) {
+              w = p.second;
+              break;
+            }
           }
-        }
-        if (w < 0) break;
-        v = w;
-        ++steps;
-      } while (v != v0 && steps <= next.size());
-      ok = steps == next.size() && v == v0;
+          if (w < 0) break;
+          v = w;
+          ++steps;
+        } while (v != v0 && steps <= next.size());
+        ok = steps == next.size() && v == v0;
+      }
+      if (!ok) pinch[u] = 1;
     }
-    if (!ok) bad[u] = 1;
-  }
+  };
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), fans);
+  for (size_t u = 0; u < np; ++u) bad[u] |= pinch[u];
   return bad;
 }
 
@@ -300,7 +310,7 @@ size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {
         const int32_t p = (*tris)[f][e], q = (*tris)[f][(e + 1) % 3];
         if (capPoint[p] || capPoint[q]) owner.emplace_back(edgeKey(p, q), int32_t(f));
       }
-    std::sort(owner.begin(), owner.end());
+    tbb::parallel_sort(owner.begin(), owner.end());  // (edge, triangle) pairs are distinct
     std::vector<uint8_t> dead(tris->size(), 0), touched(tris->size(), 0);
     TriangleList added;
     bool changed = false;

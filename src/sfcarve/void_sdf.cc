@@ -5,6 +5,7 @@
 #include <openvdb/tools/VolumeToMesh.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -441,7 +442,7 @@ IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,
     if (p[2] != q[2]) return p[2] < q[2];
     return a < b;
   };
-  std::sort(order.begin(), order.end(), less);
+  tbb::parallel_sort(order.begin(), order.end(), less);  // a total order (ties: index)
   std::vector<uint32_t> rep(pts.size());
   for (size_t i = 0; i < order.size(); ++i) {
     if (i > 0 && pts[order[i]] == pts[order[i - 1]]) {

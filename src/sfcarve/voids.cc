@@ -216,14 +216,16 @@ SnappedMesh extractSnapped(const VoidContext& ctx, int col, const openvdb::Float
   tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
                     [&](const tbb::blocked_range<size_t>& r) {
     std::vector<IndexBox> boxes, walls;
+    std::unique_ptr<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> mask;
+    if (noMerge) mask.reset(new openvdb::tree::ValueAccessor<const openvdb::BoolTree>(*noMerge));
     for (size_t i = r.begin(); i != r.end(); ++i) {
       if (step.snap > 0) {
         int block = step.snap;
-        if (noMerge) {
+        if (mask) {
           const openvdb::Coord v(int(std::floor(cm.xs[i].x() - kSampleShift)),
                                  int(std::floor(cm.xs[i].y() - kSampleShift)),
                                  int(std::floor(cm.xs[i].z() - kSampleShift)));
-          if (noMerge->isValueOn(v)) block = 1;
+          if (mask->isValueOn(v)) block = 1;
         }
         cm.xs[i] = snapVertex(ctx, col, cm.xs[i], block, &sm.info[i]);
       }
@@ -281,6 +283,7 @@ Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
     if (round + 1 == rounds) break;
     bool marked = false;
     if (!noMerge) noMerge = openvdb::BoolTree::Ptr(new openvdb::BoolTree(false));
+    openvdb::tree::ValueAccessor<openvdb::BoolTree> acc(*noMerge);
     for (size_t i = 0; i < sm->info.size(); ++i) {
       const SnapInfo& si = sm->info[i];
       if (si.d <= 1 || !(si.step || sm->dev[i] > options.max_deviation_samples)) continue;
@@ -288,8 +291,8 @@ Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
         for (int y = 0; y < si.d; ++y)
           for (int x = 0; x < si.d; ++x) {
             const openvdb::Coord v(si.base[0] + x, si.base[1] + y, si.base[2] + z);
-            if (!noMerge->isValueOn(v)) {
-              noMerge->setValueOn(v, true);
+            if (!acc.isValueOn(v)) {
+              acc.setValueOn(v, true);
               marked = true;
             }
           }
