@@ -134,13 +134,21 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
     }
     return rep;
   }
-  // Representatives in a grid of cell size 4 tol, each cell a list through `next`: a point
-  // within tol of x lies in the cells meeting [x - 1.5 tol, x + 1.5 tol] per axis (at most two
-  // per axis; the margin covers rounding of the cell coordinates).
+  // All points in a grid of cell size 4 tol, each cell a list through `next`: a point within
+  // tol of x lies in the cells meeting [x - 1.5 tol, x + 1.5 tol] per axis (at most two per
+  // axis; the margin covers rounding of the cell coordinates).
   CellTable cells(np);
   std::vector<int32_t> next(np, -1);
   const double inv = 1.0 / (4.0 * tol), tol2 = tol * tol, m = 1.5 * tol;
   for (size_t i = 0; i < np; ++i) {
+    const CellKey c{int64_t(std::floor(xs[i].x() * inv)), int64_t(std::floor(xs[i].y() * inv)),
+                    int64_t(std::floor(xs[i].z() * inv))};
+    int32_t* head = cells.slot(c);
+    next[i] = *head;
+    *head = int32_t(i);
+  }
+  // The smallest j < i within tol of point i that passes `take`, or -1.
+  auto nearest = [&](size_t i, auto take) {
     const Eigen::Vector3d& x = xs[i];
     int64_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
@@ -152,18 +160,26 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
       for (int64_t cy = lo[1]; cy <= hi[1]; ++cy)
         for (int64_t cx = lo[0]; cx <= hi[0]; ++cx) {
           for (int32_t r = cells.find({cx, cy, cz}); r >= 0; r = next[r]) {
-            if ((xs[r] - x).squaredNorm() <= tol2 && (best < 0 || r < best)) best = r;
+            if (r < int32_t(i) && (best < 0 || r < best) && take(r) &&
+                (xs[r] - x).squaredNorm() <= tol2) {
+              best = r;
+            }
           }
         }
-    if (best < 0) {
-      best = int32_t(i);
-      const CellKey c{int64_t(std::floor(x.x() * inv)), int64_t(std::floor(x.y() * inv)),
-                      int64_t(std::floor(x.z() * inv))};
-      int32_t* head = cells.slot(c);
-      next[i] = *head;
-      *head = best;
+    return best;
+  };
+  // Points with an earlier point within tol (parallel, read only); only those can join one.
+  std::vector<uint8_t> near(np, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i != r.end(); ++i) {
+      near[i] = nearest(i, [](int32_t) { return true; }) >= 0;
     }
-    rep[i] = best;
+  });
+  // In index order: the earliest representative within tol (representatives: rep[j] == j).
+  for (size_t i = 0; i < np; ++i) {
+    const int32_t best = near[i] ? nearest(i, [&rep](int32_t j) { return rep[j] == j; }) : -1;
+    rep[i] = best >= 0 ? best : int32_t(i);
   }
   return rep;
 }
