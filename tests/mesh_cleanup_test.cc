@@ -5,7 +5,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <map>
+#include <random>
 #include <set>
 #include <utility>
 #include <vector>
@@ -99,6 +101,39 @@ TEST(MeshCleanup, WeldToleranceJoinsTheEarliestRepresentative) {
   // Across a cell boundary of the hash grid (and across 0): 2e-4 apart at tol 1e-3.
   const Points ys = {{-1e-4, 5.0, -3.0}, {1e-4, 5.0, -3.0}, {2e-3, 5.0, -3.0}};
   EXPECT_EQ(weldPoints(ys, 1e-3), (std::vector<int32_t>{0, 0, 2}));
+}
+
+// The rule of weldPoints applied literally (every earlier representative tested), against the
+// hash grid on clustered random points: pairs at, just under and just over tol apart along and
+// across the grid's cell boundaries, and a large point count (parallel neighbour search).
+TEST(MeshCleanup, WeldToleranceMatchesTheRuleOnRandomClusters) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> cell(-40, 40), pick(0, 5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double tol = 1e-3;
+  Points xs;
+  for (int i = 0; i < 6000; ++i) {
+    Eigen::Vector3d c(cell(rng) * 4e-3, cell(rng) * 4e-3, cell(rng) * 4e-3);  // cell corners
+    if (!xs.empty() && pick(rng) < 3) c = xs[size_t(rng() % xs.size())];
+    Eigen::Vector3d d(u(rng), u(rng), u(rng));
+    const double len = std::array<double, 6>{0.0, 0.5, 0.999, 1.0, 1.001, 2.5}[pick(rng)] * tol;
+    xs.push_back(c + (d.norm() > 0 ? len * d / d.norm() : d));
+  }
+  std::vector<int32_t> expected(xs.size());
+  for (size_t i = 0; i < xs.size(); ++i) {
+    expected[i] = int32_t(i);
+    for (size_t j = 0; j < i; ++j) {
+      if (expected[j] == int32_t(j) && (xs[j] - xs[i]).squaredNorm() <= tol * tol) {
+        expected[i] = int32_t(j);
+        break;
+      }
+    }
+  }
+  const std::vector<int32_t> rep = weldPoints(xs, tol);
+  EXPECT_EQ(rep, expected);
+  size_t joined = 0;
+  for (size_t i = 0; i < rep.size(); ++i) joined += rep[i] != int32_t(i);
+  EXPECT_GT(joined, xs.size() / 10);  // the clusters do weld
 }
 
 TEST(MeshCleanup, DropsRepeatedIndicesAndCancellingPairs) {
