@@ -277,6 +277,22 @@ double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vect
   return std::abs(VoidContext::sdf(p, *boxes, *walls));
 }
 
+double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
+                           SurfaceScratch* scratch) {
+  const double p[3] = {x.x(), x.y(), x.z()};
+  const int n = ctx.n;
+  const Ijk c(floorDiv(int(std::floor(p[0])), n), floorDiv(int(std::floor(p[1])), n),
+              floorDiv(int(std::floor(p[2])), n));
+  if (!scratch->valid || scratch->filter != filter || scratch->cell != c) {
+    scratch->has = ctx.gather(c, filter, &scratch->boxes, &scratch->walls);
+    scratch->cell = c;
+    scratch->filter = filter;
+    scratch->valid = true;
+  }
+  if (!scratch->has) return std::numeric_limits<double>::infinity();
+  return std::abs(VoidContext::sdf(p, scratch->boxes, scratch->walls));
+}
+
 namespace {
 
 // Squared distance between two closed boxes (0 when they touch or overlap).

@@ -125,6 +125,18 @@ Eigen::Vector3d snapVertex(const VoidContext& ctx, int filter, const Eigen::Vect
 double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
                            std::vector<IndexBox>* boxes, std::vector<IndexBox>* walls);
 
+// The same distance, with the boxes and walls of the last cell kept in *scratch and reused
+// while consecutive calls fall in the same cell (same filter); identical results.
+struct SurfaceScratch {
+  std::vector<IndexBox> boxes, walls;
+  Ijk cell = Ijk::Zero();
+  int filter = 0;
+  bool valid = false;  // boxes/walls/has hold the gather of (cell, filter)
+  bool has = false;    // the gather found a box
+};
+double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vector3d& x,
+                           SurfaceScratch* scratch);
+
 // Samples the SDF of the boxes of colour `filter` into a new grid with an identity (index)
 // transform, background +band: active voxels where |sdf| < band, inactive -band deeper inside
 // (pruned). Classed GRID_LEVEL_SET because volumeToMesh then faces polygons into the negative

@@ -215,7 +215,7 @@ SnappedMesh extractSnapped(const VoidContext& ctx, int col, const openvdb::Float
   sm.info.resize(cm.xs.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, cm.xs.size(), 1024),
                     [&](const tbb::blocked_range<size_t>& r) {
-    std::vector<IndexBox> boxes, walls;
+    SurfaceScratch scratch;
     std::unique_ptr<openvdb::tree::ValueAccessor<const openvdb::BoolTree>> mask;
     if (noMerge) mask.reset(new openvdb::tree::ValueAccessor<const openvdb::BoolTree>(*noMerge));
     for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -229,7 +229,7 @@ SnappedMesh extractSnapped(const VoidContext& ctx, int col, const openvdb::Float
         }
         cm.xs[i] = snapVertex(ctx, col, cm.xs[i], block, &sm.info[i]);
       }
-      sm.dev[i] = voidSurfaceDistance(ctx, col, cm.xs[i], &boxes, &walls);
+      sm.dev[i] = voidSurfaceDistance(ctx, col, cm.xs[i], &scratch);
     }
   });
   return sm;
