@@ -378,14 +378,23 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
   TriangleList& t = *tris;
   std::vector<uint8_t> alive(t.size(), 1);
   std::vector<std::vector<int32_t>> inc(np);
+  {
+    std::vector<int32_t> count(np, 0);
+    for (const auto& tf : t)
+      for (int k = 0; k < 3; ++k) ++count[tf[k]];
+    for (size_t v = 0; v < np; ++v) inc[v].reserve(size_t(count[v]));
+  }
   for (size_t f = 0; f < t.size(); ++f)
     for (int k = 0; k < 3; ++k) inc[t[f][k]].push_back(int32_t(f));
   std::vector<int8_t> axisOf(t.size()), signOf(t.size());
-  for (size_t f = 0; f < t.size(); ++f) {
-    const int ax = planeAxis(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], plane_tol);
-    axisOf[f] = int8_t(ax);
-    signOf[f] = ax < 0 ? 0 : (area2(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], ax) > 0 ? 1 : -1);
-  }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, t.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t f = r.begin(); f != r.end(); ++f) {
+      const int ax = planeAxis(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], plane_tol);
+      axisOf[f] = int8_t(ax);
+      signOf[f] = ax < 0 ? 0 : (area2(xs[t[f][0]], xs[t[f][1]], xs[t[f][2]], ax) > 0 ? 1 : -1);
+    }
+  });
   // Scratch.
   // mark[v] == stamp: v is a neighbour of the current u; seen[v] == stamp2: v was counted for
   // the current target w.
