@@ -1,5 +1,9 @@
 #include "sfcarve/objectives.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -12,6 +16,21 @@ namespace sfcarve {
 namespace {
 
 bool finite(double x) { return std::isfinite(x); }
+
+// Runs f(b) for b in [0, num_blocks): TBB-parallel when there is more than one block.
+template <typename F>
+void forEachBlock(size_t num_blocks, const F& f) {
+  if (num_blocks <= 1) {
+    if (num_blocks == 1) f(0);
+    return;
+  }
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, num_blocks, 1),
+      [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t b = r.begin(); b < r.end(); ++b) f(b);
+      },
+      tbb::simple_partitioner());
+}
 
 // Spin residuals from the central second moment C and the com offset (mm) from the spin
 // point across the axis (d_b, d_c). Returns false when I_aa <= 0.
@@ -130,30 +149,51 @@ template <typename TauAt, typename JacAt>
 bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt jac_at) const {
   const size_t n = centres_.size();
   const bool spin = isSpinGoal(spec_.goal);
-  // Pass 1: sums of w^3, w^3 c, (spin) w^3 c c^T and w^5 over the free cells.
+  // Pass 1: sums of w^3, w^3 c, (spin) w^3 c c^T and w^5 over the free cells, per block of
+  // kEvalBlock cells (TBB-parallel over blocks), the block sums added in block order: the
+  // result does not depend on the thread count.
+  struct Sums {
+    double s0 = 0.0, s5 = 0.0;
+    double s1[3] = {0.0, 0.0, 0.0};
+    double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // xx yy zz xy yz zx
+  };
+  const size_t bs = sum_block_ > 0 ? sum_block_ : std::max<size_t>(n, 1);
+  const size_t num_blocks = (n + bs - 1) / bs;
+  std::vector<Sums> part(std::max<size_t>(num_blocks, 1));
+  auto sumBlock = [&](size_t b) {
+    Sums& s = part[b];
+    const size_t end = std::min(n, (b + 1) * bs);
+    for (size_t i = b * bs; i < end; ++i) {
+      const double t = tau_at(i);
+      const double w = std::max(0.0, 1.0 - 2.0 * t);
+      // Removed-volume factors (print_model.h); the solid model keeps its original expressions.
+      const CellFactors cf = print_.solid() ? CellFactors() : cellFactors(t, print_);
+      const double w3 = print_.solid() ? w * w * w : cf.g3;
+      const auto& c = centres_[i];
+      s.s0 += w3;
+      s.s1[0] += w3 * c[0];
+      s.s1[1] += w3 * c[1];
+      s.s1[2] += w3 * c[2];
+      if (spin) {
+        s.s5 += print_.solid() ? w3 * w * w : cf.g5;
+        s.s2[0] += w3 * c[0] * c[0];
+        s.s2[1] += w3 * c[1] * c[1];
+        s.s2[2] += w3 * c[2] * c[2];
+        s.s2[3] += w3 * c[0] * c[1];
+        s.s2[4] += w3 * c[1] * c[2];
+        s.s2[5] += w3 * c[2] * c[0];
+      }
+    }
+  };
+  forEachBlock(num_blocks, sumBlock);
   double s0 = 0.0, s5 = 0.0;
   double s1[3] = {0.0, 0.0, 0.0};
-  double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // xx yy zz xy yz zx
-  for (size_t i = 0; i < n; ++i) {
-    const double t = tau_at(i);
-    const double w = std::max(0.0, 1.0 - 2.0 * t);
-    // Removed-volume factors (print_model.h); the solid model keeps its original expressions.
-    const CellFactors cf = print_.solid() ? CellFactors() : cellFactors(t, print_);
-    const double w3 = print_.solid() ? w * w * w : cf.g3;
-    const auto& c = centres_[i];
-    s0 += w3;
-    s1[0] += w3 * c[0];
-    s1[1] += w3 * c[1];
-    s1[2] += w3 * c[2];
-    if (spin) {
-      s5 += print_.solid() ? w3 * w * w : cf.g5;
-      s2[0] += w3 * c[0] * c[0];
-      s2[1] += w3 * c[1] * c[1];
-      s2[2] += w3 * c[2] * c[2];
-      s2[3] += w3 * c[0] * c[1];
-      s2[4] += w3 * c[1] * c[2];
-      s2[5] += w3 * c[2] * c[0];
-    }
+  double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  for (const Sums& s : part) {
+    s0 += s.s0;
+    s5 += s.s5;
+    for (int k = 0; k < 3; ++k) s1[k] += s.s1[k];
+    for (int k = 0; k < 6; ++k) s2[k] += s.s2[k];
   }
   const double v = base_ref_.v - det_ * s0;
   if (!(v > 0.0) || !finite(v)) return false;
@@ -166,14 +206,18 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
     residuals[1] = com.y() + ref_.y() - spec_.target.y();
     // dc/dtau_i = 6 D w_i^2 (c_i - c) / V (print model: -D dg3_i (c_i - c) / V).
     const double k = 6.0 * det_ / v;
-    for (size_t i = 0; i < n; ++i) {
-      double* j = jac_at(i);
-      if (!j) continue;
-      const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
-      const double a = print_.solid() ? k * w * w : -det_ * cellFactors(tau_at(i), print_).dg3 / v;
-      j[0] = a * (centres_[i][0] - com.x());
-      j[1] = a * (centres_[i][1] - com.y());
-    }
+    forEachBlock(num_blocks, [&](size_t b) {
+      const size_t end = std::min(n, (b + 1) * bs);
+      for (size_t i = b * bs; i < end; ++i) {
+        double* j = jac_at(i);
+        if (!j) continue;
+        const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
+        const double a =
+            print_.solid() ? k * w * w : -det_ * cellFactors(tau_at(i), print_).dg3 / v;
+        j[0] = a * (centres_[i][0] - com.x());
+        j[1] = a * (centres_[i][1] - com.y());
+      }
+    });
     return true;
   }
 
@@ -197,34 +241,37 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
                qbc = inertia(b, cc) * inv, qba = inertia(b, a) * inv,
                qca = inertia(cc, a) * inv;
   const double ktr = aat_.trace();
-  for (size_t i = 0; i < n; ++i) {
-    double* j = jac_at(i);
-    if (!j) continue;
-    const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
-    const double w2 = w * w;
-    // dC/dtau_i = alpha d d^T + beta A A^T, d = c_i - c, alpha = 6 D w^2, beta = (10/12) D w^4
-    // (print model: alpha = -D dg3, beta = -D dg5 / 12).
-    double alpha = 6.0 * det_ * w2, beta = (10.0 / 12.0) * det_ * w2 * w2;
-    if (!print_.solid()) {
-      const CellFactors cf = cellFactors(tau_at(i), print_);
-      alpha = -det_ * cf.dg3;
-      beta = -det_ * cf.dg5 / 12.0;
+  forEachBlock(num_blocks, [&](size_t blk) {
+    const size_t end = std::min(n, (blk + 1) * bs);
+    for (size_t i = blk * bs; i < end; ++i) {
+      double* j = jac_at(i);
+      if (!j) continue;
+      const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
+      const double w2 = w * w;
+      // dC/dtau_i = alpha d d^T + beta A A^T, d = c_i - c, alpha = 6 D w^2, beta = (10/12) D w^4
+      // (print model: alpha = -D dg3, beta = -D dg5 / 12).
+      double alpha = 6.0 * det_ * w2, beta = (10.0 / 12.0) * det_ * w2 * w2;
+      if (!print_.solid()) {
+        const CellFactors cf = cellFactors(tau_at(i), print_);
+        alpha = -det_ * cf.dg3;
+        beta = -det_ * cf.dg5 / 12.0;
+      }
+      const double d[3] = {centres_[i][0] - com.x(), centres_[i][1] - com.y(),
+                           centres_[i][2] - com.z()};
+      const double tr = alpha * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + beta * ktr;
+      // dI = tr(dC) Id - dC.
+      auto dc = [&](int p, int q) { return alpha * d[p] * d[q] + beta * aat_(p, q); };
+      const double iaa_d = tr - dc(a, a), ibb_d = tr - dc(b, b), icc_d = tr - dc(cc, cc);
+      const double ibc_d = -dc(b, cc), iba_d = -dc(b, a), ica_d = -dc(cc, a);
+      j[0] = ss * (ibb_d - qbb * iaa_d) * inv;
+      j[1] = ss * (icc_d - qcc * iaa_d) * inv;
+      j[2] = ss * r2 * (ibc_d - qbc * iaa_d) * inv;
+      j[3] = sc * alpha * d[b] / v;
+      j[4] = sc * alpha * d[cc] / v;
+      j[5] = sa * (iba_d - qba * iaa_d) * inv;
+      j[6] = sa * (ica_d - qca * iaa_d) * inv;
     }
-    const double d[3] = {centres_[i][0] - com.x(), centres_[i][1] - com.y(),
-                         centres_[i][2] - com.z()};
-    const double tr = alpha * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + beta * ktr;
-    // dI = tr(dC) Id - dC.
-    auto dc = [&](int p, int q) { return alpha * d[p] * d[q] + beta * aat_(p, q); };
-    const double iaa_d = tr - dc(a, a), ibb_d = tr - dc(b, b), icc_d = tr - dc(cc, cc);
-    const double ibc_d = -dc(b, cc), iba_d = -dc(b, a), ica_d = -dc(cc, a);
-    j[0] = ss * (ibb_d - qbb * iaa_d) * inv;
-    j[1] = ss * (icc_d - qcc * iaa_d) * inv;
-    j[2] = ss * r2 * (ibc_d - qbc * iaa_d) * inv;
-    j[3] = sc * alpha * d[b] / v;
-    j[4] = sc * alpha * d[cc] / v;
-    j[5] = sa * (iba_d - qba * iaa_d) * inv;
-    j[6] = sa * (ica_d - qca * iaa_d) * inv;
-  }
+  });
   return true;
 }
 

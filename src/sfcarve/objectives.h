@@ -96,9 +96,14 @@ double comDistance(const Moments& m, const Eigen::Vector2d& target);
 double comAxisDistance(const Moments& m, const Eigen::Vector3d& point, int axis);
 
 // The fast path used by the solver: residuals and exact Jacobians of M(tau) wrt the uniform
-// tau of every free cell. Evaluation is O(#cells), allocation free and deterministic.
+// tau of every free cell. Evaluation is O(#cells) and deterministic: the sums over the cells
+// are taken per block of kEvalBlock cells (setSumBlock) (the blocks TBB-parallel when there are several; the
+// Jacobian columns too), and the block sums are added in block order, so the result does not
+// depend on the number of threads.
 class UniformTauObjective {
  public:
+  static constexpr size_t kEvalBlock = 4096;  // cells per summation block
+
   // base: WORLD moments of body minus fixed voids; free_cells: lattice cells whose uniform tau
   // is variable, in parameter order. Throws Error(kBadOptions) when !spec.IsValid().
   // `print` (print_model.h): the free cells remove R = V - (1 - f) E instead of V (their
@@ -106,6 +111,10 @@ class UniformTauObjective {
   // (solid) is the model above, evaluated with the original expressions.
   UniformTauObjective(const ObjectiveSpec& spec, const LatticeGeometry& geom, const Moments& base,
                       const std::vector<Ijk>& free_cells, const PrintModel& print = PrintModel());
+
+  // Cells per summation block (default kEvalBlock); 0 = a single block: the sums are then
+  // taken serially in cell order.
+  void setSumBlock(size_t cells) { sum_block_ = cells; }
 
   int numResiduals() const { return num_residuals_; }
   size_t numCells() const { return centres_.size(); }
@@ -136,6 +145,7 @@ class UniformTauObjective {
   Eigen::Matrix3d aat_ = Eigen::Matrix3d::Zero();  // A A^T, mm^2
   std::vector<std::array<double, 3>> centres_;     // free cell centres about ref_, mm
   PrintModel print_;                               // mass model of the free cells
+  size_t sum_block_ = kEvalBlock;                  // cells per summation block, 0 = all
 };
 
 }  // namespace sfcarve

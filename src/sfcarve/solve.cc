@@ -4,11 +4,17 @@
 #define SFCARVE_CANCEL_CERES
 #include "sfcarve/cancel_hooks.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <cstdio>
+#include <cstdlib>
 
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
@@ -67,12 +73,253 @@ double meanOffset(const FaceOffsets& o) {
   return s / 6.0;
 }
 
+// Max-norm of the projected gradient J^T r over x in [0, 1/2]^m (jac column major, k x m);
+// grad (optional) receives the gradient.
+double projectedGradientOf(const std::vector<double>& x, const std::vector<double>& r,
+                           const std::vector<double>& jac, std::vector<double>* grad = nullptr) {
+  const size_t k = r.size();
+  double worst = 0.0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    double g = 0.0;
+    for (size_t j = 0; j < k; ++j) g += jac[i * k + j] * r[j];
+    if (grad) (*grad)[i] = g;
+    const double v = x[i] <= 0.0 ? std::max(0.0, -g) : x[i] >= 0.5 ? std::max(0.0, g) : std::abs(g);
+    worst = std::max(worst, v);
+  }
+  return worst;
+}
+
+// ---- The low-rank LM solver (SolveMethod::kLowRank, solve.h) ----
+
+constexpr size_t kBlock = UniformTauObjective::kEvalBlock;  // cells per pass block
+constexpr int kMaxClampPasses = 32;
+constexpr int kMaxK = 7;  // residuals at most
+
+using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxK, kMaxK>;
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxK, 1>;
+
+// Runs f(b) for every block b of kBlock cells out of m (TBB-parallel), collecting one T per
+// block; returns the blocks' values in block order (the caller sums them in that order).
+template <typename T, typename F>
+std::vector<T> mapBlocks(size_t m, const T& zero, const F& f) {
+  const size_t num_blocks = (m + kBlock - 1) / kBlock;
+  std::vector<T> out(num_blocks, zero);
+  auto run = [&](size_t b) { f(b * kBlock, std::min(m, (b + 1) * kBlock), &out[b]); };
+  if (num_blocks == 1) {
+    run(0);
+  } else if (num_blocks > 1) {
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, num_blocks, 1),
+        [&](const tbb::blocked_range<size_t>& r) {
+          for (size_t b = r.begin(); b < r.end(); ++b) run(b);
+        },
+        tbb::simple_partitioner());
+  }
+  return out;
+}
+
+// Per-block sums of a pass: the k x k matrix sum J_i J_i^T over the unclamped free cells, the
+// k-vectors sum J_i delta_i over the clamped cells and over all moved cells, and counters.
+struct PassSums {
+  SmallMatrix mm;
+  SmallVector clamped_jd, all_jd;
+  double step_sq = 0.0, x_sq = 0.0, pg = 0.0;
+  size_t num_new_clamped = 0, num_free = 0;
+  explicit PassSums(int k = 0)
+      : mm(SmallMatrix::Zero(k, k)),
+        clamped_jd(SmallVector::Zero(k)),
+        all_jd(SmallVector::Zero(k)) {}
+  void add(const PassSums& o) {
+    mm += o.mm;
+    clamped_jd += o.clamped_jd;
+    all_jd += o.all_jd;
+    step_sq += o.step_sq;
+    x_sq += o.x_sq;
+    pg = std::max(pg, o.pg);
+    num_new_clamped += o.num_new_clamped;
+    num_free += o.num_free;
+  }
+};
+
+struct LowRankOutcome {
+  int iterations = 0;
+  bool converged = false;
+  std::string message;
+};
+
+double halfSquaredNorm(const std::vector<double>& r) {
+  double c = 0.0;
+  for (double v : r) c += 0.5 * v * v;
+  return c;
+}
+
+// Minimises 0.5 |r(x)|^2 over x in [0, 1/2]^m from *x (in bounds). See solve.h.
+LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOptions& options,
+                            std::chrono::steady_clock::time_point t0, std::vector<double>* xp) {
+  std::vector<double>& x = *xp;
+  const size_t m = x.size();
+  const int k = objective.numResiduals();
+  LowRankOutcome out;
+  std::vector<double> r(static_cast<size_t>(k)), rt(r), jac(r.size() * m), xt(m), step(m);
+  // Per cell: 0 = held this iteration, 1 = free, 2 = free but clamped to a bound in this step.
+  std::vector<uint8_t> state(m, 0);
+  WorkMeter meter("solve", "iterations", options.max_iterations, true);
+  double lambda = -1.0, nu = 2.0;
+  bool need_jacobian = true;
+  double cost = 0.0;
+  PassSums base(k);  // sums over the free cells at the current x
+  auto jcol = [&](size_t i) { return Eigen::Map<const SmallVector>(&jac[i * size_t(k)], k); };
+  for (;;) {
+    throwIfCancelled();
+    if (need_jacobian) {
+      if (!objective.Evaluate(x.data(), r.data(), jac.data())) {
+        out.message = "the model became degenerate";
+        return out;
+      }
+      cost = halfSquaredNorm(r);
+      const Eigen::Map<const SmallVector> rv(r.data(), k);
+      // Active set: hold cells at 1/2 (zero gradient) and at 0 with an outward gradient.
+      const std::vector<PassSums> parts =
+          mapBlocks(m, PassSums(k), [&](size_t b, size_t e, PassSums* s) {
+            for (size_t i = b; i < e; ++i) {
+              const auto ji = jcol(i);
+              const double g = ji.dot(rv);
+              const double pg = x[i] <= 0.0   ? std::max(0.0, -g)
+                                : x[i] >= 0.5 ? std::max(0.0, g)
+                                              : std::abs(g);
+              s->pg = std::max(s->pg, pg);
+              const bool hold = x[i] >= 0.5 || (x[i] <= 0.0 && g > 0.0);
+              state[i] = hold ? 0 : 1;
+              if (hold) continue;
+              s->mm.noalias() += ji * ji.transpose();
+              s->x_sq += x[i] * x[i];
+              ++s->num_free;
+            }
+          });
+      base = PassSums(k);
+      for (const PassSums& p : parts) base.add(p);
+      need_jacobian = false;
+      if (cost <= options.cost_tolerance) {
+        out.converged = true;
+        out.message = "cost below cost_tolerance";
+        return out;
+      }
+      if (base.pg <= options.gradient_tolerance || base.num_free == 0) {
+        out.converged = true;
+        out.message = "projected gradient below gradient_tolerance";
+        return out;
+      }
+      if (lambda < 0.0) lambda = 1e-8 * std::max(base.mm.trace() / k, 1e-300);
+    }
+    if (out.iterations >= options.max_iterations) {
+      out.message = "iteration limit";
+      return out;
+    }
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (elapsed >= options.max_seconds) {
+      out.message = "time limit";
+      return out;
+    }
+    ++out.iterations;
+    meter.add(1);
+
+    // The step: (M_U + lambda I) y = r + J_C delta_C, delta_U = -J_U^T y; clamp and repeat.
+    const Eigen::Map<const SmallVector> rv(r.data(), k);
+    SmallMatrix mu = base.mm;
+    SmallVector rhs = rv;
+    PassSums last(k);
+    for (size_t i = 0; i < m; ++i)
+      if (state[i] == 2) state[i] = 1;
+    for (int pass = 0; pass < kMaxClampPasses; ++pass) {
+      SmallMatrix a = mu;
+      a.diagonal().array() += lambda;
+      const SmallVector y = a.ldlt().solve(rhs);
+      const bool last_pass = pass + 1 == kMaxClampPasses;
+      const std::vector<PassSums> parts =
+          mapBlocks(m, PassSums(k), [&](size_t b, size_t e, PassSums* s) {
+            for (size_t i = b; i < e; ++i) {
+              if (state[i] == 0) continue;
+              const auto ji = jcol(i);
+              if (state[i] == 1) {
+                double d = -ji.dot(y);
+                const double t = x[i] + d;
+                if (!last_pass && (t < 0.0 || t > 0.5)) {
+                  d = t < 0.0 ? -x[i] : 0.5 - x[i];
+                  state[i] = 2;
+                  ++s->num_new_clamped;
+                }
+                step[i] = d;
+              }
+              if (state[i] == 2) {
+                s->clamped_jd.noalias() += ji * step[i];
+              } else {
+                s->mm.noalias() += ji * ji.transpose();
+              }
+              s->all_jd.noalias() += ji * step[i];
+              s->step_sq += step[i] * step[i];
+            }
+          });
+      last = PassSums(k);
+      for (const PassSums& p : parts) last.add(p);
+      if (last.num_new_clamped == 0) break;
+      mu = last.mm;
+      rhs = rv + last.clamped_jd;
+    }
+    // Trial point (projected: the last pass may leave steps outside the bounds).
+    for (size_t i = 0; i < m; ++i)
+      xt[i] = state[i] == 0 ? x[i] : std::clamp(x[i] + step[i], 0.0, 0.5);
+    for (size_t i = 0; i < m; ++i)
+      if (state[i] == 2) xt[i] = x[i] + step[i] <= 0.25 ? 0.0 : 0.5;  // exactly on the bound
+    const double model_cost = 0.5 * (rv + last.all_jd).squaredNorm();
+    const double predicted = cost - model_cost;
+    double cost_t = std::numeric_limits<double>::infinity();
+    if (objective.Evaluate(xt.data(), rt.data(), nullptr)) cost_t = halfSquaredNorm(rt);
+    const double actual = cost - cost_t;
+    const double rho = predicted > 0.0 ? actual / predicted : -1.0;
+    if (std::isfinite(cost_t) && actual > 0.0 && rho > 1e-3) {
+      x.swap(xt);
+      need_jacobian = true;
+      lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+      nu = 2.0;
+      if (cost_t <= options.cost_tolerance) {
+        out.converged = true;
+        out.message = "cost below cost_tolerance";
+        return out;
+      }
+      if (actual <= options.function_tolerance * cost) {
+        out.converged = true;
+        out.message = "relative cost decrease below function_tolerance";
+        return out;
+      }
+      if (std::sqrt(last.step_sq) <=
+          options.parameter_tolerance * (std::sqrt(base.x_sq) + options.parameter_tolerance)) {
+        out.converged = true;
+        out.message = "relative step below parameter_tolerance";
+        return out;
+      }
+    } else {
+      lambda *= nu;
+      nu *= 2.0;
+      // The step is then a tiny projected gradient step: no decrease is possible any more.
+      if (!(lambda <= 1e32 * std::max(base.mm.trace(), 1e-300))) {
+        out.converged = true;
+        out.message = "no decrease along the projected gradient";
+        return out;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 bool SolveOptions::IsValid(std::string* error) const {
   std::ostringstream why;
   std::string spec_error;
   if (!objective().IsValid(&spec_error)) why << spec_error;
+  if (method != SolveMethod::kAuto && method != SolveMethod::kLowRank &&
+      method != SolveMethod::kCeres)
+    why << "unknown method; ";
   if (!(tau_start >= 0.0 && tau_start < 0.5))
     why << "tau_start must be in [0, 0.5) (0.5 is a stationary point); ";
   if (max_iterations < 1) why << "max_iterations must be >= 1; ";
@@ -143,8 +390,10 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   const Moments base = shiftMoments(base_rel, ref, Eigen::Vector3d::Zero());
   if (!(base.v > 0.0)) throwError(ErrorCode::kBadInput, "solve: volume after fixed voids <= 0");
 
-  const UniformTauObjective objective(options.objective(), grid.geom, base, free_cells,
-                                      input.print);
+  const bool low_rank = options.method == SolveMethod::kLowRank ||
+                        (options.method == SolveMethod::kAuto && n >= options.low_rank_min_cells);
+  UniformTauObjective objective(options.objective(), grid.geom, base, free_cells, input.print);
+  if (!low_rank) objective.setSumBlock(0);  // Ceres: serial sums in cell order
   const size_t m = free_cells.size();
   std::vector<double> x(m);
   for (size_t i = 0; i < m; ++i) {
@@ -160,7 +409,16 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   double cost0 = 0.0;
   for (double v : r) cost0 += 0.5 * v * v;
 
-  if (m > 0) {
+  if (m > 0 && low_rank) {
+    const LowRankOutcome lr = solveLowRank(objective, options, t0, &x);
+    result.iterations = lr.iterations;
+    result.rounds = 1;
+    result.converged = lr.converged;
+    result.message = lr.message;
+    std::vector<double> jac(size_t(objective.numResiduals()) * m);
+    objective.Evaluate(x.data(), r.data(), jac.data());
+    result.projected_gradient = projectedGradientOf(x, r, jac);
+  } else if (m > 0) {
     ceres::Problem::Options popt;
     popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     // Blocks are distinct, valid pointers by construction: skip Ceres' O(n log n) checks.
@@ -201,18 +459,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     std::vector<double> jac(size_t(objective.numResiduals()) * m), grad(m);
     auto projectedGradient = [&]() {
       objective.Evaluate(x.data(), r.data(), jac.data());
-      double worst = 0.0;
-      for (size_t i = 0; i < m; ++i) {
-        double g = 0.0;
-        for (int k = 0; k < objective.numResiduals(); ++k)
-          g += jac[i * objective.numResiduals() + k] * r[k];
-        grad[i] = g;
-        const double v = x[i] <= 0.0   ? std::max(0.0, -g)
-                         : x[i] >= 0.5 ? std::max(0.0, g)
-                                       : std::abs(g);
-        worst = std::max(worst, v);
-      }
-      return worst;
+      return projectedGradientOf(x, r, jac, &grad);
     };
     double cost_before = cost0;
     std::vector<uint8_t> held(m, 0);
@@ -278,6 +525,12 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   for (double v : r) cost1 += 0.5 * v * v;
   result.initial_cost = cost0;
   result.final_cost = cost1;
+  if (m > 0 && low_rank) {
+    std::ostringstream rep;
+    rep << "low-rank LM: " << result.iterations << " iterations, cost " << cost0 << " -> "
+        << cost1 << ", " << result.message;
+    result.brief_report = rep.str();
+  }
   const Moments final_m = objective.moments(x.data());
   result.com = final_m.centreOfMass();
   result.distance_mm = isSpinGoal(options.goal)
@@ -297,6 +550,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     result.structure.setUniform(free_ids[i], x[i]);
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (std::getenv("SFCARVE_SOLVE_DEBUG")) { size_t lo = 0, hi = 0; for (size_t i = 0; i < m; ++i) { lo += x[i] <= 0.0; hi += x[i] >= 0.5; } std::fprintf(stderr, "SOLVE m=%zu at0=%zu at05=%zu pg=%g %s\n", m, lo, hi, result.projected_gradient, result.brief_report.c_str()); }
   return result;
 }
 

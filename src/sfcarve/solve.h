@@ -1,6 +1,6 @@
-// The continuous solve (docs/method.md section 7): Ceres, bounded, one parameter block of size 1
-// per free cell, one residual block (UniformTauObjective, objectives.h) with exact Jacobians,
-// linear_solver_type = CGNR.
+// The continuous solve (docs/method.md section 7): bounded least squares over one variable per
+// free cell with the exact Jacobians of UniformTauObjective (objectives.h); by default the
+// low-rank LM solver of this module, optionally Ceres (SolveMethod below).
 //
 // Variables: tau_i in [0, 1/2] (LATTICE units), the uniform hollow-box offset of free cell i
 // (0 = empty cell, 1/2 = solid). Fixed cells contribute their exact per-face hollow boxes.
@@ -8,7 +8,7 @@
 // cost = 0.5 * distance^2 in mm^2).
 //
 // Starting point: tau = 1/2 is a stationary point (d/dtau (1-2tau)^3 = 0), so a fully solid
-// start has zero gradient and Ceres stops at once (CONVERGENCE, nothing carved). Hence
+// start has zero gradient and the solver stops at once (converged, nothing carved). Hence
 // tau_start must be < 1/2 (default 0.45); explicit tau_init values are used as given (clamped
 // into [0, 1/2]) — a caller passing 1/2 everywhere gets that stationary point back.
 #pragma once
@@ -26,7 +26,26 @@
 
 namespace sfcarve {
 
+// How the bounded least-squares problem is solved (docs/method.md section 7).
+//   kLowRank: the solver of this module. Levenberg-Marquardt in the Euclidean metric with exact
+//     steps: the residual has only 2 (stand) or 7 (spin) components, so the LM system is solved
+//     through its k x k dual (M + lambda I) y = r, M = J_F J_F^T over the free cells F, step
+//     delta_F = -J_F^T y. Bounds: an active set per iteration (cells at tau = 0 whose gradient
+//     points outward, and cells at 1/2, are held) plus, within a step, cells whose step leaves
+//     [0, 1/2] are clamped to the bound and the k x k system re-solved for the rest (up to
+//     32 times). Every pass over the cells runs on fixed blocks of cells
+//     (TBB-parallel) whose partial sums are added in block order: the result does not depend
+//     on the thread count.
+//   kCeres: Ceres' bounded LM with CGNR (one parameter block per cell, one residual block),
+//     with the active-set rounds described at max_rounds. Serial inside Ceres (one residual
+//     block), and its per-parameter-block overhead dominates at 10^5 cells and more.
+//   kAuto: kLowRank when the grid has at least low_rank_min_cells cells, else kCeres (whose
+//     results on the smaller grids of the samples the earlier outputs were made with).
+enum class SolveMethod { kAuto, kLowRank, kCeres };
+
 struct SolveOptions {
+  SolveMethod method = SolveMethod::kAuto;
+  size_t low_rank_min_cells = 100000;  // kAuto: grid cells (free or fixed) from which kLowRank
   Goal goal = Goal::kStand;
   Eigen::Vector2d target = Eigen::Vector2d::Zero();  // stand: target xy, world mm
   // Spin / yoyo (objectives.h): spin point (world mm), spin axis (2 = z for spin, 0 = x or
@@ -38,8 +57,10 @@ struct SolveOptions {
   double w_axis = 1.0;
 
   double tau_start = 0.45;             // start for free cells without tau_init; in [0, 0.5)
-  int max_iterations = 100;            // Ceres max_num_iterations, >= 1
-  int num_threads = 1;                 // Ceres num_threads, >= 1
+  int max_iterations = 100;            // LM iterations (Ceres max_num_iterations), >= 1
+  // kCeres: Ceres num_threads, >= 1. kLowRank uses TBB (the caller's tbb::global_control /
+  // arena), whose thread count does not change the result.
+  int num_threads = 1;
   double function_tolerance = 1e-12;   // Ceres: relative cost decrease, > 0
   double gradient_tolerance = 1e-14;   // Ceres: max-norm of the projected gradient, >= 0
   double parameter_tolerance = 1e-10;  // Ceres: relative step size, >= 0
@@ -47,14 +68,14 @@ struct SolveOptions {
   // 1e-14 <=> 1.4e-7 mm from the target. Ceres reports USER_SUCCESS then.
   double cost_tolerance = 1e-14;
   double max_seconds = 1e9;  // Ceres max_solver_time_in_seconds (all rounds), > 0
-  // Active-set rounds, >= 1: after a Ceres solve that stopped with a positive projected
+  // kCeres only. Active-set rounds, >= 1: after a Ceres solve that stopped with a positive projected
   // gradient, cells at tau = 0 whose gradient points outward are held constant (the others
   // released) and Ceres is run again from there, until the projected gradient is <=
   // gradient_tolerance, the cost stops decreasing (function_tolerance) or max_rounds is hit.
   // Needed because Ceres projects LM steps onto the bounds and then stalls with tiny steps
   // when many cells press against tau = 0 (unreachable or nearly unreachable targets).
   int max_rounds = 8;
-  // Ceres Solver::Options::eta, in (0, 1) (Ceres' default 0.1): Ceres stops the CG iterations
+  // kCeres only. Ceres Solver::Options::eta, in (0, 1) (Ceres' default 0.1): Ceres stops the CG iterations
   // of each LM step's CGNR solve when i * (Q_i - Q_{i-1}) / Q_i < eta (Q = the quadratic model;
   // also at most 500 CG steps). With Jacobi scaling the LM matrix is a multiple of the identity
   // plus J^T J of rank <= 7 (2 stand / 7 spin residuals), so CG converges in a few steps and
@@ -88,8 +109,8 @@ struct SolveResult {
   Structure structure;        // free cells uniform tau, fixed cells their offsets (same grid)
   double initial_cost = 0.0;  // 0.5 |r|^2 at the start
   double final_cost = 0.0;    // 0.5 |r|^2 at the result
-  int iterations = 0;         // Ceres iterations after the initial evaluation, all rounds
-  int rounds = 0;             // Ceres solves run (active-set rounds)
+  int iterations = 0;         // LM iterations (accepted and rejected steps), all rounds
+  int rounds = 0;             // kCeres: Ceres solves run (active-set rounds); kLowRank: 1
   // Max-norm of the projected gradient of the cost wrt tau at the result (KKT residual):
   // 0 at an exact bounded optimum; cells at tau = 1/2 always have gradient 0 (stationary).
   double projected_gradient = 0.0;
@@ -99,9 +120,10 @@ struct SolveResult {
   // axis (the line through the spin point along the spin axis).
   double distance_mm = 0.0;
   size_t num_free = 0;       // number of variables
-  std::string brief_report;  // Ceres Summary::BriefReport()
-  std::string message;       // Ceres Summary::message (why it stopped)
-  // The last Ceres round reported CONVERGENCE or USER_SUCCESS (a tolerance was met). A converged
+  std::string brief_report;  // one line: method, iterations, costs (Ceres: BriefReport())
+  std::string message;       // why it stopped
+  // A tolerance was met (Ceres: the last round reported CONVERGENCE or USER_SUCCESS); false
+  // when an iteration or time limit stopped the solve. A converged
   // solve may sit at a positive distance (unreachable target: the best point within the bounds);
   // check distance_mm / final_cost for the goal itself.
   bool converged = false;
