@@ -1,6 +1,7 @@
 #include "sfcarve/objectives.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -138,6 +139,38 @@ void checkAgainstMoments(const ObjectiveSpec& spec) {
   EXPECT_LT((r - ref).norm(), 1e-9 * std::max(1.0, ref.norm()))
       << r.transpose() << " vs " << ref.transpose();
   EXPECT_LT(relErr(obj.moments(pr.tau.data()), carved(pr, pr.tau)), 1e-11);
+}
+
+// More cells than one summation block: the blocked sums agree with the serial ones (to
+// rounding) and do not depend on the thread count (bit for bit).
+TEST(Objectives, BlockedSumsAreThreadIndependent) {
+  const Problem pr = makeProblem(22, 3);  // 10,648 cells: 3 blocks
+  ASSERT_GT(pr.cells.size(), 2 * UniformTauObjective::kEvalBlock);
+  for (const ObjectiveSpec& spec : {standSpec(), spinSpec()}) {
+    UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
+    const int m = obj.numResiduals();
+    const size_t n = obj.numCells();
+    std::vector<double> r1(m), r2(m), rs(m), j1(m * n), j2(m * n), js(m * n);
+    {
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+      ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r1.data(), j1.data()));
+    }
+    {
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+      ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r2.data(), j2.data()));
+    }
+    EXPECT_EQ(r1, r2);
+    EXPECT_EQ(j1, j2);
+    obj.setSumBlock(0);
+    ASSERT_TRUE(obj.Evaluate(pr.tau.data(), rs.data(), js.data()));
+    for (int k = 0; k < m; ++k) EXPECT_NEAR(r1[k], rs[k], 1e-10 * std::max(1.0, std::abs(rs[k])));
+    double jmax = 0.0, jdiff = 0.0;
+    for (size_t i = 0; i < js.size(); ++i) {
+      jmax = std::max(jmax, std::abs(js[i]));
+      jdiff = std::max(jdiff, std::abs(js[i] - j1[i]));
+    }
+    EXPECT_LT(jdiff, 1e-10 * jmax);
+  }
 }
 
 TEST(Objectives, StandResidualsMatchMoments) { checkAgainstMoments(standSpec()); }

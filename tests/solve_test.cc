@@ -1,6 +1,7 @@
 #include "sfcarve/solve.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <memory>
@@ -244,6 +245,140 @@ TEST(Solve, BadInputThrows) {
   const SolveResult r = solveContinuous(in, opt);
   EXPECT_EQ(r.num_free, 0u);
   EXPECT_LT((r.com - f.body.centreOfMass()).norm(), 1e-9);
+}
+
+// ---- The low-rank solver (SolveMethod::kLowRank) ----
+
+SolveOptions lowRank(SolveOptions opt) {
+  opt.method = SolveMethod::kLowRank;
+  return opt;
+}
+
+TEST(SolveLowRank, StandReachesTarget) {
+  const Fixture f = makeFixture(12);
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  SolveOptions opt = lowRank(SolveOptions());
+  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.6, -0.4);
+  const SolveResult r = solveContinuous(in, opt);
+  expectInBounds(r);
+  const Eigen::Vector3d com = independentCom(f, r.structure);
+  const double d = (xy(com) - opt.target).norm();
+  EXPECT_LT(d, 1e-5) << r.brief_report;
+  EXPECT_NEAR(r.distance_mm, d, 1e-9);
+  EXPECT_TRUE(r.converged) << r.brief_report;
+  EXPECT_EQ(r.rounds, 1);
+  EXPECT_GT(r.iterations, 0);
+  EXPECT_EQ(r.brief_report.rfind("low-rank", 0), 0u) << r.brief_report;
+  // A small move: most cells stay carved part-way (not pushed to a bound).
+  size_t interior = 0;
+  for (double t : r.tau) interior += (t > 1e-9 && t < 0.5 - 1e-9);
+  EXPECT_GT(interior, r.tau.size() / 2);
+}
+
+TEST(SolveLowRank, UnreachableTargetIsKktAndNoWorseThanCeres) {
+  const Fixture f = makeFixture(8);
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  SolveOptions opt;
+  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0);
+  opt.method = SolveMethod::kCeres;
+  const SolveResult ceres = solveContinuous(in, opt);
+  opt.method = SolveMethod::kLowRank;
+  const SolveResult r = solveContinuous(in, opt);
+  expectInBounds(r);
+  EXPECT_LT(r.projected_gradient, 1e-8) << r.message;
+  EXPECT_LE(r.final_cost, ceres.final_cost * (1.0 + 1e-9)) << r.brief_report;
+  const Eigen::Vector3d com = independentCom(f, r.structure);
+  EXPECT_LT((r.com - com).norm(), 1e-9);
+  size_t on_bound = 0;
+  for (double t : r.tau) on_bound += (t <= 1e-9 || t >= 0.5 - 1e-9);
+  EXPECT_GT(on_bound, r.tau.size() / 2);
+}
+
+// Several pass blocks (10,648 cells): identical tau at 1 and 2 TBB threads.
+TEST(SolveLowRank, ThreadCountDoesNotChangeTau) {
+  const Fixture f = makeFixture(22);
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0.7, 1.1), Eigen::Vector2d(400.0, 0.0)}) {
+    SolveOptions opt = lowRank(SolveOptions());
+    opt.target = xy(f.body.centreOfMass()) + shift;
+    SolveResult a, b;
+    {
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+      a = solveContinuous(in, opt);
+    }
+    {
+      tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+      b = solveContinuous(in, opt);
+    }
+    EXPECT_EQ(a.tau, b.tau);
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_GT(a.iterations, 0);
+  }
+}
+
+TEST(SolveLowRank, SpinReducesEnergy) {
+  const Fixture f = makeFixture(6);
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  SolveOptions opt = lowRank(SolveOptions());
+  opt.goal = Goal::kSpin;
+  const Eigen::Vector3d c = f.body.centreOfMass();
+  opt.spin_point = Eigen::Vector3d(c.x() + 0.5, c.y() - 0.3, c.z() - 10.0);
+  const SolveResult r = solveContinuous(in, opt);
+  expectInBounds(r);
+  EXPECT_LT(r.final_cost, r.initial_cost);
+  const ObjectiveSpec spec = opt.objective();
+  EXPECT_NEAR(r.final_cost, energy(f.body - voidMoments(r.structure), spec),
+              1e-9 * std::max(1.0, r.final_cost));
+  opt.method = SolveMethod::kCeres;
+  const SolveResult ceres = solveContinuous(in, opt);
+  EXPECT_LE(r.final_cost, ceres.final_cost * 1.01) << r.brief_report << " / " << ceres.brief_report;
+}
+
+TEST(SolveLowRank, FixedCellsAndWarmStart) {
+  const Fixture f = makeFixture(7);
+  const size_t n = f.grid->size();
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  in.free.assign(n, 1);
+  in.fixed = Structure::uniform(f.grid, 0.5);
+  for (size_t c = 0; c < n; c += 3) {
+    in.free[c] = 0;
+    in.fixed.off[c] = {0.1, 0.2, 0.15, 0.1, 0.3, 0.12};
+  }
+  in.tau_init.assign(n, 0.3);
+  SolveOptions opt = lowRank(SolveOptions());
+  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(-0.15, 0.1);
+  const SolveResult r = solveContinuous(in, opt);
+  expectInBounds(r);
+  for (size_t c = 0; c < n; ++c)
+    if (!in.free[c]) EXPECT_EQ(r.structure.off[c], in.fixed.off[c]);
+  const Eigen::Vector3d com = independentCom(f, r.structure);
+  EXPECT_LT((r.com - com).norm(), 1e-9);
+  EXPECT_LT((xy(com) - opt.target).norm(), 1e-5) << r.brief_report;
+}
+
+TEST(SolveLowRank, AutoChoosesByGridSize) {
+  const Fixture f = makeFixture(6);
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  SolveOptions opt;
+  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.2, 0.1);
+  EXPECT_EQ(opt.method, SolveMethod::kAuto);
+  const SolveResult small = solveContinuous(in, opt);
+  EXPECT_NE(small.brief_report.rfind("low-rank", 0), 0u) << small.brief_report;
+  opt.low_rank_min_cells = f.grid->size();
+  const SolveResult large = solveContinuous(in, opt);
+  EXPECT_EQ(large.brief_report.rfind("low-rank", 0), 0u) << large.brief_report;
 }
 
 }  // namespace

@@ -97,9 +97,9 @@ double comAxisDistance(const Moments& m, const Eigen::Vector3d& point, int axis)
 
 // The fast path used by the solver: residuals and exact Jacobians of M(tau) wrt the uniform
 // tau of every free cell. Evaluation is O(#cells) and deterministic: the sums over the cells
-// are taken per block of kEvalBlock cells (setSumBlock) (the blocks TBB-parallel when there are several; the
-// Jacobian columns too), and the block sums are added in block order, so the result does not
-// depend on the number of threads.
+// are taken per block of kEvalBlock cells (setSumBlock; the blocks TBB-parallel when there are
+// several, the Jacobian columns too), and the block sums are added in block order, so the
+// result does not depend on the number of threads.
 class UniformTauObjective {
  public:
   static constexpr size_t kEvalBlock = 4096;  // cells per summation block

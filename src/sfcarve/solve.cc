@@ -13,8 +13,6 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
-#include <cstdio>
-#include <cstdlib>
 
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
@@ -550,7 +548,6 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     result.structure.setUniform(free_ids[i], x[i]);
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (std::getenv("SFCARVE_SOLVE_DEBUG")) { size_t lo = 0, hi = 0; for (size_t i = 0; i < m; ++i) { lo += x[i] <= 0.0; hi += x[i] >= 0.5; } std::fprintf(stderr, "SOLVE m=%zu at0=%zu at05=%zu pg=%g %s\n", m, lo, hi, result.projected_gradient, result.brief_report.c_str()); }
   return result;
 }
 

@@ -67,17 +67,17 @@ struct SolveOptions {
   // Absolute: stop as soon as the cost 0.5 |r|^2 is <= cost_tolerance (0 = off). Stand: mm^2,
   // 1e-14 <=> 1.4e-7 mm from the target. Ceres reports USER_SUCCESS then.
   double cost_tolerance = 1e-14;
-  double max_seconds = 1e9;  // Ceres max_solver_time_in_seconds (all rounds), > 0
-  // kCeres only. Active-set rounds, >= 1: after a Ceres solve that stopped with a positive projected
-  // gradient, cells at tau = 0 whose gradient points outward are held constant (the others
-  // released) and Ceres is run again from there, until the projected gradient is <=
+  double max_seconds = 1e9;  // time limit of the solve (Ceres: all rounds), seconds, > 0
+  // kCeres only. Active-set rounds, >= 1: after a Ceres solve that stopped with a positive
+  // projected gradient, cells at tau = 0 whose gradient points outward are held constant (the
+  // others released) and Ceres is run again from there, until the projected gradient is <=
   // gradient_tolerance, the cost stops decreasing (function_tolerance) or max_rounds is hit.
   // Needed because Ceres projects LM steps onto the bounds and then stalls with tiny steps
   // when many cells press against tau = 0 (unreachable or nearly unreachable targets).
   int max_rounds = 8;
-  // kCeres only. Ceres Solver::Options::eta, in (0, 1) (Ceres' default 0.1): Ceres stops the CG iterations
-  // of each LM step's CGNR solve when i * (Q_i - Q_{i-1}) / Q_i < eta (Q = the quadratic model;
-  // also at most 500 CG steps). With Jacobi scaling the LM matrix is a multiple of the identity
+  // kCeres only. Ceres Solver::Options::eta, in (0, 1) (Ceres' default 0.1): Ceres stops the
+  // CG iterations of each LM step's CGNR solve when i * (Q_i - Q_{i-1}) / Q_i < eta (Q = the
+  // quadratic model; also at most 500 CG steps). With Jacobi scaling the LM matrix is a multiple of the identity
   // plus J^T J of rank <= 7 (2 stand / 7 spin residuals), so CG converges in a few steps and
   // eta matters little: on bench_solve's stand problem (39,304 cells) LM takes 8 iterations at
   // eta 0.1, 1e-3 and 1e-5 and 4 at 1e-8; with an unreachable target 18-19 at every eta.

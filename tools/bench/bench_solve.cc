@@ -1,11 +1,14 @@
 // Continuous stand solve (docs/method.md section 7: about 0.02 s at 5k cells, 0.19 s at 40k
 // cells on 2 cores). Problem: an n^3 block of carvable cells (n = 17: 4,913 cells; n = 34: 39,304)
 // in a lattice-box body with a solid margin; the target is offset from the solid centre of
-// mass by 3% of the block's extent (reachable). Args: {n, num_threads}.
+// mass by 3% of the block's extent (reachable). Args: {n, num_threads, method} with method 0 =
+// SolveMethod::kCeres, 1 = kLowRank (TBB limited to num_threads by tbb::global_control).
 //
 //   cmake --build build --target bench_solve -j2
 //   build/bin/bench_solve
 #include <benchmark/benchmark.h>
+
+#include <tbb/global_control.h>
 
 #include <memory>
 
@@ -21,7 +24,7 @@ struct StandProblem {
   sfcarve::SolveOptions options;
 };
 
-StandProblem makeStandProblem(int n, int threads) {
+StandProblem makeStandProblem(int n, int threads, int method) {
   StandProblem p;
   auto grid = std::make_shared<sfcarve::CellGrid>();
   grid->geom = sfcarve::LatticeGeometry::make(2.0, 30.0, Eigen::Vector3d(10.0, -5.0, 0.0));
@@ -37,11 +40,14 @@ StandProblem makeStandProblem(int n, int threads) {
   const double extent = n * grid->geom.edge_mm;
   p.options.target = Eigen::Vector2d(c.x(), c.y()) + 0.03 * extent * Eigen::Vector2d(0.8, -0.6);
   p.options.num_threads = threads;
+  p.options.method = method == 0 ? sfcarve::SolveMethod::kCeres : sfcarve::SolveMethod::kLowRank;
   return p;
 }
 
 void BM_SolveStand(benchmark::State& state) {
-  const StandProblem p = makeStandProblem(int(state.range(0)), int(state.range(1)));
+  const StandProblem p =
+      makeStandProblem(int(state.range(0)), int(state.range(1)), int(state.range(2)));
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(state.range(1)));
   sfcarve::SolveResult r;
   for (auto _ : state) {
     r = sfcarve::solveContinuous(p.input, p.options);
@@ -55,10 +61,7 @@ void BM_SolveStand(benchmark::State& state) {
 }
 
 BENCHMARK(BM_SolveStand)
-    ->Args({17, 1})
-    ->Args({17, 2})
-    ->Args({34, 1})
-    ->Args({34, 2})
+    ->ArgsProduct({{17, 34, 62}, {1, 2}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
