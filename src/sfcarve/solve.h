@@ -77,10 +77,11 @@ struct SolveOptions {
   int max_rounds = 8;
   // kCeres only. Ceres Solver::Options::eta, in (0, 1) (Ceres' default 0.1): Ceres stops the
   // CG iterations of each LM step's CGNR solve when i * (Q_i - Q_{i-1}) / Q_i < eta (Q = the
-  // quadratic model; also at most 500 CG steps). With Jacobi scaling the LM matrix is a multiple of the identity
-  // plus J^T J of rank <= 7 (2 stand / 7 spin residuals), so CG converges in a few steps and
-  // eta matters little: on bench_solve's stand problem (39,304 cells) LM takes 8 iterations at
-  // eta 0.1, 1e-3 and 1e-5 and 4 at 1e-8; with an unreachable target 18-19 at every eta.
+  // quadratic model; also at most 500 CG steps). With Jacobi scaling the LM matrix is a
+  // multiple of the identity plus J^T J of rank <= 7 (2 stand / 7 spin residuals), so CG
+  // converges in a few steps and eta matters little: on bench_solve's stand problem (39,304
+  // cells) LM takes 8 iterations at eta 0.1, 1e-3 and 1e-5 and 4 at 1e-8; with an unreachable
+  // target 18-19 at every eta.
   double cg_eta = 1e-3;
 
   bool IsValid(std::string* error) const;
