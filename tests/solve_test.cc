@@ -360,7 +360,9 @@ TEST(SolveLowRank, FixedCellsAndWarmStart) {
   const SolveResult r = solveContinuous(in, opt);
   expectInBounds(r);
   for (size_t c = 0; c < n; ++c)
-    if (!in.free[c]) EXPECT_EQ(r.structure.off[c], in.fixed.off[c]);
+    if (!in.free[c]) {
+      EXPECT_EQ(r.structure.off[c], in.fixed.off[c]);
+    }
   const Eigen::Vector3d com = independentCom(f, r.structure);
   EXPECT_LT((r.com - com).norm(), 1e-9);
   EXPECT_LT((xy(com) - opt.target).norm(), 1e-5) << r.brief_report;
