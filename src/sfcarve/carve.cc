@@ -134,6 +134,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   Structure best;
   double best_energy = std::numeric_limits<double>::infinity();
   StageFigure best_fig;
+  RefineHistory refine_history;  // skips a compound round an earlier iteration rejected
   for (int it = 1; it <= opt.max_iterations; ++it) {
     IterationRecord rec;
     rec.iteration = it;
@@ -190,7 +191,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       ro.min_void_width = min_width;
       ro.max_passes = opt.refine_max_passes;
       ro.print = pm;
-      rec.refine = refine(body, spec, &dr, ro);  // also recomputes dr.cavity
+      rec.refine = refine(body, spec, &dr, ro, &refine_history);  // also recomputes dr.cavity
       rec.refined = true;
       rec.refine_seconds = rec.refine.seconds;
       r.refine_seconds += rec.refine.seconds;

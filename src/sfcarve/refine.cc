@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <utility>
 
@@ -412,8 +413,35 @@ bool Refiner::build(const Move& m, Change* ch) const {
 using refine_internal::kRelTol;
 using refine_internal::Refiner;
 
+namespace {
+
+// Everything a compound round's result depends on besides the input state (RefineHistory).
+std::vector<double> historyKey(const Moments& body, const ObjectiveSpec& spec,
+                               const Structure& s, const RefineOptions& o) {
+  std::vector<double> k = {body.v, double(int(spec.goal)), spec.target.x(), spec.target.y(),
+                           double(spec.spin_axis), spec.w_spin, spec.w_com, spec.w_axis,
+                           o.tau_min, o.min_void_width, double(o.max_passes),
+                           double(o.local_passes), o.local_fraction, double(o.compound_rounds),
+                           o.print.infill, o.print.wall_lat, o.print.wall_mm,
+                           o.print.cap_below_mm, o.print.cap_above_mm,
+                           double(s.grid->size())};
+  for (int i = 0; i < 3; ++i) {
+    k.push_back(body.p[i]);
+    k.push_back(spec.spin_point[i]);
+    for (int j = 0; j < 3; ++j) k.push_back(body.pp(i, j));
+  }
+  for (const bool m : o.moves) k.push_back(double(m));
+  // The grid by identity (its geometry and cells are what the state's offsets refer to).
+  const uintptr_t g = reinterpret_cast<uintptr_t>(s.grid.get());
+  k.push_back(double(g >> 32));
+  k.push_back(double(g & 0xffffffffu));
+  return k;
+}
+
+}  // namespace
+
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
-                    const RefineOptions& options) {
+                    const RefineOptions& options, RefineHistory* history) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, why);
@@ -423,6 +451,13 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   RefineResult r;
   r.energy_before = energy(body, *s, spec, options.print);
   const Structure original = *s;
+  if (history) {
+    std::vector<double> key = historyKey(body, spec, *s, options);
+    if (key != history->key_) {
+      history->key_ = std::move(key);
+      history->rejected_.clear();
+    }
+  }
   {
     Refiner rf(body, spec, s, options);
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
@@ -450,6 +485,11 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
     const bool compound = options.moves[size_t(RefineMove::kOpenFace)] &&
                           options.moves[size_t(RefineMove::kCloseFace)];
     for (int round = 0; compound && round < options.compound_rounds; ++round) {
+      if (history && std::find(history->rejected_.begin(), history->rejected_.end(), s->off) !=
+                         history->rejected_.end()) {
+        ++r.compound_skipped;  // this exact input was rejected before: it would be again
+        break;
+      }
       auto snap = rf.snapshot();
       ++r.compound_tried;
       if (rf.openAllAndRepair(&r)) greedy();
@@ -459,6 +499,11 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
         continue;
       }
       rf.restore(snap);
+      if (history) {
+        auto& kept = history->rejected_;
+        if (kept.size() >= RefineHistory::kMaxKept) kept.erase(kept.begin());
+        kept.push_back(snap.off);
+      }
       break;
     }
     r.face_evaluations = rf.evaluations();
@@ -477,9 +522,9 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 }
 
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
-                    const RefineOptions& options) {
+                    const RefineOptions& options, RefineHistory* history) {
   if (!d) throwError(ErrorCode::kBadInput, "refine: no dithering result");
-  RefineResult r = refine(body, spec, &d->structure, options);
+  RefineResult r = refine(body, spec, &d->structure, options, history);
   relabelCavities(d);
   return r;
 }

@@ -107,10 +107,30 @@ struct RefineResult {
   int64_t moves_tried = 0, moves_accepted = 0;  // sums over kinds
   int64_t compound_tried = 0, compound_accepted = 0;  // "open all, repair" rounds
   int64_t compound_opened = 0, compound_closed = 0;   // faces, summed over rounds tried
+  // Rounds not run because a RefineHistory held the same input as a round that did not pay
+  // (the round would have been rejected again: same result, no work).
+  int64_t compound_skipped = 0;
   double energy_before = 0.0;  // energy(body, input structure, spec), 0.5 |r|^2
   double energy_after = 0.0;   // energy(body, output structure, spec) <= energy_before
   int64_t face_evaluations = 0;  // incremental support re-checks (SupportState work counter)
   double seconds = 0.0;          // wall time of refine()
+};
+
+// Memory of refine() calls on the same problem (the carve iterations: same body, spec,
+// options and grid): the input states of compound rounds that did not pay. A round is a
+// deterministic function of its input state, so refine() skips a round whose input equals a
+// remembered one (counted in compound_skipped); the output is the same as without a history.
+// refine() clears the history when body, spec, options or grid differ from its last call.
+class RefineHistory {
+ public:
+  // Rejected round inputs kept (the most recent ones).
+  static constexpr size_t kMaxKept = 2;
+
+ private:
+  friend RefineResult refine(const Moments&, const ObjectiveSpec&, Structure*,
+                             const RefineOptions&, RefineHistory*);
+  std::vector<double> key_;                       // body, spec, options, grid of the calls
+  std::vector<std::vector<FaceOffsets>> rejected_;  // oldest first
 };
 
 // Refines *s in place (same grid). body: WORLD moments of the solid body (outer mesh); the
@@ -118,8 +138,9 @@ struct RefineResult {
 // kBadInput); the output is support-free and its energy is never higher (if rounding made the
 // exactly recomputed energy higher, *s is restored and energy_after = energy_before).
 // Throws Error kBadOptions for invalid options or spec. Deterministic for any thread count.
+// history (may be null): see RefineHistory; the result does not depend on it.
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
-                    const RefineOptions& options);
+                    const RefineOptions& options, RefineHistory* history = nullptr);
 
 // Same on a dithering result: refines d->structure and then recomputes d->opened_faces,
 // d->num_opened_faces, d->cavity and d->num_cavities from the refined structure (an opened face
@@ -127,6 +148,6 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 // passed as `previous` to the next dither(). Other counters of *d (ghosts, seeds, refusals,
 // ...) describe the dithering only.
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
-                    const RefineOptions& options);
+                    const RefineOptions& options, RefineHistory* history = nullptr);
 
 }  // namespace sfcarve

@@ -2,10 +2,10 @@
 // every improving face at once and restore support bottom-up.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -42,6 +42,11 @@ bool Refiner::openAllAndRepair(RefineResult* r) {
   }
   st_.setPresent(open, false);
   r->compound_opened += int64_t(open.size());
+  rstate_.resize(6 * n);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, 6 * n, 4096),
+                    [&](const tbb::blocked_range<size_t>& rg) {
+    for (size_t sl = rg.begin(); sl != rg.end(); ++sl) rstate_[sl] = repairState(int32_t(sl));
+  });
   // 2. Repair bottom-up: min-heap of (level, slot) of faces that may be unsupported. When a
   // face is popped every face below it is present and supported or absent, except holders
   // closed by this repair that are still pending (they are lower, so they come first).
@@ -75,16 +80,9 @@ int Refiner::chooseHolder(const std::array<int32_t, 2>& h) {
   if (!can0 || !can1) return can0 ? 0 : can1 ? 1 : -1;
   double c[2] = {kInfCost, kInfCost};
   for (int d = 2; d <= kRepairMaxDepth; d *= 2) {
-    const auto search = [&](int k) {
-      newMemo(&memo_[size_t(k)]);
-      c[k] = closeCost(h[size_t(k)], d, &memo_[size_t(k)]);
-    };
-    if (d >= 8) {  // deep searches visit thousands of faces: worth a task each
-      tbb::parallel_invoke([&] { search(0); }, [&] { search(1); });
-    } else {
-      search(0);
-      search(1);
-    }
+    newMemo(&memo_);  // one memo for both holders: the same levels, so the same costs
+    c[0] = closeCost(h[0], d, &memo_);
+    c[1] = closeCost(h[1], d, &memo_);
     if (c[0] < kInfCost || c[1] < kInfCost) break;
   }
   return c[1] < c[0] ? 1 : 0;
@@ -134,10 +132,16 @@ bool Refiner::closable(int32_t sl) const {
 }
 
 double Refiner::closeCost(int32_t sl, int depth, Memo* memo) const {
-  if (sl >= 0 && memo->stamp[size_t(sl)] == memo->epoch) return memo->val[size_t(sl)];
-  if (ok(sl)) return 0;
-  if (!closable(sl) || depth == 0) return kInfCost;
-  memo->stamp[size_t(sl)] = memo->epoch;
+  if (sl < 0) return 0;  // a shell face holds
+  const uint8_t state = rstate_[size_t(sl)];
+#ifdef SFCARVE_RCHECK
+  if (state != repairState(sl)) throwError(ErrorCode::kInternal, "RCHECK rstate");
+#endif
+  if (state == kStateOk) return 0;
+  if (state != kStateClosable || depth == 0) return kInfCost;
+  MemoEntry& e = memo->e[size_t(sl)];  // closable: an interior slot
+  if (e.stamp == memo->epoch) return e.val < float(kInfCost) ? double(e.val) : kInfCost;
+  e.stamp = memo->epoch;
   double cost = 1.0;
   for (int t = 0; t < 2 && cost < kInfCost; ++t) {
     const auto h = holdersOf(sl, t);
@@ -145,17 +149,14 @@ double Refiner::closeCost(int32_t sl, int depth, Memo* memo) const {
         std::min(closeCost(h[0], depth - 1, memo), closeCost(h[1], depth - 1, memo));
     cost = std::min(cost + below, kInfCost);
   }
-  memo->val[size_t(sl)] = cost;
+  memo->e[size_t(sl)].val = cost < kInfCost ? float(cost) : std::numeric_limits<float>::infinity();
   return cost;
 }
 
 void Refiner::newMemo(Memo* memo) const {
-  if (memo->stamp.empty()) {
-    memo->stamp.assign(6 * g_.size(), 0);
-    memo->val.assign(6 * g_.size(), 0.0);
-  }
+  if (memo->e.empty()) memo->e.assign(3 * g_.size(), MemoEntry{0, 0.0f});
   if (++memo->epoch == 0) {
-    std::fill(memo->stamp.begin(), memo->stamp.end(), 0);
+    std::fill(memo->e.begin(), memo->e.end(), MemoEntry{0, 0.0f});
     memo->epoch = 1;
   }
 }
@@ -166,6 +167,19 @@ void Refiner::closeFace(int32_t sl) {
     throwError(ErrorCode::kInternal, "refine: repair closes an unclosable face");
   commit(ch);
   st_.setPresent({sl}, true);
+  // rstate_ of the faces whose closable() or ok() may have changed: the faces of the two cells
+  // (their offsets changed) and the faces whose presence or support changed.
+  changed_.clear();
+  for (int i = 0; i < ch.n; ++i) {
+    const int32_t c = ch.cell[size_t(i)];
+    const auto& nb = st_.neighbors(c);
+    for (int a = 0; a < 3; ++a) {
+      changed_.push_back(3 * c + a);
+      if (nb[size_t(2 * a + 1)] >= 0) changed_.push_back(3 * nb[size_t(2 * a + 1)] + a);
+    }
+  }
+  st_.lastChanged(&changed_);
+  for (const int32_t x : changed_) rstate_[size_t(x)] = repairState(x);
 }
 
 }  // namespace refine_internal

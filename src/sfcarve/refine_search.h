@@ -86,15 +86,26 @@ class Refiner {
   // 0 when it already is; else 1 (if closable, else kInfCost) plus, per lower edge, the smaller
   // cost of its two holders (a tree bound: faces shared below are counted per path). kInfCost
   // when support is not reached within `depth` levels. Memoized per newMemo().
-  // closeCost() memo, valid where stamp == epoch. chooseHolder() searches the two holders with
-  // separate memos, in parallel when the search is deep (the costs are the same either way).
+  // Every holder is exactly one level (i+j+k) below the face it holds, so the depth left at a
+  // face is its level minus (level(root) - depth) whatever the path: within one search the
+  // memoized cost of a face is a function of the face alone, and the two holders of an edge
+  // (both one level below the face) can share one memo exactly. Reads rstate_, not st_.
+  struct MemoEntry {
+    uint32_t stamp;
+    float val;  // costs are integers < 2^17 (exact in a float); kInfCost stored as inf
+  };
   struct Memo {
-    std::vector<uint32_t> stamp;
-    std::vector<double> val;
+    std::vector<MemoEntry> e;  // per interior slot (the only memoized ones)
     uint32_t epoch = 0;
   };
   double closeCost(int32_t sl, int depth, Memo* memo) const;
   void newMemo(Memo* memo) const;
+  // Repair state per tracked slot, kept by openAllAndRepair() and closeFace(): ok(), else
+  // closable(), else neither.
+  enum : uint8_t { kStateOk = 0, kStateClosable = 1, kStateNone = 2 };
+  uint8_t repairState(int32_t sl) const {
+    return ok(sl) ? kStateOk : closable(sl) ? kStateClosable : kStateNone;
+  }
   void closeFace(int32_t sl);
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
@@ -152,7 +163,9 @@ class Refiner {
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
   std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries), buildHolders()
-  std::array<Memo, 2> memo_;  // per holder searched by chooseHolder()
+  Memo memo_;                    // of chooseHolder()
+  std::vector<uint8_t> rstate_;  // per tracked slot: repairState() during a repair
+  std::vector<int32_t> changed_;  // scratch of closeFace()
 };
 
 }  // namespace refine_internal

@@ -138,7 +138,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
       rf["compound"] = J{{"tried", it.refine.compound_tried},
                          {"accepted", it.refine.compound_accepted},
                          {"opened", it.refine.compound_opened},
-                         {"closed", it.refine.compound_closed}};
+                         {"closed", it.refine.compound_closed},
+                         {"skipped", it.refine.compound_skipped}};
       if (timings) rf["seconds"] = it.refine.seconds;
       e["refine"] = rf;
     }

@@ -110,6 +110,11 @@ class SupportState {
   // unsupported). Starts a new undo record. Returns allSupported() afterwards.
   bool setPresent(const std::vector<int32_t>& slots, bool present);
   bool open(const std::vector<int32_t>& slots) { return setPresent(slots, false); }
+  // Appends to *out the slots whose presence or support the last setPresent()/open()/tryOpen()
+  // changed (the undo record; a slot may appear twice).
+  void lastChanged(std::vector<int32_t>* out) const {
+    for (const Change& c : log_) out->push_back(c.slot);
+  }
   // Reverts the last setPresent()/open() (one level; no-op when already undone).
   void undo();
 
