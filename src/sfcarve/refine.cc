@@ -332,7 +332,11 @@ void Refiner::add(Change* ch, int32_t c, const FaceOffsets& o) const {
 }
 
 bool Refiner::build(const Move& m, Change* ch) const {
-  *ch = Change{};
+  // Only the counts: entries past n / nclose are never read (cheaper than zeroing ~400 B for
+  // each of the 14 candidates of every cell in a full pass).
+  ch->n = 0;
+  ch->open_slot = -1;
+  ch->nclose = 0;
   const int32_t c = m.cell;
   const FaceOffsets& o = s_.off[size_t(c)];
   const auto& nb = st_.neighbors(c);
