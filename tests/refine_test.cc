@@ -470,6 +470,44 @@ TEST(Refine, LocalPassesMatchFullRescans) {
               (long long)runs);
 }
 
+// RefineHistory (the carve iterations): a history never changes the result; refining the same
+// input again with the history skips exactly the round the first call rejected (and runs the
+// rounds it accepted); another spec clears the history (nothing skipped, same result as
+// without a history).
+TEST(Refine, HistorySkipsOnlyRepeatedRejectedRounds) {
+  int64_t skipped = 0;
+  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+    std::mt19937 rng(seed);
+    const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
+    const Structure& input = dc.dithered.structure;
+    const Eigen::Vector3d com = dc.body.centreOfMass();
+    const ObjectiveSpec spec = randomGoalSpec(0, com, &rng);
+    const ObjectiveSpec other = randomGoalSpec(0, com, &rng);
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    const RefineOptions o = opts();
+    Structure plain = input, plain_other = input;
+    const RefineResult r0 = refine(dc.body, spec, &plain, o);
+    refine(dc.body, other, &plain_other, o);
+    RefineHistory history;
+    Structure s1 = input, s2 = input, s3 = input;
+    const RefineResult r1 = refine(dc.body, spec, &s1, o, &history);
+    EXPECT_EQ(s1.off, plain.off);
+    EXPECT_EQ(r1.compound_skipped, 0);
+    EXPECT_EQ(r1.compound_tried, r0.compound_tried);
+    const RefineResult r2 = refine(dc.body, spec, &s2, o, &history);
+    EXPECT_EQ(s2.off, plain.off) << "the history changed the result";
+    const bool rejected = r1.compound_tried > r1.compound_accepted;
+    EXPECT_EQ(r2.compound_skipped, rejected ? 1 : 0);
+    EXPECT_EQ(r2.compound_tried, r1.compound_accepted);
+    EXPECT_EQ(r2.compound_accepted, r1.compound_accepted);
+    skipped += r2.compound_skipped;
+    const RefineResult r3 = refine(dc.body, other, &s3, o, &history);
+    EXPECT_EQ(r3.compound_skipped, 0) << "a history of another spec was used";
+    EXPECT_EQ(s3.off, plain_other.off);
+  }
+  EXPECT_GT(skipped, 0) << "no case rejected a round: the skip was not exercised";
+}
+
 // A structure already at zero energy is left alone: two solid cells with the target under
 // their centre of mass; every single move (hollowing one cell) moves the com off the target.
 TEST(Refine, NothingToDoLeavesStructureUnchanged) {
