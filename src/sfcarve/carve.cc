@@ -222,6 +222,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     have_prev = true;
     if (unchanged) break;
   }
+  refine_history = RefineHistory();  // its copies of the structure are not needed any more
   if (isSpinGoal(opt.goal) && opt.refine) {
     say("goal polish");
     RefineOptions ro;

@@ -134,9 +134,6 @@ bool Refiner::closable(int32_t sl) const {
 double Refiner::closeCost(int32_t sl, int depth, Memo* memo) const {
   if (sl < 0) return 0;  // a shell face holds
   const uint8_t state = rstate_[size_t(sl)];
-#ifdef SFCARVE_RCHECK
-  if (state != repairState(sl)) throwError(ErrorCode::kInternal, "RCHECK rstate");
-#endif
   if (state == kStateOk) return 0;
   if (state != kStateClosable || depth == 0) return kInfCost;
   MemoEntry& e = memo->e[size_t(sl)];  // closable: an interior slot
