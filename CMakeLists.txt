@@ -45,6 +45,15 @@ endif()
 # The sanitizer build: -O1 without debug info keeps OpenVDB-heavy translation units quick to
 # compile and the tests quick enough to run (scripts/test.sh uses CMAKE_BUILD_TYPE=Sanitize).
 set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g0" CACHE STRING "" FORCE)
+# Use OpenVDB's own instantiations of meshToVolume and VolumeToMesh (libopenvdb.so, built with
+# OPENVDB_USE_EXPLICIT_INSTANTIATION) instead of compiling them in shell.cc and void_sdf.cc:
+# about 100 s less CPU per build, but the library's copies (Debian: -O2) mesh voids about 15 %
+# slower. On in the sanitizer build, whose build time matters more than its speed.
+option(SFCARVE_OPENVDB_LIBRARY_INSTANCES "Use libopenvdb's template instances (faster build)"
+       ${SFCARVE_SANITIZE})
+if(SFCARVE_OPENVDB_LIBRARY_INSTANCES)
+  add_compile_definitions(SFCARVE_OPENVDB_LIBRARY_INSTANCES)
+endif()
 if(SFCARVE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -179,10 +179,15 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
   ProgressInterrupter stop;
-  // Passed as its base class: OpenVDB's library holds the explicit instantiation of meshToVolume
-  // for util::NullInterrupter& (MeshToVolume.h), so this file does not compile a copy of its own
-  // (minutes of build time); wasInterrupted is virtual, so the progress and the cancel still work.
+#if defined(SFCARVE_OPENVDB_LIBRARY_INSTANCES) && defined(OPENVDB_USE_EXPLICIT_INSTANTIATION)
+  // The sanitizer build (CMakeLists.txt): passed as its base class, so the explicit instantiation
+  // of meshToVolume for util::NullInterrupter& in OpenVDB's library is used (MeshToVolume.h) and
+  // this file does not compile a copy of its own (about 60 s less CPU); wasInterrupted is
+  // virtual, so the progress and the cancel still work.
   openvdb::util::NullInterrupter& interrupter = stop;
+#else
+  ProgressInterrupter& interrupter = stop;  // compiled here, at the build's optimisation level
+#endif
   r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(interrupter, adapter, *xform, ex, in);
   throwIfCancelled();
   r.surface->setName("surface");
