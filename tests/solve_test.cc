@@ -40,6 +40,21 @@ Eigen::Vector3d independentCom(const Fixture& f, const Structure& s) {
 
 Eigen::Vector2d xy(const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x(), p.y()); }
 
+// The solve input of a fixture: its body and grid, nothing fixed.
+SolveInput inputOf(const Fixture& f) {
+  SolveInput in;
+  in.body = f.body;
+  in.grid = f.grid;
+  return in;
+}
+
+// Cells whose tau ends on a bound (0 or 1/2).
+size_t cellsOnABound(const SolveResult& r) {
+  size_t n = 0;
+  for (double t : r.tau) n += (t <= 1e-9 || t >= 0.5 - 1e-9);
+  return n;
+}
+
 void expectInBounds(const SolveResult& r) {
   for (double t : r.tau) {
     ASSERT_TRUE(std::isfinite(t));
@@ -50,9 +65,7 @@ void expectInBounds(const SolveResult& r) {
 
 TEST(Solve, StandReachesTarget) {
   const Fixture f = makeFixture(12);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt;
   const Eigen::Vector2d solid_com = xy(f.body.centreOfMass());
   opt.target = solid_com + Eigen::Vector2d(0.6, -0.4);
@@ -82,9 +95,7 @@ TEST(Solve, StandReachesTarget) {
 TEST(Solve, FixedCellsContributeExactly) {
   const Fixture f = makeFixture(8);
   const size_t n = f.grid->size();
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   in.free.assign(n, 1);
   in.fixed = Structure::uniform(f.grid, 0.5);
   std::mt19937 rng(3);
@@ -136,9 +147,7 @@ TEST(Solve, FixedCellsContributeExactly) {
 
 TEST(Solve, SolidStartIsStationary) {
   const Fixture f = makeFixture(6);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   in.tau_init.assign(f.grid->size(), 0.5);
   SolveOptions opt;
   opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1.0, 0.0);
@@ -158,9 +167,7 @@ TEST(Solve, SolidStartIsStationary) {
 
 TEST(Solve, UnreachableTargetIsBestEffort) {
   const Fixture f = makeFixture(8);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt;
   opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0);
   const SolveResult r = solveContinuous(in, opt);
@@ -177,16 +184,12 @@ TEST(Solve, UnreachableTargetIsBestEffort) {
   // every cell has a gradient of order 6 D w^2 |c_i - c| r / V).
   EXPECT_LT(r.projected_gradient, 1e-8) << r.message;
   // Most cells end on a bound (the projected gradient pushes everything one way).
-  size_t on_bound = 0;
-  for (double t : r.tau) on_bound += (t <= 1e-9 || t >= 0.5 - 1e-9);
-  EXPECT_GT(on_bound, r.tau.size() / 2);
+  EXPECT_GT(cellsOnABound(r), r.tau.size() / 2);
 }
 
 TEST(Solve, ThreadCountDoesNotChangeTau) {
   const Fixture f = makeFixture(10);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt;
   opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.7, 1.1);
   opt.num_threads = 1;
@@ -204,9 +207,7 @@ TEST(Solve, ThreadCountDoesNotChangeTau) {
 
 TEST(Solve, SpinReducesEnergy) {
   const Fixture f = makeFixture(6);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt;
   opt.goal = Goal::kSpin;
   const Eigen::Vector3d c = f.body.centreOfMass();
@@ -256,9 +257,7 @@ SolveOptions lowRank(SolveOptions opt) {
 
 TEST(SolveLowRank, StandReachesTarget) {
   const Fixture f = makeFixture(12);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt = lowRank(SolveOptions());
   opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.6, -0.4);
   const SolveResult r = solveContinuous(in, opt);
@@ -279,9 +278,7 @@ TEST(SolveLowRank, StandReachesTarget) {
 
 TEST(SolveLowRank, UnreachableTargetIsKktAndNoWorseThanCeres) {
   const Fixture f = makeFixture(8);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt;
   opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0);
   opt.method = SolveMethod::kCeres;
@@ -293,17 +290,13 @@ TEST(SolveLowRank, UnreachableTargetIsKktAndNoWorseThanCeres) {
   EXPECT_LE(r.final_cost, ceres.final_cost * (1.0 + 1e-9)) << r.brief_report;
   const Eigen::Vector3d com = independentCom(f, r.structure);
   EXPECT_LT((r.com - com).norm(), 1e-9);
-  size_t on_bound = 0;
-  for (double t : r.tau) on_bound += (t <= 1e-9 || t >= 0.5 - 1e-9);
-  EXPECT_GT(on_bound, r.tau.size() / 2);
+  EXPECT_GT(cellsOnABound(r), r.tau.size() / 2);
 }
 
 // Several pass blocks (10,648 cells): identical tau at 1 and 2 TBB threads.
 TEST(SolveLowRank, ThreadCountDoesNotChangeTau) {
   const Fixture f = makeFixture(22);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0.7, 1.1), Eigen::Vector2d(400.0, 0.0)}) {
     SolveOptions opt = lowRank(SolveOptions());
     opt.target = xy(f.body.centreOfMass()) + shift;
@@ -324,9 +317,7 @@ TEST(SolveLowRank, ThreadCountDoesNotChangeTau) {
 
 TEST(SolveLowRank, SpinReducesEnergy) {
   const Fixture f = makeFixture(6);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt = lowRank(SolveOptions());
   opt.goal = Goal::kSpin;
   const Eigen::Vector3d c = f.body.centreOfMass();
@@ -345,9 +336,7 @@ TEST(SolveLowRank, SpinReducesEnergy) {
 TEST(SolveLowRank, FixedCellsAndWarmStart) {
   const Fixture f = makeFixture(7);
   const size_t n = f.grid->size();
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   in.free.assign(n, 1);
   in.fixed = Structure::uniform(f.grid, 0.5);
   for (size_t c = 0; c < n; c += 3) {
@@ -370,9 +359,7 @@ TEST(SolveLowRank, FixedCellsAndWarmStart) {
 
 TEST(SolveLowRank, AutoChoosesByGridSize) {
   const Fixture f = makeFixture(6);
-  SolveInput in;
-  in.body = f.body;
-  in.grid = f.grid;
+  SolveInput in = inputOf(f);
   SolveOptions opt;
   opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.2, 0.1);
   EXPECT_EQ(opt.method, SolveMethod::kAuto);
