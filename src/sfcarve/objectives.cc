@@ -1,12 +1,10 @@
 #include "sfcarve/objectives.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "sfcarve/blocks.h"
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/print_model.h"
@@ -16,21 +14,6 @@ namespace sfcarve {
 namespace {
 
 bool finite(double x) { return std::isfinite(x); }
-
-// Runs f(b) for b in [0, num_blocks): TBB-parallel when there is more than one block.
-template <typename F>
-void forEachBlock(size_t num_blocks, const F& f) {
-  if (num_blocks <= 1) {
-    if (num_blocks == 1) f(0);
-    return;
-  }
-  tbb::parallel_for(
-      tbb::blocked_range<size_t>(0, num_blocks, 1),
-      [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t b = r.begin(); b < r.end(); ++b) f(b);
-      },
-      tbb::simple_partitioner());
-}
 
 // Spin residuals from the central second moment C and the com offset (mm) from the spin
 // point across the axis (d_b, d_c). Returns false when I_aa <= 0.
@@ -157,13 +140,10 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
     double s1[3] = {0.0, 0.0, 0.0};
     double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};  // xx yy zz xy yz zx
   };
-  const size_t bs = sum_block_ > 0 ? sum_block_ : std::max<size_t>(n, 1);
-  const size_t num_blocks = (n + bs - 1) / bs;
-  std::vector<Sums> part(std::max<size_t>(num_blocks, 1));
-  auto sumBlock = [&](size_t b) {
+  std::vector<Sums> part(std::max<size_t>(numBlocks(n, sum_block_), 1));
+  auto sumBlock = [&](size_t begin, size_t end, size_t b) {
     Sums& s = part[b];
-    const size_t end = std::min(n, (b + 1) * bs);
-    for (size_t i = b * bs; i < end; ++i) {
+    for (size_t i = begin; i < end; ++i) {
       const double t = tau_at(i);
       const double w = std::max(0.0, 1.0 - 2.0 * t);
       // Removed-volume factors (print_model.h); the solid model keeps its original expressions.
@@ -185,7 +165,7 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
       }
     }
   };
-  forEachBlock(num_blocks, sumBlock);
+  forEachBlock(n, sum_block_, sumBlock);
   double s0 = 0.0, s5 = 0.0;
   double s1[3] = {0.0, 0.0, 0.0};
   double s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
@@ -206,9 +186,8 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
     residuals[1] = com.y() + ref_.y() - spec_.target.y();
     // dc/dtau_i = 6 D w_i^2 (c_i - c) / V (print model: -D dg3_i (c_i - c) / V).
     const double k = 6.0 * det_ / v;
-    forEachBlock(num_blocks, [&](size_t b) {
-      const size_t end = std::min(n, (b + 1) * bs);
-      for (size_t i = b * bs; i < end; ++i) {
+    forEachBlock(n, sum_block_, [&](size_t begin, size_t end, size_t) {
+      for (size_t i = begin; i < end; ++i) {
         double* j = jac_at(i);
         if (!j) continue;
         const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
@@ -241,9 +220,8 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
                qbc = inertia(b, cc) * inv, qba = inertia(b, a) * inv,
                qca = inertia(cc, a) * inv;
   const double ktr = aat_.trace();
-  forEachBlock(num_blocks, [&](size_t blk) {
-    const size_t end = std::min(n, (blk + 1) * bs);
-    for (size_t i = blk * bs; i < end; ++i) {
+  forEachBlock(n, sum_block_, [&](size_t begin, size_t end, size_t) {
+    for (size_t i = begin; i < end; ++i) {
       double* j = jac_at(i);
       if (!j) continue;
       const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));

@@ -4,9 +4,6 @@
 #define SFCARVE_CANCEL_CERES
 #include "sfcarve/cancel_hooks.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
@@ -14,6 +11,7 @@
 #include <limits>
 #include <sstream>
 
+#include "sfcarve/blocks.h"
 #include "sfcarve/error.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/print_model.h"
@@ -96,23 +94,13 @@ constexpr int kMaxK = 7;  // residuals at most
 using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxK, kMaxK>;
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxK, 1>;
 
-// Runs f(b) for every block b of kBlock cells out of m (TBB-parallel), collecting one T per
-// block; returns the blocks' values in block order (the caller sums them in that order).
+// Runs f(begin, end, &value) for every block of kBlock cells out of m (blocks.h), collecting
+// one T per block; returns the blocks' values in block order (the caller sums them in that
+// order).
 template <typename T, typename F>
 std::vector<T> mapBlocks(size_t m, const T& zero, const F& f) {
-  const size_t num_blocks = (m + kBlock - 1) / kBlock;
-  std::vector<T> out(num_blocks, zero);
-  auto run = [&](size_t b) { f(b * kBlock, std::min(m, (b + 1) * kBlock), &out[b]); };
-  if (num_blocks == 1) {
-    run(0);
-  } else if (num_blocks > 1) {
-    tbb::parallel_for(
-        tbb::blocked_range<size_t>(0, num_blocks, 1),
-        [&](const tbb::blocked_range<size_t>& r) {
-          for (size_t b = r.begin(); b < r.end(); ++b) run(b);
-        },
-        tbb::simple_partitioner());
-  }
+  std::vector<T> out(numBlocks(m, kBlock), zero);
+  forEachBlock(m, kBlock, [&](size_t b, size_t e, size_t blk) { f(b, e, &out[blk]); });
   return out;
 }
 
