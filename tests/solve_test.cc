@@ -205,20 +205,24 @@ TEST(Solve, ThreadCountDoesNotChangeTau) {
   EXPECT_EQ(b.tau, c.tau);
 }
 
-TEST(Solve, SpinReducesEnergy) {
-  const Fixture f = makeFixture(6);
-  SolveInput in = inputOf(f);
-  SolveOptions opt;
-  opt.goal = Goal::kSpin;
+// Solves the spin goal about a point beside and below the fixture's com with *opt (goal and
+// spin point set here) and checks that the energy fell and that final_cost is the spin energy
+// of the returned structure, computed independently.
+SolveResult expectSpinEnergyFalls(const Fixture& f, SolveOptions* opt) {
+  opt->goal = Goal::kSpin;
   const Eigen::Vector3d c = f.body.centreOfMass();
-  opt.spin_point = Eigen::Vector3d(c.x() + 0.5, c.y() - 0.3, c.z() - 10.0);
-  const SolveResult r = solveContinuous(in, opt);
+  opt->spin_point = Eigen::Vector3d(c.x() + 0.5, c.y() - 0.3, c.z() - 10.0);
+  const SolveResult r = solveContinuous(inputOf(f), *opt);
   expectInBounds(r);
   EXPECT_LT(r.final_cost, r.initial_cost);
-  // final_cost is the spin energy of the returned structure, computed independently.
-  const ObjectiveSpec spec = opt.objective();
-  EXPECT_NEAR(r.final_cost, energy(f.body - voidMoments(r.structure), spec),
+  EXPECT_NEAR(r.final_cost, energy(f.body - voidMoments(r.structure), opt->objective()),
               1e-9 * std::max(1.0, r.final_cost));
+  return r;
+}
+
+TEST(Solve, SpinReducesEnergy) {
+  SolveOptions opt;
+  expectSpinEnergyFalls(makeFixture(6), &opt);
 }
 
 TEST(Solve, BadInputThrows) {
@@ -317,19 +321,10 @@ TEST(SolveLowRank, ThreadCountDoesNotChangeTau) {
 
 TEST(SolveLowRank, SpinReducesEnergy) {
   const Fixture f = makeFixture(6);
-  SolveInput in = inputOf(f);
   SolveOptions opt = lowRank(SolveOptions());
-  opt.goal = Goal::kSpin;
-  const Eigen::Vector3d c = f.body.centreOfMass();
-  opt.spin_point = Eigen::Vector3d(c.x() + 0.5, c.y() - 0.3, c.z() - 10.0);
-  const SolveResult r = solveContinuous(in, opt);
-  expectInBounds(r);
-  EXPECT_LT(r.final_cost, r.initial_cost);
-  const ObjectiveSpec spec = opt.objective();
-  EXPECT_NEAR(r.final_cost, energy(f.body - voidMoments(r.structure), spec),
-              1e-9 * std::max(1.0, r.final_cost));
+  const SolveResult r = expectSpinEnergyFalls(f, &opt);
   opt.method = SolveMethod::kCeres;
-  const SolveResult ceres = solveContinuous(in, opt);
+  const SolveResult ceres = solveContinuous(inputOf(f), opt);
   EXPECT_LE(r.final_cost, ceres.final_cost * 1.01) << r.brief_report << " / " << ceres.brief_report;
 }
 
