@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <new>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -130,6 +131,14 @@ TEST(Cli, HelpAndUsage) {
     for (const char* code : {"0 ok", "1 a check failed", "2 bad input", "3 goal not reachable",
                              "4 internal error"})
       EXPECT_NE(text.find(code), std::string::npos) << code << " missing in:\n" << text;
+  // Defaults read as typed: "0.1", not Boost's 17 digits of the double ("0.10000000000000001").
+  const std::regex long_number("[0-9]\\.[0-9]{7,}");
+  for (const char* cmd : {"carve --help", "verify --help", "voxelize --help", "section --help"}) {
+    const CliRun c = run(cmd);
+    EXPECT_EQ(c.code, 0) << cmd;
+    EXPECT_FALSE(std::regex_search(c.out, long_number)) << cmd << ":\n" << c.out;
+  }
+  EXPECT_NE(run("carve --help").out.find("--contact-eps arg (=0.1)"), std::string::npos);
   const CliRun v = run("voxelize --help");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("--cell"), std::string::npos);

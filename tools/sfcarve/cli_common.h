@@ -1,5 +1,6 @@
 // Shared helpers of the CLI subcommands (thin layer over the library).
 #pragma once
+#include <boost/program_options.hpp>
 #include <tbb/global_control.h>
 #include <unistd.h>
 
@@ -15,6 +16,19 @@
 #include "sfcarve/progress.h"
 
 namespace sfcarve::cli {
+
+// A number as --help shows its default: "%g" ("0.1"), not the 17 digits Boost prints for a
+// double ("0.10000000000000001").
+inline std::string shortNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// A double option with a default, shown in --help as shortNumber(dflt).
+inline boost::program_options::typed_value<double>* numberValue(double* v, double dflt) {
+  return boost::program_options::value(v)->default_value(dflt, shortNumber(dflt));
+}
 
 // Sets the TBB thread count once for the process (0 = all cores).
 inline std::unique_ptr<tbb::global_control> setThreads(int n) {

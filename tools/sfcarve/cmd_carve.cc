@@ -81,19 +81,19 @@ int runCarve(int argc, char** argv) {
       ("target", po::value(&target), "stand target X,Y in mm (default: centre of the contact region)")
       ("axis", po::value(&axis), "yoyo: the horizontal spin axis, x | y (spin: z)")
       ("spin-point", po::value(&spin_point), "spin/yoyo: a point X,Y,Z (mm, world) of the spin axis (default spin: the lowest point of a pointed bottom, else the centre of the contact region; yoyo: the centre of the bounding box)")
-      ("w-spin", po::value(&co.w_spin)->default_value(co.w_spin), "spin/yoyo: weight of E_spin = (I11^2 + I22^2 + 2 I12^2) / I33^2 (axis 3 = spin axis)")
-      ("w-com", po::value(&co.w_com)->default_value(co.w_com), "spin/yoyo: weight of E_com, the squared distance (mm^2) of the centre of mass from the spin axis, per mm^2")
-      ("w-axis", po::value(&co.w_axis)->default_value(co.w_axis), "spin/yoyo: weight of E_axis = (I13^2 + I23^2) / I33^2 (the spin axis is a principal axis)")
-      ("spin-tol-deg", po::value(&co.spin_tol.axis_deg)->default_value(co.spin_tol.axis_deg), "spin/yoyo goal: the largest-moment principal axis at most this far from the spin axis, degrees")
-      ("spin-tol-mm", po::value(&co.spin_tol.com_mm)->default_value(co.spin_tol.com_mm), "spin/yoyo goal: the centre of mass at most this far from the spin axis, mm")
-      ("contact-eps", po::value(&co.contact_eps_mm)->default_value(0.1), "height above the lowest point that counts as ground contact, mm")
-      ("min-margin", po::value(&co.min_margin_mm)->default_value(1.0), "stand goal: the centre of mass must be at least this far inside the support polygon, mm")
-      ("max-base-cut", po::value(&bs.max_cut_mm)->default_value(3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
-      ("tmin", po::value(&co.t_min_mm)->default_value(0.25), "minimum printable wall (perpendicular), mm")
+      ("w-spin", numberValue(&co.w_spin, co.w_spin), "spin/yoyo: weight of E_spin = (I11^2 + I22^2 + 2 I12^2) / I33^2 (axis 3 = spin axis)")
+      ("w-com", numberValue(&co.w_com, co.w_com), "spin/yoyo: weight of E_com, the squared distance (mm^2) of the centre of mass from the spin axis, per mm^2")
+      ("w-axis", numberValue(&co.w_axis, co.w_axis), "spin/yoyo: weight of E_axis = (I13^2 + I23^2) / I33^2 (the spin axis is a principal axis)")
+      ("spin-tol-deg", numberValue(&co.spin_tol.axis_deg, co.spin_tol.axis_deg), "spin/yoyo goal: the largest-moment principal axis at most this far from the spin axis, degrees")
+      ("spin-tol-mm", numberValue(&co.spin_tol.com_mm, co.spin_tol.com_mm), "spin/yoyo goal: the centre of mass at most this far from the spin axis, mm")
+      ("contact-eps", numberValue(&co.contact_eps_mm, 0.1), "height above the lowest point that counts as ground contact, mm")
+      ("min-margin", numberValue(&co.min_margin_mm, 1.0), "stand goal: the centre of mass must be at least this far inside the support polygon, mm")
+      ("max-base-cut", numberValue(&bs.max_cut_mm, 3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
+      ("tmin", numberValue(&co.t_min_mm, 0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
       ("no-refine", po::bool_switch(&no_refine), "skip the post-dither refinement (local search on the exact energy)")
       ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: 4 or 8 when that puts at least 1.5 samples across the thinnest wall, 2 tmin, else 16)")
-      ("adaptivity", po::value(&co.voids.adaptivity)->default_value(1.0), "volumeToMesh adaptivity of the voids, [0, 1]");
+      ("adaptivity", numberValue(&co.voids.adaptivity, 1.0), "volumeToMesh adaptivity of the voids, [0, 1]");
   po::options_description all;
   all.add(main).add(modelOptions(f)).add(printOptions(pf));
   auto vm = parseArgs(argc, argv, all);

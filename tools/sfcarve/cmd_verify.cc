@@ -87,7 +87,7 @@ int runVerify(int argc, char** argv) {
       ("json", po::value(&json_path), "write the machine-readable report to FILE")
       ("layer", po::value(&opt.layer_mm)->default_value(opt.layer_mm, "0.2"),
        "layer height, mm")
-      ("max-overhang", po::value(&opt.max_overhang_deg)->default_value(opt.max_overhang_deg),
+      ("max-overhang", numberValue(&opt.max_overhang_deg, opt.max_overhang_deg),
        "largest overhang over voids, degrees from vertical: material may reach "
        "layer*tan(angle) + one pixel beyond the layer below")
       ("pixel", po::value(&opt.pixel_mm)->default_value(opt.pixel_mm, "0.05"),
@@ -98,14 +98,14 @@ int runVerify(int argc, char** argv) {
        "height band above the lowest point that touches the ground, mm")
       ("spin", po::bool_switch(&opt.spin),
        "report spin properties (E_spin, axis angle, com offset); informational")
-      ("max-spin-energy", po::value(&opt.max_spin_energy)->default_value(0.0),
+      ("max-spin-energy", numberValue(&opt.max_spin_energy, 0.0),
        "with --spin: fail when E_spin exceeds this (0 = off)")
-      ("max-axis-angle", po::value(&opt.max_axis_angle_deg)->default_value(0.0),
+      ("max-axis-angle", numberValue(&opt.max_axis_angle_deg, 0.0),
        "with --spin: fail when the largest principal axis is farther from the spin axis, "
        "degrees (0 = off)")
       ("spin-tol-deg", po::value(&spin_tol_deg),
        "with --spin: same as --max-axis-angle (the name sfcarve carve uses)")
-      ("spin-tol-mm", po::value(&opt.max_com_offset_mm)->default_value(0.0),
+      ("spin-tol-mm", numberValue(&opt.max_com_offset_mm, 0.0),
        "with --spin: fail when the centre of mass is farther from the spin axis, mm (0 = off)")
       ("axis", po::value(&axis)->default_value("z"),
        "with --spin: the spin axis, z (a top) or x | y (a yo-yo, carve --goal yoyo)")
@@ -118,7 +118,7 @@ int runVerify(int argc, char** argv) {
        "input axis that points up: x|y|z|-x|-y|-z")
       ("units", po::value(&read.units)->default_value(read.units),
        "units of the input: mm|cm|m|in")
-      ("scale", po::value(&read.scale)->default_value(read.scale),
+      ("scale", numberValue(&read.scale, read.scale),
        "uniform scale applied after unit conversion")
       ("threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")
       ("quiet,q", po::bool_switch(&quiet), "print only the verdict line")
@@ -129,7 +129,7 @@ int runVerify(int argc, char** argv) {
       ("report", po::value(&report_path),
        "with --gcode: a carve's JSON report; prints predicted vs printed centre of mass, the "
        "G-code placed by matching the footprint centroid to the carve's contact region")
-      ("min-margin", po::value(&min_margin)->default_value(0.0),
+      ("min-margin", numberValue(&min_margin, 0.0),
        "with --stand (mesh or --gcode): fail unless the support margin reaches this, mm");
   po::options_description hidden;
   hidden.add_options()("mesh", po::value(&mesh_path), "input mesh");

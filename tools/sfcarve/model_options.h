@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <string>
 
+#include "cli_common.h"
 #include "sfcarve/error.h"
 #include "sfcarve/prepare.h"
 
@@ -23,12 +24,12 @@ inline po::options_description modelOptions(ModelFlags& f) {
   d.add_options()
       ("grid", po::value(&f.prepare.grid_name), "level-set grid to use from a .vdb input (default: the first level-set float grid)")
       ("up", po::value(&f.prepare.read.up)->default_value("z"), "input axis that points up: x|y|z|-x|-y|-z")
-      ("scale", po::value(&f.prepare.read.scale)->default_value(1.0), "uniform scale applied after unit conversion")
+      ("scale", numberValue(&f.prepare.read.scale, 1.0), "uniform scale applied after unit conversion")
       ("units", po::value(&f.prepare.read.units)->default_value("mm"), "units of the input: mm|cm|m|in")
       ("voxel", po::value(&f.prepare.shell.voxel_mm)->default_value(0.0, "auto"), "level-set voxel size, mm (auto: cell/5, bounded by the model size)")
-      ("shell", po::value(&f.prepare.shell.shell_mm)->default_value(0.5), "solid outer wall kept uncarved, mm")
+      ("shell", numberValue(&f.prepare.shell.shell_mm, 0.5), "solid outer wall kept uncarved, mm")
       ("cell", po::value(&f.prepare.lattice.cell_mm)->default_value(0.0, "auto"), "lattice cell edge length, mm (auto: ~30k cells in the body)")
-      ("alpha", po::value(&f.prepare.lattice.alpha_deg)->default_value(30.0), "wall angle from vertical, degrees, in (0, 60]")
+      ("alpha", numberValue(&f.prepare.lattice.alpha_deg, 30.0), "wall angle from vertical, degrees, in (0, 60]")
       ("base-cut", po::value(&f.base_cut), "cut the model flat at (lowest z + MM) first and cap the cut: the cap is the contact region (carve also takes `auto`)")
       ("max-cells", po::value(&f.prepare.limits.max_cells)->default_value(4e6, "4e6"), "refuse (exit 2, before any work) a lattice estimated above this many cells")
       ("max-voxels", po::value(&f.prepare.limits.max_voxels)->default_value(3e8, "3e8"), "refuse (exit 2, before any work) a level set estimated above this many voxels")

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_common.h"
 #include "sfcarve/error.h"
 #include "sfcarve/prepare.h"
 #include "sfcarve/print_model.h"
@@ -28,11 +29,11 @@ inline po::options_description printOptions(PrintFlags& f) {
       "print (the mass model; defaults are PrusaSlicer 2.5's built-in settings)");
   const PrintSettings& ps = f.defaults;
   d.add_options()
-      ("infill", po::value(&f.infill)->default_value(1.0), "sparse infill density, (0, 1]; 1 = solid (the paper's model). < 1: optimise the print as sliced (perimeters around every void, skins, infill)")
+      ("infill", numberValue(&f.infill, 1.0), "sparse infill density, (0, 1]; 1 = solid (the paper's model). < 1: optimise the print as sliced (perimeters around every void, skins, infill)")
       ("perimeters", po::value(&f.perimeters)->default_value(ps.perimeters), "perimeter loops around every contour")
-      ("extrusion-width", po::value(&f.extrusion_width)->default_value(ps.extrusion_width_mm), "perimeter extrusion width, mm (PrusaSlicer: 1.125 x the 0.4 mm nozzle)")
+      ("extrusion-width", numberValue(&f.extrusion_width, ps.extrusion_width_mm), "perimeter extrusion width, mm (PrusaSlicer: 1.125 x the 0.4 mm nozzle)")
       ("solid-layers", po::value(&f.solid_layers)->default_value(ps.top_solid_layers), "top and bottom solid layers")
-      ("layer-height", po::value(&f.layer_height)->default_value(ps.layer_height_mm), "layer height, mm")
+      ("layer-height", numberValue(&f.layer_height, ps.layer_height_mm), "layer height, mm")
       ("slicer-config", po::value(&f.slicer_config), "PrusaSlicer .ini: fill_density, perimeters, perimeter_extrusion_width / extrusion_width, top/bottom_solid_layers, layer_height (explicit options override)");
   return d;
 }
