@@ -156,6 +156,33 @@ TEST(Carve, TminThickerThanHalfACellIsABadOption) {
   }
 }
 
+// A model prepared without the surface level set (ShellOptions::keep_surface = false) carves
+// for the solid mass model as with it; the print model, which reads the surface, is refused.
+TEST(Carve, WithoutTheSurfaceSameSolidCarveAndThePrintModelIsRefused) {
+  PrepareOptions po;
+  po.lattice.cell_mm = 3.0;
+  const std::string path = writeLean("nosurface", 10, 30).string();
+  const PrepareResult keep = prepare(path, po);
+  po.shell.keep_surface = false;
+  const PrepareResult drop = prepare(path, po);
+  ASSERT_NE(keep.shell.surface, nullptr);
+  EXPECT_EQ(drop.shell.surface, nullptr);
+  ASSERT_EQ(drop.lattice.grid->size(), keep.lattice.grid->size());
+  CarveOptions co;
+  co.voids.samples_per_cell = 4;
+  const CarveResult a = carve(keep, co), b = carve(drop, co);
+  EXPECT_EQ(a.structure.off, b.structure.off);
+  EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
+  co.print.infill_fraction = 0.2;
+  try {
+    carve(drop, co);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadOptions);
+    EXPECT_EQ(e.option(), "ShellOptions::keep_surface");
+  }
+}
+
 // CLI: exit 3 with a clear message for a model that cannot stand, best result still written;
 // bad options fail before any work.
 int runCli(const std::string& args, std::string* err) {

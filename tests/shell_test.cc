@@ -100,6 +100,30 @@ TEST(Shell, ZeroShellKeepsTheSurface) {
   EXPECT_NEAR(r.interior_volume_mm3, 10.0 * 8.0 * 6.0, 1e-9);
 }
 
+TEST(Shell, WithoutTheSurfaceTheInteriorIsTheSame) {
+  const ShellResult keep = boxShell();
+  ShellOptions o;
+  o.voxel_mm = kVoxel;
+  o.shell_mm = kShell;
+  o.keep_surface = false;
+  const ShellResult drop = buildShell(testing::makeBox(kLo, kHi), true, o);
+  EXPECT_EQ(drop.surface, nullptr);
+  ASSERT_NE(keep.surface, nullptr);
+  ASSERT_NE(drop.interior, nullptr);
+  EXPECT_EQ(drop.interior->getName(), "shell");
+  EXPECT_EQ(drop.interior->background(), keep.interior->background());
+  EXPECT_EQ(drop.interior->activeVoxelCount(), keep.interior->activeVoxelCount());
+  EXPECT_EQ(drop.interior_volume_mm3, keep.interior_volume_mm3);
+  // Every value, active or not, tiles included, equals the kept-surface build's.
+  size_t n = 0;
+  openvdb::FloatGrid::ConstAccessor acc = keep.interior->getConstAccessor();
+  for (auto it = drop.interior->cbeginValueAll(); it; ++it, ++n) {
+    ASSERT_EQ(*it, acc.getValue(it.getCoord())) << it.getCoord();
+    ASSERT_EQ(it.isValueOn(), acc.isValueOn(it.getCoord())) << it.getCoord();
+  }
+  EXPECT_GT(n, 1000u);
+}
+
 TEST(Shell, ShellThickerThanTheModelIsABadOption) {
   // The box is 6 mm thick: a 3.5 mm shell leaves nothing.
   try {

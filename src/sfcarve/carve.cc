@@ -118,6 +118,10 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.print = opt.print;
   Moments body = model.body;
   if (!pm.solid()) {
+    if (!model.shell.surface)
+      throwError(ErrorCode::kBadOptions,
+                 "a print model needs the surface level set: prepare with ShellOptions::keep_surface",
+                 "ShellOptions::keep_surface");
     PrintBodyOptions pbo;
     pbo.print = opt.print;
     pbo.ground_z = r.contact.ground_z;

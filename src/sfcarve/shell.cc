@@ -88,7 +88,13 @@ double seconds(std::chrono::steady_clock::time_point t0) {
 // they are replaced by -depth_mm, the band depth, which is still an upper bound on the true
 // signed distance there, so every stored value is >= the true distance (conservative).
 void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
-  r.interior = r.surface->deepCopy();
+  const float background = r.surface->background();
+  if (o.keep_surface) {
+    r.interior = r.surface->deepCopy();
+  } else {
+    r.interior = std::move(r.surface);  // same values as from a copy, one grid in memory
+    r.surface.reset();
+  }
   r.interior->setName("shell");
   const float shift = float(o.shell_mm);
   const float deep = float(-depth_mm);
@@ -97,7 +103,7 @@ void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
     if (!it.isValueOn() && v < 0) v = deep;
     it.setValue(v + shift);
   }
-  r.interior->tree().root().setBackground(r.surface->background() + shift, false);
+  r.interior->tree().root().setBackground(background + shift, false);
   // Voxel estimate of the interior volume (inside voxels and tiles).
   double n = 0;
   const double vox = r.voxel_mm * r.voxel_mm * r.voxel_mm;

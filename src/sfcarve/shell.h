@@ -18,11 +18,17 @@ struct ShellOptions {
   // Distances must be exact (not clamped to the band) at least this deep below the eroded
   // surface, mm: the lattice needs one cell's circumradius. 0 = 3 voxels.
   double reach_mm = 0.0;
+  // Keep ShellResult::surface. Only the print model's body (carve with a print model that is
+  // not solid) reads it after the shell is built. Without it `interior` is made from the
+  // surface in place instead of from a copy: one grid less (about 230 MB at a million cells)
+  // for the rest of the run, same interior values.
+  bool keep_surface = true;
   bool IsValid(std::string* error) const;
 };
 
 struct ShellResult {
-  openvdb::FloatGrid::Ptr surface;   // SDF of the outer surface, world mm, < 0 inside
+  openvdb::FloatGrid::Ptr surface;   // SDF of the outer surface, world mm, < 0 inside (null
+                                     // unless ShellOptions::keep_surface)
   openvdb::FloatGrid::Ptr interior;  // SDF of the carvable region (= surface + shell_mm), mm
   TriMesh outer;                     // outer surface used for integrals and output, world mm
   bool outer_rebuilt = false;        // true when `outer` was rebuilt from the level set

@@ -94,6 +94,7 @@ RunRecord runOnce(const std::string& model_path, double cell_mm, double tmin_mm,
   const auto t0 = Clock::now();
   sfcarve::PrepareOptions po;
   po.lattice.cell_mm = cell_mm;
+  po.shell.keep_surface = false;  // as `sfcarve carve` without a print model
   sfcarve::PrepareResult model = sfcarve::prepare(model_path, po);
   rec.stage[0] = model.read_seconds;
   rec.stage[1] = model.shell.seconds;

@@ -123,6 +123,7 @@ int runCarve(int argc, char** argv) {
     throw Error(ErrorCode::kBadOptions, "--base-cut auto is for --goal stand");
   co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   if (!co.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  f.prepare.shell.keep_surface = co.print.infill_fraction < 1.0;  // only the print model reads it
   {
     std::error_code ec;
     std::filesystem::create_directories(outdir, ec);
