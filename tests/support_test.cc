@@ -420,5 +420,50 @@ TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
   EXPECT_GT(refused_boundary, 0);
 }
 
+// sortFacesByLevel() gives std::sort's faceLess order, both on faces listed in (i, j, k, axis)
+// order (its linear path) and on shuffled ones (its fallback).
+TEST(Support, SortFacesByLevelMatchesSortByFaceLess) {
+  std::mt19937 rng(21);
+  std::vector<Face> lex;
+  for (int i = -3; i < 4; ++i)
+    for (int j = -2; j < 3; ++j)
+      for (int k = 0; k < 5; ++k)
+        for (int a = 0; a < 3; ++a)
+          if (rng() % 3 == 0) lex.push_back(Face{a, Ijk(i, j, k)});
+  ASSERT_GT(lex.size(), 50u);
+  std::vector<Face> expect = lex;
+  std::sort(expect.begin(), expect.end(), faceLess);
+  ASSERT_NE(expect, lex);  // the two orders differ, so the test can fail
+  std::vector<Face> got = lex;
+  sortFacesByLevel(&got);
+  EXPECT_EQ(got, expect);
+  std::shuffle(lex.begin(), lex.end(), rng);
+  sortFacesByLevel(&lex);
+  EXPECT_EQ(lex, expect);
+}
+
+// absentFaces(): exactly the interior faces opened so far (found here from the materialised
+// structure), sorted by faceLess.
+TEST(Support, AbsentFacesAreTheOpenedInteriorFaces) {
+  std::mt19937 rng(5);
+  const auto grid = randomGrid(&rng, 8, 0.8);
+  SupportState st(Structure::uniform(grid, 0.2));
+  const std::vector<int32_t> slots = interiorSlots(st);
+  std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
+  for (int step = 0; step < 60; ++step) st.setPresent({slots[pick(rng)]}, false);
+  Structure m = Structure::uniform(grid, 0.2);
+  st.applyOpenings(&m);
+  std::vector<Face> expect;
+  for (const Ijk& c : grid->cells)
+    for (int a = 0; a < 3; ++a) {
+      Ijk below = c;
+      below[a] -= 1;
+      if (grid->carvable(below) && m.faceMaterial(a, c) == 0.0) expect.push_back(Face{a, c});
+    }
+  std::sort(expect.begin(), expect.end(), faceLess);
+  ASSERT_GT(expect.size(), 30u);
+  EXPECT_EQ(st.absentFaces(), expect);
+}
+
 }  // namespace
 }  // namespace sfcarve

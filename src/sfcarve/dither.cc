@@ -60,7 +60,7 @@ void relabelCavities(DitherResult* d) {
       links.emplace_back(int32_t(c), b);
     }
   }
-  std::sort(d->opened_faces.begin(), d->opened_faces.end(), faceLess);
+  sortFacesByLevel(&d->opened_faces);  // made in (cell id, axis) order
   d->num_opened_faces = int64_t(d->opened_faces.size());
   d->cavity = labelCavities(g.size(), links, &d->num_cavities);
 }
@@ -101,7 +101,6 @@ DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vect
   SupportState state(r.structure);  // every face present
   std::vector<uint8_t> in_a(n, 0);
   std::vector<std::pair<int32_t, int32_t>> links;  // opened faces as (lower cell, upper cell)
-  std::vector<int32_t> opened;                     // opened slots
   std::vector<int32_t> trial;
 
   // Kept cavities of the previous iteration.
@@ -135,7 +134,6 @@ DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vect
       kept[size_t(id)] = 1;
       ++r.num_kept_cavities;
       for (const int32_t sl : faces_of[size_t(id)]) {
-        opened.push_back(sl);
         links.emplace_back(state.neighbors(sl / 3)[size_t(2 * (sl % 3))], sl / 3);
       }
     }
@@ -171,7 +169,6 @@ DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vect
         continue;
       }
       for (const int32_t sl : trial) {
-        opened.push_back(sl);
         links.emplace_back(state.neighbors(sl / 3)[size_t(2 * (sl % 3))], sl / 3);
       }
       in_a[size_t(vj)] = 1;
@@ -180,9 +177,7 @@ DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vect
   }
 
   state.applyOpenings(&r.structure);
-  r.opened_faces.reserve(opened.size());
-  for (const int32_t sl : opened) r.opened_faces.push_back(state.face(sl));
-  std::sort(r.opened_faces.begin(), r.opened_faces.end(), faceLess);
+  r.opened_faces = state.absentFaces();  // every face opened above, sorted by faceLess
   r.num_opened_faces = int64_t(r.opened_faces.size());
   r.cavity = labelCavities(n, links, &r.num_cavities);
   r.num_face_evaluations = state.evaluations();

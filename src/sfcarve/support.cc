@@ -4,6 +4,7 @@
 #include <functional>
 #include <string>
 
+#include "sfcarve/blocks.h"
 #include "sfcarve/error.h"
 
 namespace sfcarve {
@@ -14,6 +15,34 @@ bool faceLess(const Face& a, const Face& b) {
   for (int d = 0; d < 3; ++d)
     if (a.v[d] != b.v[d]) return a.v[d] < b.v[d];
   return a.axis < b.axis;
+}
+
+void sortFacesByLevel(std::vector<Face>* faces) {
+  std::vector<Face>& f = *faces;
+  if (f.size() < 2) return;
+  const auto lexLess = [](const Face& a, const Face& b) {
+    for (int d = 0; d < 3; ++d)
+      if (a.v[d] != b.v[d]) return a.v[d] < b.v[d];
+    return a.axis < b.axis;
+  };
+  bool lex = true;
+  int lo = f[0].v.sum(), hi = lo;
+  for (size_t k = 1; k < f.size(); ++k) {
+    lex = lex && lexLess(f[k - 1], f[k]);
+    lo = std::min(lo, f[k].v.sum());
+    hi = std::max(hi, f[k].v.sum());
+  }
+  if (!lex) {
+    std::sort(f.begin(), f.end(), faceLess);
+    return;
+  }
+  // Stable by level: within a level the (i, j, k, axis) order is kept, which is faceLess.
+  std::vector<size_t> start(size_t(hi - lo) + 2, 0);
+  for (const Face& x : f) ++start[size_t(x.v.sum() - lo) + 1];
+  for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  std::vector<Face> out(f.size());
+  for (const Face& x : f) out[start[size_t(x.v.sum() - lo)]++] = x;
+  f.swap(out);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -87,71 +116,93 @@ SupportState::SupportState(const Structure& s) {
   const CellGrid& g = *grid_;
   const size_t n = g.size();
   if (s.off.size() != n) throwError(ErrorCode::kInternal, "SupportState: offsets/grid mismatch");
-  nbr_.resize(n);
-  for (size_t c = 0; c < n; ++c) {
-    const Ijk& p = g.cells[c];
-    for (int a = 0; a < 3; ++a) {
-      Ijk q = p;
-      q[a] -= 1;
-      nbr_[c][2 * a] = g.find(q);
-      q[a] += 2;
-      nbr_[c][2 * a + 1] = g.find(q);
-    }
-  }
+  // Every table below is a pure function of the grid (and of s for presence), filled by cells
+  // or slots in parallel blocks that write disjoint entries: the result does not depend on the
+  // thread count. The vectors do not zero their memory first (DefaultInit), so each page is
+  // first touched by the block that fills it.
+  constexpr size_t kBlock = 4096;
   const size_t ns = 6 * n;
-  kind_.assign(ns, kUnused);
-  level_.assign(ns, 0);
-  present_.assign(ns, 0);
-  supported_.assign(ns, 1);
-  queued_.assign(ns, 0);
-  holders_.assign(ns, {-1, -1, -1, -1});
-  dependents_.assign(ns, {-1, -1, -1, -1});
-  for (size_t c = 0; c < n; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      const size_t lo = 3 * c + size_t(a), hi = 3 * n + 3 * c + size_t(a);
-      const int lvl = g.cells[c].sum();
-      level_[lo] = lvl;      // F_a(cell c)
-      level_[hi] = lvl + 1;  // F_a(cell c + e_a)
-      if (nbr_[c][2 * a] >= 0) {
-        kind_[lo] = kInterior;
-        present_[lo] = s.faceMaterial(a, g.cells[c]) > 0.0;
-      } else {
-        kind_[lo] = kBoundary;
-        present_[lo] = 1;
-      }
-      if (nbr_[c][2 * a + 1] < 0) {
-        kind_[hi] = kBoundary;
-        present_[hi] = 1;
-      }
-    }
-  }
-  // Holder and dependent tables, by lattice arithmetic on canonical slots.
-  const auto slotAt = [&](int a, const Ijk& v) -> int32_t {
-    const int32_t up = g.find(v);
-    if (up >= 0) return 3 * up + a;
-    Ijk below = v;
-    below[a] -= 1;
-    const int32_t dn = g.find(below);
-    return dn >= 0 ? int32_t(3 * n) + 3 * dn + a : -1;
-  };
+  nbr_.resize(n);
+  kind_.resize(ns);
+  level_.resize(ns);
+  present_.resize(ns);
+  supported_.resize(ns);
+  queued_.resize(ns);
+  holders_.resize(ns);
+  dependents_.resize(ns);
   const auto unit = [](int axis) {
     Ijk e = Ijk::Zero();
     e[axis] = 1;
     return e;
   };
-  for (size_t sl = 0; sl < ns; ++sl) {
-    if (kind_[sl] == kUnused) continue;
-    const Face f = face(int32_t(sl));
-    const int a = f.axis;
-    for (int t = 0; t < 2; ++t) {
-      const int b = (a + 1 + t) % 3, cc = 3 - a - b;  // edge (v, e_b)
-      holders_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v - unit(cc)));
-      holders_[sl][size_t(2 * t + 1)] = slotAt(cc, Ijk(f.v - unit(a)));
-      // F_a(v) holds F_a(v + e_y) and F_y(v + e_y), y != a (here y = b).
-      dependents_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v + unit(b)));
-      dependents_[sl][size_t(2 * t + 1)] = slotAt(b, Ijk(f.v + unit(b)));
+  // Per block: whether every tracked face is present.
+  std::vector<uint8_t> all_present(numBlocks(n, kBlock), 1);
+  // Per cell c at p: its neighbours and its six slots, F_a(p) (slot 3c + a) and F_a(p + e_a)
+  // (3n + 3c + a). Every holder and dependent of these faces is a face F_x(w) with w and w - e_x
+  // in p + {-1, 0, 1}^3, so the 27 cell ids around p are looked up once.
+  forEachBlock(n, kBlock, [&](size_t begin, size_t end, size_t block) {
+    for (size_t c = begin; c < end; ++c) {
+      const Ijk& p = g.cells[c];
+      int32_t around[27];
+      for (int z = -1; z <= 1; ++z)
+        for (int y = -1; y <= 1; ++y)
+          for (int x = -1; x <= 1; ++x)
+            around[(x + 1) + 3 * (y + 1) + 9 * (z + 1)] = g.find(Ijk(p + Ijk(x, y, z)));
+      const auto idAt = [&](const Ijk& o) {
+        return around[(o.x() + 1) + 3 * (o.y() + 1) + 9 * (o.z() + 1)];
+      };
+      // Canonical slot of F_x(p + o), -1 for a shell face.
+      const auto slotAt = [&](int x, const Ijk& o) -> int32_t {
+        const int32_t up = idAt(o);
+        if (up >= 0) return 3 * up + x;
+        const int32_t dn = idAt(Ijk(o - unit(x)));
+        return dn >= 0 ? int32_t(3 * n) + 3 * dn + x : -1;
+      };
+      for (int a = 0; a < 3; ++a) {
+        nbr_[c][2 * a] = idAt(Ijk(-unit(a)));
+        nbr_[c][2 * a + 1] = idAt(unit(a));
+      }
+      const int lvl = p.sum();
+      for (int a = 0; a < 3; ++a) {
+        const size_t lo = 3 * c + size_t(a), hi = 3 * n + 3 * c + size_t(a);
+        level_[lo] = lvl;      // F_a(cell c)
+        level_[hi] = lvl + 1;  // F_a(cell c + e_a)
+        const int32_t below = nbr_[c][2 * a];
+        if (below >= 0) {
+          kind_[lo] = kInterior;
+          present_[lo] = s.off[size_t(below)][size_t(2 * a + 1)] + s.off[c][size_t(2 * a)] > 0.0;
+          if (!present_[lo]) all_present[block] = 0;
+        } else {
+          kind_[lo] = kBoundary;
+          present_[lo] = 1;
+        }
+        kind_[hi] = nbr_[c][2 * a + 1] < 0 ? kBoundary : kUnused;
+        present_[hi] = nbr_[c][2 * a + 1] < 0 ? 1 : 0;
+        supported_[lo] = supported_[hi] = 1;
+        queued_[lo] = queued_[hi] = 0;
+        holders_[hi] = dependents_[hi] = {-1, -1, -1, -1};
+        // The face F_a(v) with v = p + o: holders of its lower edges and the faces it holds.
+        for (int side = 0; side < 2; ++side) {
+          const size_t sl = side == 0 ? lo : hi;
+          if (kind_[sl] == kUnused) continue;
+          const Ijk o = side == 0 ? Ijk::Zero() : unit(a);
+          for (int t = 0; t < 2; ++t) {
+            const int bb = (a + 1 + t) % 3, cc = 3 - a - bb;  // edge (v, e_bb)
+            holders_[sl][size_t(2 * t)] = slotAt(a, Ijk(o - unit(cc)));
+            holders_[sl][size_t(2 * t + 1)] = slotAt(cc, Ijk(o - unit(a)));
+            // F_a(v) holds F_a(v + e_y) and F_y(v + e_y), y != a (here y = bb).
+            dependents_[sl][size_t(2 * t)] = slotAt(a, Ijk(o + unit(bb)));
+            dependents_[sl][size_t(2 * t + 1)] = slotAt(bb, Ijk(o + unit(bb)));
+          }
+        }
+      }
     }
-  }
+  });
+  // With every tracked face present, every face is supported (by induction on i+j+k: each
+  // holder is present and, being lower, supported; shell holders always are), which is the
+  // state already set. Otherwise one pass over the slots in increasing level.
+  if (std::all_of(all_present.begin(), all_present.end(), [](uint8_t x) { return x != 0; }))
+    return;
 
   // Slots by level (counting sort), then one pass.
   int min_level = 0, max_level = 0;
@@ -314,6 +365,15 @@ std::vector<Face> SupportState::unsupportedFaces() const {
   for (size_t sl = 0; sl < present_.size(); ++sl)
     if (present_[sl] && !supported_[sl]) out.push_back(face(int32_t(sl)));
   std::sort(out.begin(), out.end(), faceLess);
+  return out;
+}
+
+std::vector<Face> SupportState::absentFaces() const {
+  const size_t n3 = 3 * grid_->size();
+  std::vector<Face> out;
+  for (size_t sl = 0; sl < n3; ++sl)
+    if (kind_[sl] == kInterior && !present_[sl]) out.push_back(face(int32_t(sl)));
+  sortFacesByLevel(&out);  // slot order = (i, j, k, axis)
   return out;
 }
 

@@ -45,6 +45,7 @@
 #include <vector>
 
 #include "sfcarve/cell_grid.h"
+#include "sfcarve/default_init.h"
 #include "sfcarve/structure.h"
 
 namespace sfcarve {
@@ -59,6 +60,11 @@ struct Face {
 };
 // Order by (i+j+k of v, i, j, k, axis): the evaluation order of the rule.
 bool faceLess(const Face& a, const Face& b);
+
+// Sorts `faces` by faceLess. Linear (a stable counting sort by i+j+k) when they are given in
+// increasing (i, j, k, axis) order, e.g. by cell id of a sorted CellGrid and then axis; falls
+// back to std::sort otherwise. Same result either way.
+void sortFacesByLevel(std::vector<Face>* faces);
 
 // The independent full checker. Evaluates every face touching at least one carvable cell of
 // s.grid, in increasing i+j+k. Returns true when every present face is supported. When
@@ -124,6 +130,10 @@ class SupportState {
   // "no wall becomes floating" test of the dithering DFS.
   bool tryOpen(const std::vector<int32_t>& slots);
 
+  // Every absent interior face (the opened ones), sorted by faceLess (sortFacesByLevel; linear
+  // for a grid whose cells are sorted as CellGrid documents).
+  std::vector<Face> absentFaces() const;
+
   // Writes the presence state into `s` (same grid): every absent interior face gets offset 0
   // on both sides; present faces are left as they are. For tests and dithering output.
   void applyOpenings(Structure* s) const;
@@ -145,16 +155,18 @@ class SupportState {
 
   const CellGrid* grid_ = nullptr;
   std::shared_ptr<const CellGrid> grid_keep_;
-  std::vector<std::array<int32_t, 6>> nbr_;  // per cell: ids of c-e0, c+e0, c-e1, ... or -1
-  std::vector<uint8_t> kind_;                // per slot
-  std::vector<int32_t> level_;               // per slot: i+j+k of the face's lowest vertex
+  // Tables filled completely by the constructor (in parallel blocks; DefaultInitVector leaves
+  // the memory untouched until then).
+  DefaultInitVector<std::array<int32_t, 6>> nbr_;  // per cell: ids of c-e0, c+e0, c-e1, ... or -1
+  DefaultInitVector<uint8_t> kind_;                // per slot
+  DefaultInitVector<int32_t> level_;               // per slot: i+j+k of the face's lowest vertex
   // Per slot: holders of lower edge (v, e_b) [0, 1] and (v, e_c) [2, 3], b = a+1, c = a+2
   // (mod 3); -1 = a shell face (always present and supported).
-  std::vector<std::array<int32_t, 4>> holders_;
+  DefaultInitVector<std::array<int32_t, 4>> holders_;
   // Per slot: tracked faces this face holds (F_a(v + e_y), F_y(v + e_y), y != a), or -1.
-  std::vector<std::array<int32_t, 4>> dependents_;
-  std::vector<uint8_t> present_;    // per slot (1 for boundary, 0 for unused slots)
-  std::vector<uint8_t> supported_;  // per slot (1 for unused slots)
+  DefaultInitVector<std::array<int32_t, 4>> dependents_;
+  DefaultInitVector<uint8_t> present_;    // per slot (1 for boundary, 0 for unused slots)
+  DefaultInitVector<uint8_t> supported_;  // per slot (1 for unused slots)
   int64_t num_unsupported_ = 0;
   int64_t evaluations_ = 0;
 
@@ -165,7 +177,7 @@ class SupportState {
   std::vector<Change> log_;                        // undo record of the last call
   int64_t log_unsupported_ = 0;                    // num_unsupported_ before it
   std::vector<std::pair<int32_t, int32_t>> heap_;  // (level, slot) min-heap
-  std::vector<uint32_t> queued_;                   // per slot: stamp when queued
+  DefaultInitVector<uint32_t> queued_;             // per slot: stamp when queued
   uint32_t stamp_ = 0;
 };
 
