@@ -1,5 +1,9 @@
 #include "sfcarve/support.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <functional>
 #include <string>
@@ -61,48 +65,103 @@ bool isSupportFree(const Structure& s, std::vector<Face>* unsupported) {
     return e;
   };
 
-  // Every face touching at least one carvable cell: F_a(c) and F_a(c + e_a) for each cell c.
-  std::vector<Face> faces;
-  faces.reserve(g.size() * 6);
-  for (const Ijk& c : g.cells) {
-    for (int a = 0; a < 3; ++a) {
-      faces.push_back(Face{a, c});
-      faces.push_back(Face{a, Ijk(c + unit(a))});
+  // Every face touching at least one carvable cell: F_a(c) and F_a(c + e_a) for each cell c,
+  // grouped by level L = i+j+k of v (a counting sort) and, within each level, sorted by a
+  // 64-bit key whose integer order is faceLess order ((i, j, k, axis), each relative to its
+  // minimum: 3 x 20 + 2 bits) and made unique. Each level is a range [begin, end) of `keys`.
+  const size_t nc = g.size();
+  Ijk lo = Ijk::Zero(), hi = Ijk::Zero();
+  if (nc > 0) {
+    lo = hi = g.cells[0];
+    for (const Ijk& c : g.cells) {
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
     }
   }
-  std::sort(faces.begin(), faces.end(), faceLess);
-  faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
-
-  // ok[n]: face n is present and supported. Faces not in `faces` are the shell: ok.
-  std::vector<uint8_t> ok(faces.size(), 0);
-  const auto okOf = [&](const Face& f) {
-    const auto it = std::lower_bound(faces.begin(), faces.end(), f, faceLess);
-    if (it == faces.end() || *it != f) return true;
-    return ok[size_t(it - faces.begin())] != 0;
+  const Ijk span = hi + Ijk::Ones() - lo;  // face corners v - lo are in [0, span]
+  if (!(span.array() < (1 << 20)).all())
+    throwError(ErrorCode::kInternal, "isSupportFree: grid wider than 2^20 cells");
+  const int level_lo = lo.sum();
+  const size_t num_levels = size_t(span.sum()) + 1;
+  const auto keyOf = [&](const Face& f) {
+    const Ijk r = f.v - lo;
+    return (uint64_t(r.x()) << 42) | (uint64_t(r.y()) << 22) | (uint64_t(r.z()) << 2) |
+           uint64_t(f.axis);
   };
-
-  bool all = true;
-  for (size_t n = 0; n < faces.size(); ++n) {  // increasing i+j+k: holders come first
-    const Face& f = faces[n];
-    const int a = f.axis;
-    const Ijk& v = f.v;
-    const bool present = s.faceMaterial(a, v) > 0.0;
-    // Every face here has at least one carvable side, so (support.h, docs/method.md section
-    // 8.2) no edge is grounded by a non-carvable cell: each lower edge needs a holder.
-    bool supported = true;
-    for (int t = 0; t < 2 && supported; ++t) {
-      // Lower edge (v, e_b); cc is the remaining axis.
-      const int b = (a + 1 + t) % 3;
-      const int cc = 3 - a - b;
-      const Ijk ea = unit(a), ec = unit(cc);
-      supported = okOf(Face{a, Ijk(v - ec)}) || okOf(Face{cc, Ijk(v - ea)});
-    }
-    ok[n] = present && supported;
-    if (present && !supported) {
-      all = false;
-      if (unsupported) unsupported->push_back(f);
+  const auto faceOf = [&](uint64_t k) {
+    return Face{int(k & 3), Ijk(lo + Ijk(int((k >> 42) & 0xfffff), int((k >> 22) & 0xfffff),
+                                         int((k >> 2) & 0xfffff)))};
+  };
+  std::vector<size_t> begin(num_levels + 1, 0), end(num_levels, 0);
+  for (const Ijk& c : g.cells) {
+    begin[size_t(c.sum() - level_lo) + 1] += 3;  // F_a(c)
+    begin[size_t(c.sum() - level_lo) + 2] += 3;  // F_a(c + e_a)
+  }
+  for (size_t l = 1; l <= num_levels; ++l) begin[l] += begin[l - 1];
+  DefaultInitVector<uint64_t> keys(6 * nc);
+  {
+    std::vector<size_t> at(begin.begin(), begin.end() - 1);
+    for (const Ijk& c : g.cells) {
+      const size_t l = size_t(c.sum() - level_lo);
+      for (int a = 0; a < 3; ++a) {
+        keys[at[l]++] = keyOf(Face{a, c});
+        keys[at[l + 1]++] = keyOf(Face{a, Ijk(c + unit(a))});
+      }
     }
   }
+  // Duplicates are equal keys, so the sorted unique list of a level does not depend on how the
+  // levels are split among threads.
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, num_levels, 1), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t l = r.begin(); l < r.end(); ++l) {
+      const auto b = keys.begin() + std::ptrdiff_t(begin[l]), e = keys.begin() + std::ptrdiff_t(begin[l + 1]);
+      std::sort(b, e);
+      end[l] = size_t(std::unique(b, e) - keys.begin());
+    }
+  });
+
+  // ok[n]: face keys[n] is present and supported. Faces not listed are the shell: ok. The
+  // holders of a face of level L have level L - 1, so the faces of one level are evaluated
+  // independently (in parallel) after the level below, and looked up in the level below.
+  std::vector<uint8_t> ok(keys.size(), 0), bad(keys.size(), 0);
+  for (size_t l = 0; l < num_levels; ++l) {
+    const size_t lb = l > 0 ? begin[l - 1] : 0, le = l > 0 ? end[l - 1] : 0;
+    const auto okOf = [&](const Face& f) {
+      if ((f.v - lo).minCoeff() < 0) return true;  // below every listed face: shell
+      const uint64_t k = keyOf(f);
+      const auto it = std::lower_bound(keys.begin() + std::ptrdiff_t(lb),
+                                       keys.begin() + std::ptrdiff_t(le), k);
+      if (it == keys.begin() + std::ptrdiff_t(le) || *it != k) return true;
+      return ok[size_t(it - keys.begin())] != 0;
+    };
+    tbb::parallel_for(tbb::blocked_range<size_t>(begin[l], end[l], 1024),
+                      [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t n = r.begin(); n < r.end(); ++n) {
+        const Face f = faceOf(keys[n]);
+        const int a = f.axis;
+        const Ijk& v = f.v;
+        const bool present = s.faceMaterial(a, v) > 0.0;
+        // Every face here has at least one carvable side, so (support.h, docs/method.md section
+        // 8.2) no edge is grounded by a non-carvable cell: each lower edge needs a holder.
+        bool supported = true;
+        for (int t = 0; t < 2 && supported; ++t) {
+          // Lower edge (v, e_b); cc is the remaining axis.
+          const int b = (a + 1 + t) % 3;
+          const int cc = 3 - a - b;
+          const Ijk ea = unit(a), ec = unit(cc);
+          supported = okOf(Face{a, Ijk(v - ec)}) || okOf(Face{cc, Ijk(v - ea)});
+        }
+        ok[n] = present && supported;
+        bad[n] = present && !supported;
+      }
+    });
+  }
+  bool all = true;
+  for (size_t l = 0; l < num_levels; ++l)
+    for (size_t n = begin[l]; n < end[l]; ++n) {
+      if (!bad[n]) continue;
+      all = false;
+      if (unsupported) unsupported->push_back(faceOf(keys[n]));
+    }
   return all;
 }
 
