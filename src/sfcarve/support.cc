@@ -186,6 +186,7 @@ SupportState::SupportState(const Structure& s) {
   level_.resize(ns);
   present_.resize(ns);
   supported_.resize(ns);
+  ok_.resize(ns);
   queued_.resize(ns);
   holders_.resize(ns);
   dependents_.resize(ns);
@@ -238,6 +239,8 @@ SupportState::SupportState(const Structure& s) {
         kind_[hi] = nbr_[c][2 * a + 1] < 0 ? kBoundary : kUnused;
         present_[hi] = nbr_[c][2 * a + 1] < 0 ? 1 : 0;
         supported_[lo] = supported_[hi] = 1;
+        ok_[lo] = present_[lo];
+        ok_[hi] = present_[hi];
         queued_[lo] = queued_[hi] = 0;
         holders_[hi] = dependents_[hi] = {-1, -1, -1, -1};
         // The face F_a(v) with v = p + o: holders of its lower edges and the faces it holds.
@@ -281,6 +284,7 @@ SupportState::SupportState(const Structure& s) {
     if (kind_[sl] != kUnused) order[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
   for (const int32_t sl : order) {
     supported_[size_t(sl)] = evalSupported(sl);
+    ok_[size_t(sl)] = present_[size_t(sl)] && supported_[size_t(sl)];
     if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
   }
 }
@@ -322,7 +326,7 @@ int32_t SupportState::slotBetween(int32_t c0, int32_t c1) const {
 bool SupportState::evalSupported(int32_t sl) const {
   const auto& h = holders_[size_t(sl)];
   const auto ok = [this](int32_t x) {
-    return x < 0 || (present_[size_t(x)] && supported_[size_t(x)]);
+    return x < 0 || ok_[size_t(x)] != 0;
   };
   return (ok(h[0]) || ok(h[1])) && (ok(h[2]) || ok(h[3]));
 }
@@ -340,6 +344,7 @@ void SupportState::setSupported(int32_t sl, bool value) {
   log_.push_back(Change{sl, present_[size_t(sl)], supported_[size_t(sl)]});
   if (present_[size_t(sl)]) num_unsupported_ += value ? -1 : 1;
   supported_[size_t(sl)] = value;
+  ok_[size_t(sl)] = present_[size_t(sl)] && value;
 }
 
 bool SupportState::propagate(bool stop_on_new_unsupported) {
@@ -388,6 +393,7 @@ bool SupportState::setPresent(const std::vector<int32_t>& slots, bool value) {
     log_.push_back(Change{sl, present_[u], supported_[u]});
     if (!supported_[u]) num_unsupported_ += value ? 1 : -1;
     present_[u] = value;
+    ok_[u] = value && supported_[u];
     if (supported_[u]) pushDependents(sl);  // ok changed
   }
   propagate(false);
@@ -403,6 +409,7 @@ bool SupportState::tryOpen(const std::vector<int32_t>& slots) {
     log_.push_back(Change{sl, present_[u], supported_[u]});
     if (!supported_[u]) --num_unsupported_;
     present_[u] = 0;
+    ok_[u] = 0;
     if (supported_[u]) pushDependents(sl);
   }
   if (propagate(true)) return true;
@@ -414,6 +421,7 @@ void SupportState::undo() {
   for (auto it = log_.rbegin(); it != log_.rend(); ++it) {
     present_[size_t(it->slot)] = it->present;
     supported_[size_t(it->slot)] = it->supported;
+    ok_[size_t(it->slot)] = it->present && it->supported;
   }
   if (!log_.empty()) num_unsupported_ = log_unsupported_;
   log_.clear();

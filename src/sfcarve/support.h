@@ -167,6 +167,7 @@ class SupportState {
   DefaultInitVector<std::array<int32_t, 4>> dependents_;
   DefaultInitVector<uint8_t> present_;    // per slot (1 for boundary, 0 for unused slots)
   DefaultInitVector<uint8_t> supported_;  // per slot (1 for unused slots)
+  DefaultInitVector<uint8_t> ok_;         // per slot: present_ && supported_ (what holders need)
   int64_t num_unsupported_ = 0;
   int64_t evaluations_ = 0;
 
