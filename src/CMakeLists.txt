@@ -32,7 +32,7 @@ sfcarve_module(print_model SOURCES print_model.cc DEPS sfcarve_core sfcarve_inte
 sfcarve_module(print_body SOURCES print_body.cc DEPS sfcarve_print_model OpenVDB::openvdb TBB::tbb)
 sfcarve_module(objectives SOURCES objectives.cc DEPS sfcarve_core sfcarve_integrals sfcarve_body sfcarve_print_model TBB::tbb)
 sfcarve_module(solve     SOURCES solve.cc DEPS sfcarve_objectives Ceres::ceres TBB::tbb)
-sfcarve_module(support   SOURCES support.cc DEPS sfcarve_core)
+sfcarve_module(support   SOURCES support.cc DEPS sfcarve_core TBB::tbb)
 sfcarve_module(dither    SOURCES dither.cc DEPS sfcarve_support)
 sfcarve_module(refine    SOURCES refine.cc refine_repair.cc DEPS sfcarve_dither sfcarve_objectives TBB::tbb)
 sfcarve_module(voids     SOURCES voids.cc void_sdf.cc DEPS sfcarve_core sfcarve_mesh_cleanup sfcarve_topology OpenVDB::openvdb TBB::tbb)

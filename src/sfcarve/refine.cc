@@ -60,10 +60,17 @@ Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
   w_req_ = std::min(o.min_void_width, 1.0 - 2.0 * o.tau_min) - 1e-12;
   refused_.assign(3 * g_.size(), 0);
   dirty_.assign(g_.size(), 0);
+  computeBoxes();
+}
+
+void Refiner::computeBoxes() {
   box_.resize(g_.size());
-  for (size_t c = 0; c < g_.size(); ++c) box_[c] = boxOf(int32_t(c), s_.off[c]);
-  if (!opt_.print.solid())  // neighbour-aware model (print_model.h)
-    for (size_t c = 0; c < g_.size(); ++c) box_[c] = cellRemoved(int32_t(c), nullptr);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, g_.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& rg) {
+    for (size_t c = rg.begin(); c != rg.end(); ++c)
+      box_[c] = opt_.print.solid() ? boxOf(int32_t(c), s_.off[c])
+                                   : cellRemoved(int32_t(c), nullptr);  // print_model.h
+  });
 }
 
 int64_t Refiner::pass(RefineResult* r, bool full) {
@@ -156,8 +163,8 @@ int64_t Refiner::pass(RefineResult* r, bool full) {
 
 void Refiner::restore(const Snapshot& sn) {
   s_.off = sn.off;
-  box_ = sn.box;
-  st_ = sn.st;
+  computeBoxes();
+  st_.restore(sn.st);
   recomputeTotal();
   std::fill(refused_.begin(), refused_.end(), 0);
   local_ok_ = false;

@@ -18,7 +18,6 @@ namespace refine_internal {
 bool Refiner::openAllAndRepair(RefineResult* r) {
   recomputeTotal();
   std::fill(refused_.begin(), refused_.end(), 0);
-  buildHolders();  // before any (parallel) closeCost()
   const size_t n = g_.size();
   // 1. Every opening that alone would lower the energy, support ignored, all at once.
   // Scored in parallel (each against the same state), collected in slot order.
@@ -86,31 +85,6 @@ int Refiner::chooseHolder(const std::array<int32_t, 2>& h) {
     if (c[0] < kInfCost || c[1] < kInfCost) break;
   }
   return c[1] < c[0] ? 1 : 0;
-}
-
-void Refiner::buildHolders() {
-  if (hold_.empty()) {
-    const size_t ns = 6 * g_.size();
-    hold_.assign(4 * ns, -1);
-    const auto unit = [](int axis) {
-      Ijk e = Ijk::Zero();
-      e[axis] = 1;
-      return e;
-    };
-    for (size_t x = 0; x < ns; ++x) {
-      const Face f = st_.face(int32_t(x));
-      if (!st_.interior(int32_t(x)) && st_.trackedSlot(f) != int32_t(x)) continue;  // unused
-      for (int u = 0; u < 2; ++u) {
-        const int a = f.axis, b = (a + 1 + u) % 3, cc = 3 - a - b;
-        hold_[4 * x + size_t(2 * u)] = st_.trackedSlot(Face{a, Ijk(f.v - unit(cc))});
-        hold_[4 * x + size_t(2 * u + 1)] = st_.trackedSlot(Face{cc, Ijk(f.v - unit(a))});
-      }
-    }
-  }
-}
-
-std::array<int32_t, 2> Refiner::holdersOf(int32_t sl, int t) const {
-  return {hold_[4 * size_t(sl) + size_t(2 * t)], hold_[4 * size_t(sl) + size_t(2 * t + 1)]};
 }
 
 bool Refiner::closable(int32_t sl) const {

@@ -50,14 +50,14 @@ class Refiner {
   // any refused opening possible again).
   bool localPassOk() const { return local_ok_; }
 
-  // Everything a compound round changes, for restoring it when it does not pay.
+  // Everything a compound round changes, for restoring it when it does not pay: the offsets
+  // and the support marks (box_ is a function of the offsets, recomputed by restore()).
   struct Snapshot {
     std::vector<FaceOffsets> off;
-    std::vector<Moments> box;
-    SupportState st;
+    SupportState::Marks st;
     double energy;
   };
-  Snapshot snapshot() const { return Snapshot{s_.off, box_, st_, energy_}; }
+  Snapshot snapshot() const { return Snapshot{s_.off, st_.marks(), energy_}; }
   void restore(const Snapshot& sn);
   double currentEnergy();
 
@@ -76,9 +76,11 @@ class Refiner {
   // samples: consistent planes let later repairs reuse the walls.) -1 when neither is closable.
   int chooseHolder(const std::array<int32_t, 2>& h);
   // Tracked slots of the two holders of lower edge t (0: (v, e_b), 1: (v, e_c)) of the face of
-  // tracked slot sl (support.h); -1 = a shell face (always holds). Tabulated on first use.
-  std::array<int32_t, 2> holdersOf(int32_t sl, int t) const;
-  void buildHolders();
+  // tracked slot sl (support.h); -1 = a shell face (always holds).
+  std::array<int32_t, 2> holdersOf(int32_t sl, int t) const {
+    const auto& h = st_.holders(sl);
+    return {h[size_t(2 * t)], h[size_t(2 * t + 1)]};
+  }
   bool ok(int32_t sl) const { return sl < 0 || (st_.present(sl) && st_.supported(sl)); }
   // An absent interior face that can get tau_min on both sides (widthOk() of both boxes).
   bool closable(int32_t sl) const;
@@ -109,6 +111,8 @@ class Refiner {
   void closeFace(int32_t sl);
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
+  // box_ from the offsets (in parallel; each entry is a function of the offsets alone).
+  void computeBoxes();
   // Print model (RefineOptions::print not solid): removed moments of cell c with its face
   // neighbours (print_model.h), the offsets of the cells of `ch` (may be null) replaced by the
   // changed ones; box_ then holds these instead of the void boxes.
@@ -162,7 +166,6 @@ class Refiner {
   bool local_ok_ = false;
   Moments total_;             // carved object about ref_
   double energy_ = 0.0;
-  std::vector<int32_t> hold_;  // per tracked slot: holdersOf() table (4 entries), buildHolders()
   Memo memo_;                    // of chooseHolder()
   std::vector<uint8_t> rstate_;  // per tracked slot: repairState() during a repair
   std::vector<int32_t> changed_;  // scratch of closeFace()

@@ -1,5 +1,8 @@
 #include "sfcarve/support.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <functional>
 #include <string>
@@ -87,17 +90,22 @@ SupportState::SupportState(const Structure& s) {
   const CellGrid& g = *grid_;
   const size_t n = g.size();
   if (s.off.size() != n) throwError(ErrorCode::kInternal, "SupportState: offsets/grid mismatch");
+  // The tables below are filled in parallel: every entry is a function of the grid (and of
+  // s for presence) alone, so the result does not depend on the thread count.
   nbr_.resize(n);
-  for (size_t c = 0; c < n; ++c) {
-    const Ijk& p = g.cells[c];
-    for (int a = 0; a < 3; ++a) {
-      Ijk q = p;
-      q[a] -= 1;
-      nbr_[c][2 * a] = g.find(q);
-      q[a] += 2;
-      nbr_[c][2 * a + 1] = g.find(q);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t c = r.begin(); c != r.end(); ++c) {
+      const Ijk& p = g.cells[c];
+      for (int a = 0; a < 3; ++a) {
+        Ijk q = p;
+        q[a] -= 1;
+        nbr_[c][2 * a] = g.find(q);
+        q[a] += 2;
+        nbr_[c][2 * a + 1] = g.find(q);
+      }
     }
-  }
+  });
   const size_t ns = 6 * n;
   kind_.assign(ns, kUnused);
   level_.assign(ns, 0);
@@ -106,25 +114,28 @@ SupportState::SupportState(const Structure& s) {
   queued_.assign(ns, 0);
   holders_.assign(ns, {-1, -1, -1, -1});
   dependents_.assign(ns, {-1, -1, -1, -1});
-  for (size_t c = 0; c < n; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      const size_t lo = 3 * c + size_t(a), hi = 3 * n + 3 * c + size_t(a);
-      const int lvl = g.cells[c].sum();
-      level_[lo] = lvl;      // F_a(cell c)
-      level_[hi] = lvl + 1;  // F_a(cell c + e_a)
-      if (nbr_[c][2 * a] >= 0) {
-        kind_[lo] = kInterior;
-        present_[lo] = s.faceMaterial(a, g.cells[c]) > 0.0;
-      } else {
-        kind_[lo] = kBoundary;
-        present_[lo] = 1;
-      }
-      if (nbr_[c][2 * a + 1] < 0) {
-        kind_[hi] = kBoundary;
-        present_[hi] = 1;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t c = r.begin(); c != r.end(); ++c) {
+      for (int a = 0; a < 3; ++a) {
+        const size_t lo = 3 * c + size_t(a), hi = 3 * n + 3 * c + size_t(a);
+        const int lvl = g.cells[c].sum();
+        level_[lo] = lvl;      // F_a(cell c)
+        level_[hi] = lvl + 1;  // F_a(cell c + e_a)
+        if (nbr_[c][2 * a] >= 0) {
+          kind_[lo] = kInterior;
+          present_[lo] = s.faceMaterial(a, g.cells[c]) > 0.0;
+        } else {
+          kind_[lo] = kBoundary;
+          present_[lo] = 1;
+        }
+        if (nbr_[c][2 * a + 1] < 0) {
+          kind_[hi] = kBoundary;
+          present_[hi] = 1;
+        }
       }
     }
-  }
+  });
   // Holder and dependent tables, by lattice arithmetic on canonical slots.
   const auto slotAt = [&](int a, const Ijk& v) -> int32_t {
     const int32_t up = g.find(v);
@@ -139,19 +150,22 @@ SupportState::SupportState(const Structure& s) {
     e[axis] = 1;
     return e;
   };
-  for (size_t sl = 0; sl < ns; ++sl) {
-    if (kind_[sl] == kUnused) continue;
-    const Face f = face(int32_t(sl));
-    const int a = f.axis;
-    for (int t = 0; t < 2; ++t) {
-      const int b = (a + 1 + t) % 3, cc = 3 - a - b;  // edge (v, e_b)
-      holders_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v - unit(cc)));
-      holders_[sl][size_t(2 * t + 1)] = slotAt(cc, Ijk(f.v - unit(a)));
-      // F_a(v) holds F_a(v + e_y) and F_y(v + e_y), y != a (here y = b).
-      dependents_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v + unit(b)));
-      dependents_[sl][size_t(2 * t + 1)] = slotAt(b, Ijk(f.v + unit(b)));
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, ns, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t sl = r.begin(); sl != r.end(); ++sl) {
+      if (kind_[sl] == kUnused) continue;
+      const Face f = face(int32_t(sl));
+      const int a = f.axis;
+      for (int t = 0; t < 2; ++t) {
+        const int b = (a + 1 + t) % 3, cc = 3 - a - b;  // edge (v, e_b)
+        holders_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v - unit(cc)));
+        holders_[sl][size_t(2 * t + 1)] = slotAt(cc, Ijk(f.v - unit(a)));
+        // F_a(v) holds F_a(v + e_y) and F_y(v + e_y), y != a (here y = b).
+        dependents_[sl][size_t(2 * t)] = slotAt(a, Ijk(f.v + unit(b)));
+        dependents_[sl][size_t(2 * t + 1)] = slotAt(b, Ijk(f.v + unit(b)));
+      }
     }
-  }
+  });
 
   // Slots by level (counting sort), then one pass.
   int min_level = 0, max_level = 0;
@@ -166,13 +180,34 @@ SupportState::SupportState(const Structure& s) {
   for (size_t sl = 0; sl < ns; ++sl)
     if (kind_[sl] != kUnused) ++count[size_t(level_[sl] - min_level) + 1];
   for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
+  const std::vector<int32_t> start = count;  // start[k]: first entry of level min_level + k
   std::vector<int32_t> order(size_t(count.back()));
   for (size_t sl = 0; sl < ns; ++sl)
     if (kind_[sl] != kUnused) order[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
-  for (const int32_t sl : order) {
-    supported_[size_t(sl)] = evalSupported(sl);
-    if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
+  // Level by level: the holders of a face are one level below it, so the faces of one level
+  // are evaluated independently (in parallel) once the level below is done.
+  for (size_t k = 0; k + 1 < start.size(); ++k) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(size_t(start[k]), size_t(start[k + 1]), 2048),
+                      [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        const int32_t sl = order[i];
+        supported_[size_t(sl)] = evalSupported(sl);
+      }
+    });
   }
+  for (const int32_t sl : order)
+    if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
+}
+
+void SupportState::restore(const Marks& m) {
+  if (m.present.size() != present_.size() || m.supported.size() != supported_.size())
+    throwError(ErrorCode::kInternal, "SupportState::restore: marks of another grid");
+  present_ = m.present;
+  supported_ = m.supported;
+  num_unsupported_ = m.num_unsupported;
+  evaluations_ = m.evaluations;
+  log_.clear();
+  heap_.clear();
 }
 
 int32_t SupportState::slot(const Face& f) const {

@@ -132,6 +132,22 @@ class SupportState {
   // construction.
   int64_t evaluations() const { return evaluations_; }
 
+  // Holders of the lower edges of tracked slot `slot`: [0], [1] hold edge (v, e_b) (F_a(v -
+  // e_c), F_c(v - e_a)), [2], [3] edge (v, e_c) (F_a(v - e_b), F_b(v - e_a)), b = a+1, c = a+2
+  // (mod 3); -1 = a shell face. All -1 for unused slots.
+  const std::array<int32_t, 4>& holders(int32_t slot) const { return holders_[size_t(slot)]; }
+
+  // The changing part of the state (presence, support, counters), without the grid's fixed
+  // tables: about 2 B per slot instead of a full copy (~50 B per slot).
+  struct Marks {
+    std::vector<uint8_t> present, supported;
+    int64_t num_unsupported = 0;
+    int64_t evaluations = 0;
+  };
+  Marks marks() const { return Marks{present_, supported_, num_unsupported_, evaluations_}; }
+  // Returns to a state taken by marks() of this object (same grid); clears the undo record.
+  void restore(const Marks& m);
+
  private:
   enum : uint8_t { kUnused = 0, kInterior = 1, kBoundary = 2 };
   bool evalSupported(int32_t slot) const;
