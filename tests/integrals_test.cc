@@ -173,6 +173,31 @@ TEST(Integrals, HollowBoxPerFaceOffsets) {
   }
 }
 
+// The first-moment form is the v and p of hollowBoxMoments bit for bit (refine's stand
+// energy relies on this), including empty boxes, with a reference point.
+TEST(Integrals, HollowBoxFirstMomentsAreTheSameBits) {
+  std::mt19937 rng(6);
+  const LatticeGeometry g = randomGeometry(rng);
+  const Eigen::Vector3d ref(0.3, -1.7, 2.9);
+  std::uniform_real_distribution<double> d(0.0, 0.6);  // > 1/2 sums: some boxes are empty
+  int empty = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    FaceOffsets off;
+    for (auto& o : off) o = d(rng);
+    if (trial % 7 == 0) off[size_t(trial % 6)] = 0.0;
+    const Ijk cell(trial % 13 - 6, 3 - trial % 5, trial % 3);
+    const Moments full = hollowBoxMoments(g, cell, off, ref);
+    double v = -1.0;
+    Eigen::Vector3d p = Eigen::Vector3d::Constant(-1.0);
+    hollowBoxFirstMoments(g, cell, off, ref, &v, &p);
+    EXPECT_EQ(v, full.v) << trial;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(p[k], full.p[k]) << trial;
+    empty += full.v == 0.0;
+  }
+  EXPECT_GT(empty, 0);
+  EXPECT_LT(empty, 200);
+}
+
 TEST(Integrals, UniformTauDerivativeMatchesFiniteDifference) {
   std::mt19937 rng(77);
   for (int trial = 0; trial < 6; ++trial) {

@@ -381,6 +381,50 @@ TEST(Support, IncrementalAgreesWithFullCheckerOnRandomEdits) {
   EXPECT_GT(seen_boundary, 0);     // ... including boundary faces (one carvable side)
 }
 
+// marks() / restore() return to the saved presence and support after any edits; byLevel()
+// lists every tracked slot once, in increasing level, with holders one level below.
+TEST(Support, MarksRestoreTheStateAndLevelsAreOrdered) {
+  std::mt19937 rng(21);
+  const auto grid = randomGrid(&rng, 8, 0.8);
+  SupportState st(Structure::uniform(grid, 0.2));
+  const std::vector<int32_t> slots = interiorSlots(st);
+  std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
+  st.setPresent({slots[pick(rng)], slots[pick(rng)]}, false);
+  const std::vector<Face> before = st.unsupportedFaces();
+  const SupportState::Marks saved = st.marks();
+  for (int step = 0; step < 40; ++step) st.setPresent({slots[pick(rng)]}, step % 4 == 0);
+  ASSERT_NE(st.marks().present, saved.present);  // the edits did change something
+  st.restore(saved);
+  EXPECT_EQ(st.unsupportedFaces(), before);
+  EXPECT_EQ(st.numUnsupported(), int64_t(before.size()));
+  EXPECT_EQ(st.marks().present, saved.present);
+  EXPECT_EQ(st.marks().supported, saved.supported);
+  // The restored state behaves like the saved one: the same edit gives the same result as on
+  // a fresh state with that presence.
+  const std::vector<int32_t> edit = {slots[pick(rng)], slots[pick(rng)]};
+  SupportState fresh(Structure::uniform(grid, 0.2));
+  fresh.restore(saved);
+  EXPECT_EQ(st.setPresent(edit, false), fresh.setPresent(edit, false));
+  EXPECT_EQ(st.unsupportedFaces(), fresh.unsupportedFaces());
+
+  const std::vector<int32_t>& order = st.byLevel();
+  const std::vector<int32_t>& start = st.levelStarts();
+  ASSERT_EQ(size_t(start.back()), order.size());
+  std::vector<int> seen(6 * grid->size(), 0);
+  for (size_t k = 0; k + 1 < start.size(); ++k)
+    for (int32_t i = start[k]; i < start[k + 1]; ++i) {
+      const int32_t sl = order[size_t(i)];
+      ++seen[size_t(sl)];
+      EXPECT_EQ(st.level(sl), st.level(order[0]) + int32_t(k));
+      for (const int32_t h : st.holders(sl)) {
+        if (h >= 0) {
+          EXPECT_EQ(st.level(h), st.level(sl) - 1);
+        }
+      }
+    }
+  for (const int32_t sl : slots) EXPECT_EQ(seen[size_t(sl)], 1);
+}
+
 // From a solid state, random small openings through tryOpen: an opening is kept exactly when
 // the full checker says the opened structure is support-free.
 TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {

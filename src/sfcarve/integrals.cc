@@ -9,12 +9,24 @@ namespace sfcarve {
 
 namespace {
 
+// Volume of the box with lattice widths w (all > 0). Shared by boxFromCentre() and
+// hollowBoxFirstMoments(), so their volumes are the same bits.
+inline double boxVolume(const LatticeGeometry& geom, const Eigen::Vector3d& w) {
+  return std::abs(geom.det()) * w.x() * w.y() * w.z();
+}
+
+// Centre (relative to the reference, mm) of the box with lattice bounds lo..hi; shared as above.
+inline Eigen::Vector3d boxCentre(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
+                                 const Eigen::Vector3d& hi, const Eigen::Vector3d& ref) {
+  return (geom.origin - ref) + geom.A * (0.5 * (lo + hi));
+}
+
 // Moments of the box with centre c (relative to the reference, mm) and lattice widths w.
 Moments boxFromCentre(const LatticeGeometry& geom, const Eigen::Vector3d& c,
                       const Eigen::Vector3d& w) {
   Moments m;
   if (!(w.x() > 0.0 && w.y() > 0.0 && w.z() > 0.0)) return m;
-  const double v = std::abs(geom.det()) * w.x() * w.y() * w.z();
+  const double v = boxVolume(geom, w);
   const Eigen::Matrix3d aw = geom.A * w.asDiagonal();  // columns w_k a_k
   m.v = v;
   m.p = v * c;
@@ -26,7 +38,7 @@ Moments boxFromCentre(const LatticeGeometry& geom, const Eigen::Vector3d& c,
 
 Moments boxMoments(const LatticeGeometry& geom, const Eigen::Vector3d& lo,
                    const Eigen::Vector3d& hi, const Eigen::Vector3d& ref) {
-  const Eigen::Vector3d c = (geom.origin - ref) + geom.A * (0.5 * (lo + hi));
+  const Eigen::Vector3d c = boxCentre(geom, lo, hi, ref);
   return boxFromCentre(geom, c, hi - lo);
 }
 
@@ -72,6 +84,23 @@ Moments hollowBoxMoments(const LatticeGeometry& geom, const Ijk& cell, const Fac
   const Eigen::Vector3d lo = base + Eigen::Vector3d(off[0], off[2], off[4]);
   const Eigen::Vector3d hi = base + Eigen::Vector3d(1.0 - off[1], 1.0 - off[3], 1.0 - off[5]);
   return boxMoments(geom, lo, hi, ref);
+}
+
+void hollowBoxFirstMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
+                           const Eigen::Vector3d& ref, double* v, Eigen::Vector3d* p) {
+  // The steps of hollowBoxMoments(geom, cell, off, ref) -> boxMoments -> boxFromCentre.
+  const Eigen::Vector3d base = cell.cast<double>();
+  const Eigen::Vector3d lo = base + Eigen::Vector3d(off[0], off[2], off[4]);
+  const Eigen::Vector3d hi = base + Eigen::Vector3d(1.0 - off[1], 1.0 - off[3], 1.0 - off[5]);
+  const Eigen::Vector3d c = boxCentre(geom, lo, hi, ref);
+  const Eigen::Vector3d w = hi - lo;
+  if (!(w.x() > 0.0 && w.y() > 0.0 && w.z() > 0.0)) {
+    *v = 0.0;
+    p->setZero();
+    return;
+  }
+  *v = boxVolume(geom, w);
+  *p = *v * c;
 }
 
 Moments voidMoments(const Structure& s, const Eigen::Vector3d& ref) {

@@ -55,6 +55,12 @@ Moments hollowBoxMomentsDerivative(const LatticeGeometry& geom, const Ijk& cell,
 Moments hollowBoxMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
                          const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
 
+// Volume *v (mm^3) and first moment *p (mm^4, about `ref`) of the same box: the v and p of
+// hollowBoxMoments(geom, cell, off, ref), bit for bit (same arithmetic), without the second
+// moments. For objectives that read v and p only (the stand goal).
+void hollowBoxFirstMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
+                           const Eigen::Vector3d& ref, double* v, Eigen::Vector3d* p);
+
 // Sum of the hollow-box (void) moments of every cell of `s` (world mm, or relative to `ref`).
 // The carved object's moments are body - voidMoments(s). Deterministic (cell order).
 // Throws Error(kInternal) when s.off.size() != s.grid->size(); a null grid gives zero.

@@ -275,11 +275,14 @@ bool Refiner::widthOk(const FaceOffsets& o) const {
 
 double Refiner::energyOf(const Moments& m) const {
   if (!(m.v > 0.0)) return std::numeric_limits<double>::infinity();
-  if (spec_.goal == Goal::kStand) {
-    const Eigen::Vector2d d = m.p.head<2>() / m.v - spec_.target;
-    return 0.5 * d.squaredNorm();
-  }
+  if (spec_.goal == Goal::kStand) return standEnergy(m.v, m.p);
   return energy(m, spec_);
+}
+
+double Refiner::standEnergy(double v, const Eigen::Vector3d& p) const {
+  if (!(v > 0.0)) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector2d d = p.head<2>() / v - spec_.target;
+  return 0.5 * d.squaredNorm();
 }
 
 void Refiner::recomputeTotal() {
@@ -290,6 +293,24 @@ void Refiner::recomputeTotal() {
 }
 
 double Refiner::energyAfter(const Change& ch) const {
+  if (opt_.print.solid() && spec_.goal == Goal::kStand) {
+    // The stand energy reads v and p only: the same sums on those (the same bits as below)
+    // without the second moments.
+    double v = total_.v;
+    Eigen::Vector3d p = total_.p;
+    for (int i = 0; i < ch.n; ++i) {
+      const int32_t c = ch.cell[size_t(i)];
+      const Moments& b = box_[size_t(c)];
+      v += b.v;
+      p += b.p;
+      double nv;
+      Eigen::Vector3d np;
+      hollowBoxFirstMoments(g_.geom, g_.cells[size_t(c)], ch.off[size_t(i)], ref_, &nv, &np);
+      v -= nv;
+      p -= np;
+    }
+    return standEnergy(v, p);
+  }
   Moments m = total_;
   if (!opt_.print.solid()) {
     std::array<int32_t, 49> aff;

@@ -4,6 +4,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "sfcarve/refine.h"
@@ -109,6 +110,19 @@ class Refiner {
     return ok(sl) ? kStateOk : closable(sl) ? kStateClosable : kStateNone;
   }
   void closeFace(int32_t sl);
+  // Support height per tracked slot (height_): the smallest depth at which closeCost() is
+  // finite, capped at kRepairMaxDepth + 1 (= "not within any search"). 0 for ok faces,
+  // kRepairMaxDepth + 1 for faces neither ok nor closable, else 1 + max over the lower edges of
+  // the min over its two holders (a shell holder: 0). A function of rstate_ alone (no search
+  // floor): closeCost(sl, d) is kInfCost exactly when height_[sl] > d, so searches skip such
+  // faces, and chooseHolder() searches only at the depth its loop would have ended at.
+  // computeHeights(): every slot, level by level (parallel within a level); updateHeights():
+  // after rstate_ of the slots in changed_ changed, those and the faces above them whose
+  // height changes, in level order.
+  static constexpr uint8_t kNoHeight = kRepairMaxDepth + 1;
+  uint8_t heightOf(int32_t sl) const;
+  void computeHeights();
+  void updateHeights();
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
   // box_ from the offsets (in parallel; each entry is a function of the offsets alone).
@@ -137,6 +151,8 @@ class Refiner {
   }
   bool widthOk(const FaceOffsets& o) const;
   double energyOf(const Moments& m) const;
+  // energyOf() of the stand goal from volume and first moment alone (inf unless v > 0).
+  double standEnergy(double v, const Eigen::Vector3d& p) const;
   void recomputeTotal();
   double energyAfter(const Change& ch) const;
   void commit(const Change& ch);
@@ -169,6 +185,9 @@ class Refiner {
   Memo memo_;                    // of chooseHolder()
   std::vector<uint8_t> rstate_;  // per tracked slot: repairState() during a repair
   std::vector<int32_t> changed_;  // scratch of closeFace()
+  std::vector<uint8_t> height_;   // per tracked slot, see heightOf()
+  std::vector<uint8_t> hqueued_;  // per tracked slot: queued in updateHeights()
+  std::vector<std::pair<int32_t, int32_t>> hheap_;  // (level, slot) min-heap of updateHeights()
 };
 
 }  // namespace refine_internal

@@ -180,8 +180,10 @@ SupportState::SupportState(const Structure& s) {
   for (size_t sl = 0; sl < ns; ++sl)
     if (kind_[sl] != kUnused) ++count[size_t(level_[sl] - min_level) + 1];
   for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
-  const std::vector<int32_t> start = count;  // start[k]: first entry of level min_level + k
-  std::vector<int32_t> order(size_t(count.back()));
+  level_start_ = count;  // [k]: first entry of level min_level + k
+  const std::vector<int32_t>& start = level_start_;
+  by_level_.assign(size_t(count.back()), 0);
+  std::vector<int32_t>& order = by_level_;
   for (size_t sl = 0; sl < ns; ++sl)
     if (kind_[sl] != kUnused) order[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
   // Level by level: the holders of a face are one level below it, so the faces of one level

@@ -137,6 +137,19 @@ class SupportState {
   // (mod 3); -1 = a shell face. All -1 for unused slots.
   const std::array<int32_t, 4>& holders(int32_t slot) const { return holders_[size_t(slot)]; }
 
+  // Tracked faces this face holds (F_a(v + e_y), F_y(v + e_y), y != a), or -1: the inverse of
+  // holders().
+  const std::array<int32_t, 4>& dependents(int32_t slot) const {
+    return dependents_[size_t(slot)];
+  }
+  // i+j+k of the face's lowest vertex.
+  int32_t level(int32_t slot) const { return level_[size_t(slot)]; }
+  // Every tracked slot in increasing level (by slot within a level), and where each level
+  // starts in that list: the k-th lowest level is byLevel()[levelStarts()[k] ..
+  // levelStarts()[k + 1]). A face's holders are one level below it.
+  const std::vector<int32_t>& byLevel() const { return by_level_; }
+  const std::vector<int32_t>& levelStarts() const { return level_start_; }
+
   // The changing part of the state (presence, support, counters), without the grid's fixed
   // tables: about 2 B per slot instead of a full copy (~50 B per slot).
   struct Marks {
@@ -169,6 +182,7 @@ class SupportState {
   std::vector<std::array<int32_t, 4>> holders_;
   // Per slot: tracked faces this face holds (F_a(v + e_y), F_y(v + e_y), y != a), or -1.
   std::vector<std::array<int32_t, 4>> dependents_;
+  std::vector<int32_t> by_level_, level_start_;  // byLevel(), levelStarts()
   std::vector<uint8_t> present_;    // per slot (1 for boundary, 0 for unused slots)
   std::vector<uint8_t> supported_;  // per slot (1 for unused slots)
   int64_t num_unsupported_ = 0;
