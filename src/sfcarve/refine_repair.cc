@@ -46,6 +46,7 @@ bool Refiner::openAllAndRepair(RefineResult* r) {
                     [&](const tbb::blocked_range<size_t>& rg) {
     for (size_t sl = rg.begin(); sl != rg.end(); ++sl) rstate_[sl] = repairState(int32_t(sl));
   });
+  computeHeights();
   // 2. Repair bottom-up: min-heap of (level, slot) of faces that may be unsupported. When a
   // face is popped every face below it is present and supported or absent, except holders
   // closed by this repair that are still pending (they are lower, so they come first).
@@ -77,14 +78,16 @@ bool Refiner::openAllAndRepair(RefineResult* r) {
 int Refiner::chooseHolder(const std::array<int32_t, 2>& h) {
   const bool can0 = closable(h[0]), can1 = closable(h[1]);
   if (!can0 || !can1) return can0 ? 0 : can1 ? 1 : -1;
-  double c[2] = {kInfCost, kInfCost};
-  for (int d = 2; d <= kRepairMaxDepth; d *= 2) {
-    newMemo(&memo_);  // one memo for both holders: the same levels, so the same costs
-    c[0] = closeCost(h[0], d, &memo_);
-    c[1] = closeCost(h[1], d, &memo_);
-    if (c[0] < kInfCost || c[1] < kInfCost) break;
-  }
-  return c[1] < c[0] ? 1 : 0;
+  // The depths 2, 4, 8, 16 are tried in turn until either cost is finite, i.e. until the depth
+  // reaches the smaller support height: only that last search is run. Both infinite: 0.
+  const int hmin = std::min(height_[size_t(h[0])], height_[size_t(h[1])]);
+  if (hmin > kRepairMaxDepth) return 0;
+  int d = 2;
+  while (d < hmin) d *= 2;
+  newMemo(&memo_);  // one memo for both holders: the same levels, so the same costs
+  const double c0 = closeCost(h[0], d, &memo_);
+  const double c1 = closeCost(h[1], d, &memo_);
+  return c1 < c0 ? 1 : 0;
 }
 
 bool Refiner::closable(int32_t sl) const {
@@ -107,9 +110,9 @@ bool Refiner::closable(int32_t sl) const {
 
 double Refiner::closeCost(int32_t sl, int depth, Memo* memo) const {
   if (sl < 0) return 0;  // a shell face holds
-  const uint8_t state = rstate_[size_t(sl)];
-  if (state == kStateOk) return 0;
-  if (state != kStateClosable || depth == 0) return kInfCost;
+  if (height_[size_t(sl)] > depth) return kInfCost;  // exact (heightOf()); ok faces: height 0
+  if (rstate_[size_t(sl)] == kStateOk) return 0;
+  // Here the face is closable with height <= depth, so depth >= 1.
   MemoEntry& e = memo->e[size_t(sl)];  // closable: an interior slot
   if (e.stamp == memo->epoch) return e.val < float(kInfCost) ? double(e.val) : kInfCost;
   e.stamp = memo->epoch;
@@ -151,6 +154,57 @@ void Refiner::closeFace(int32_t sl) {
   }
   st_.lastChanged(&changed_);
   for (const int32_t x : changed_) rstate_[size_t(x)] = repairState(x);
+  updateHeights();
+}
+
+uint8_t Refiner::heightOf(int32_t sl) const {
+  const uint8_t state = rstate_[size_t(sl)];
+  if (state == kStateOk) return 0;
+  if (state != kStateClosable) return kNoHeight;
+  int worst = 0;
+  for (int t = 0; t < 2; ++t) {
+    const auto h = holdersOf(sl, t);
+    const int a = h[0] < 0 ? 0 : height_[size_t(h[0])];
+    const int b = h[1] < 0 ? 0 : height_[size_t(h[1])];
+    worst = std::max(worst, std::min(a, b));
+  }
+  return uint8_t(std::min(worst + 1, int(kNoHeight)));
+}
+
+void Refiner::computeHeights() {
+  height_.assign(rstate_.size(), kNoHeight);  // unused slots are never read
+  hqueued_.assign(rstate_.size(), 0);
+  const std::vector<int32_t>& order = st_.byLevel();
+  const std::vector<int32_t>& start = st_.levelStarts();
+  for (size_t k = 0; k + 1 < start.size(); ++k) {  // holders are one level below
+    tbb::parallel_for(tbb::blocked_range<size_t>(size_t(start[k]), size_t(start[k + 1]), 2048),
+                      [&](const tbb::blocked_range<size_t>& rg) {
+      for (size_t i = rg.begin(); i != rg.end(); ++i)
+        height_[size_t(order[i])] = heightOf(order[i]);
+    });
+  }
+}
+
+void Refiner::updateHeights() {
+  hheap_.clear();
+  const auto push = [&](int32_t x) {
+    if (x < 0 || hqueued_[size_t(x)]) return;
+    hqueued_[size_t(x)] = 1;
+    hheap_.emplace_back(st_.level(x), x);
+    std::push_heap(hheap_.begin(), hheap_.end(), std::greater<>());
+  };
+  for (const int32_t x : changed_) push(x);
+  // Level order: every face is recomputed after all changed faces below it.
+  while (!hheap_.empty()) {
+    std::pop_heap(hheap_.begin(), hheap_.end(), std::greater<>());
+    const int32_t x = hheap_.back().second;
+    hheap_.pop_back();
+    hqueued_[size_t(x)] = 0;
+    const uint8_t h = heightOf(x);
+    if (h == height_[size_t(x)]) continue;
+    height_[size_t(x)] = h;
+    for (const int32_t y : st_.dependents(x)) push(y);
+  }
 }
 
 }  // namespace refine_internal
