@@ -174,15 +174,7 @@ uint8_t Refiner::heightOf(int32_t sl) const {
 void Refiner::computeHeights() {
   height_.assign(rstate_.size(), kNoHeight);  // unused slots are never read
   hqueued_.assign(rstate_.size(), 0);
-  const std::vector<int32_t>& order = st_.byLevel();
-  const std::vector<int32_t>& start = st_.levelStarts();
-  for (size_t k = 0; k + 1 < start.size(); ++k) {  // holders are one level below
-    tbb::parallel_for(tbb::blocked_range<size_t>(size_t(start[k]), size_t(start[k + 1]), 2048),
-                      [&](const tbb::blocked_range<size_t>& rg) {
-      for (size_t i = rg.begin(); i != rg.end(); ++i)
-        height_[size_t(order[i])] = heightOf(order[i]);
-    });
-  }
+  for (const int32_t sl : st_.byLevel()) height_[size_t(sl)] = heightOf(sl);  // holders first
 }
 
 void Refiner::updateHeights() {

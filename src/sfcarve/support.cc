@@ -181,24 +181,15 @@ SupportState::SupportState(const Structure& s) {
     if (kind_[sl] != kUnused) ++count[size_t(level_[sl] - min_level) + 1];
   for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
   level_start_ = count;  // [k]: first entry of level min_level + k
-  const std::vector<int32_t>& start = level_start_;
   by_level_.assign(size_t(count.back()), 0);
   std::vector<int32_t>& order = by_level_;
   for (size_t sl = 0; sl < ns; ++sl)
     if (kind_[sl] != kUnused) order[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
-  // Level by level: the holders of a face are one level below it, so the faces of one level
-  // are evaluated independently (in parallel) once the level below is done.
-  for (size_t k = 0; k + 1 < start.size(); ++k) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(size_t(start[k]), size_t(start[k + 1]), 2048),
-                      [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i != r.end(); ++i) {
-        const int32_t sl = order[i];
-        supported_[size_t(sl)] = evalSupported(sl);
-      }
-    });
-  }
-  for (const int32_t sl : order)
+  // In level order (holders are one level below): one serial pass.
+  for (const int32_t sl : order) {
+    supported_[size_t(sl)] = evalSupported(sl);
     if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
+  }
 }
 
 void SupportState::restore(const Marks& m) {
