@@ -60,10 +60,17 @@ Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
   w_req_ = std::min(o.min_void_width, 1.0 - 2.0 * o.tau_min) - 1e-12;
   refused_.assign(3 * g_.size(), 0);
   dirty_.assign(g_.size(), 0);
+  computeBoxes();
+}
+
+void Refiner::computeBoxes() {
   box_.resize(g_.size());
-  for (size_t c = 0; c < g_.size(); ++c) box_[c] = boxOf(int32_t(c), s_.off[c]);
-  if (!opt_.print.solid())  // neighbour-aware model (print_model.h)
-    for (size_t c = 0; c < g_.size(); ++c) box_[c] = cellRemoved(int32_t(c), nullptr);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, g_.size(), 4096),
+                    [&](const tbb::blocked_range<size_t>& rg) {
+    for (size_t c = rg.begin(); c != rg.end(); ++c)
+      box_[c] = opt_.print.solid() ? boxOf(int32_t(c), s_.off[c])
+                                   : cellRemoved(int32_t(c), nullptr);  // print_model.h
+  });
 }
 
 int64_t Refiner::pass(RefineResult* r, bool full) {
@@ -156,8 +163,8 @@ int64_t Refiner::pass(RefineResult* r, bool full) {
 
 void Refiner::restore(const Snapshot& sn) {
   s_.off = sn.off;
-  box_ = sn.box;
-  st_ = sn.st;
+  computeBoxes();
+  st_.restore(sn.st);
   recomputeTotal();
   std::fill(refused_.begin(), refused_.end(), 0);
   local_ok_ = false;
@@ -268,11 +275,14 @@ bool Refiner::widthOk(const FaceOffsets& o) const {
 
 double Refiner::energyOf(const Moments& m) const {
   if (!(m.v > 0.0)) return std::numeric_limits<double>::infinity();
-  if (spec_.goal == Goal::kStand) {
-    const Eigen::Vector2d d = m.p.head<2>() / m.v - spec_.target;
-    return 0.5 * d.squaredNorm();
-  }
+  if (spec_.goal == Goal::kStand) return standEnergy(m.v, m.p);
   return energy(m, spec_);
+}
+
+double Refiner::standEnergy(double v, const Eigen::Vector3d& p) const {
+  if (!(v > 0.0)) return std::numeric_limits<double>::infinity();
+  const Eigen::Vector2d d = p.head<2>() / v - spec_.target;
+  return 0.5 * d.squaredNorm();
 }
 
 void Refiner::recomputeTotal() {
@@ -283,6 +293,24 @@ void Refiner::recomputeTotal() {
 }
 
 double Refiner::energyAfter(const Change& ch) const {
+  if (opt_.print.solid() && spec_.goal == Goal::kStand) {
+    // The stand energy reads v and p only: the same sums on those (the same bits as below)
+    // without the second moments.
+    double v = total_.v;
+    Eigen::Vector3d p = total_.p;
+    for (int i = 0; i < ch.n; ++i) {
+      const int32_t c = ch.cell[size_t(i)];
+      const Moments& b = box_[size_t(c)];
+      v += b.v;
+      p += b.p;
+      double nv;
+      Eigen::Vector3d np;
+      hollowBoxFirstMoments(g_.geom, g_.cells[size_t(c)], ch.off[size_t(i)], ref_, &nv, &np);
+      v -= nv;
+      p -= np;
+    }
+    return standEnergy(v, p);
+  }
   Moments m = total_;
   if (!opt_.print.solid()) {
     std::array<int32_t, 49> aff;

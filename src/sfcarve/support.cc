@@ -266,7 +266,17 @@ SupportState::SupportState(const Structure& s) {
   if (std::all_of(all_present.begin(), all_present.end(), [](uint8_t x) { return x != 0; }))
     return;
 
-  // Slots by level (counting sort), then one pass.
+  // In level order (holders are one level below): one serial pass.
+  for (const int32_t sl : byLevel()) {
+    supported_[size_t(sl)] = evalSupported(sl);
+    ok_[size_t(sl)] = present_[size_t(sl)] && supported_[size_t(sl)];
+    if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
+  }
+}
+
+void SupportState::buildLevelOrder() const {
+  // Slots by level: a counting sort, by slot within a level.
+  const size_t ns = kind_.size();
   int min_level = 0, max_level = 0;
   bool first = true;
   for (size_t sl = 0; sl < ns; ++sl) {
@@ -279,14 +289,24 @@ SupportState::SupportState(const Structure& s) {
   for (size_t sl = 0; sl < ns; ++sl)
     if (kind_[sl] != kUnused) ++count[size_t(level_[sl] - min_level) + 1];
   for (size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
-  std::vector<int32_t> order(size_t(count.back()));
+  level_start_ = count;  // [k]: first entry of level min_level + k
+  by_level_.assign(size_t(count.back()), 0);
   for (size_t sl = 0; sl < ns; ++sl)
-    if (kind_[sl] != kUnused) order[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
-  for (const int32_t sl : order) {
-    supported_[size_t(sl)] = evalSupported(sl);
-    ok_[size_t(sl)] = present_[size_t(sl)] && supported_[size_t(sl)];
-    if (present_[size_t(sl)] && !supported_[size_t(sl)]) ++num_unsupported_;
-  }
+    if (kind_[sl] != kUnused)
+      by_level_[size_t(count[size_t(level_[sl] - min_level)]++)] = int32_t(sl);
+  level_order_built_ = true;
+}
+
+void SupportState::restore(const Marks& m) {
+  if (m.present.size() != present_.size() || m.supported.size() != supported_.size())
+    throwError(ErrorCode::kInternal, "SupportState::restore: marks of another grid");
+  present_ = m.present;
+  supported_ = m.supported;
+  for (size_t sl = 0; sl < ok_.size(); ++sl) ok_[sl] = present_[sl] && supported_[sl];
+  num_unsupported_ = m.num_unsupported;
+  evaluations_ = m.evaluations;
+  log_.clear();
+  heap_.clear();
 }
 
 int32_t SupportState::slot(const Face& f) const {

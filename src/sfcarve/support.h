@@ -142,9 +142,46 @@ class SupportState {
   // construction.
   int64_t evaluations() const { return evaluations_; }
 
+  // Holders of the lower edges of tracked slot `slot`: [0], [1] hold edge (v, e_b) (F_a(v -
+  // e_c), F_c(v - e_a)), [2], [3] edge (v, e_c) (F_a(v - e_b), F_b(v - e_a)), b = a+1, c = a+2
+  // (mod 3); -1 = a shell face. All -1 for unused slots.
+  const std::array<int32_t, 4>& holders(int32_t slot) const { return holders_[size_t(slot)]; }
+
+  // Tracked faces this face holds (F_a(v + e_y), F_y(v + e_y), y != a), or -1: the inverse of
+  // holders().
+  const std::array<int32_t, 4>& dependents(int32_t slot) const {
+    return dependents_[size_t(slot)];
+  }
+  // i+j+k of the face's lowest vertex.
+  int32_t level(int32_t slot) const { return level_[size_t(slot)]; }
+  // Every tracked slot in increasing level (by slot within a level), and where each level
+  // starts in that list: the k-th lowest level is byLevel()[levelStarts()[k] ..
+  // levelStarts()[k + 1]). A face's holders are one level below it.
+  // Built on first use (not thread-safe: call them from one thread).
+  const std::vector<int32_t>& byLevel() const {
+    if (!level_order_built_) buildLevelOrder();
+    return by_level_;
+  }
+  const std::vector<int32_t>& levelStarts() const {
+    if (!level_order_built_) buildLevelOrder();
+    return level_start_;
+  }
+
+  // The changing part of the state (presence, support, counters), without the grid's fixed
+  // tables: about 2 B per slot instead of a full copy (~50 B per slot).
+  struct Marks {
+    DefaultInitVector<uint8_t> present, supported;
+    int64_t num_unsupported = 0;
+    int64_t evaluations = 0;
+  };
+  Marks marks() const { return Marks{present_, supported_, num_unsupported_, evaluations_}; }
+  // Returns to a state taken by marks() of this object (same grid); clears the undo record.
+  void restore(const Marks& m);
+
  private:
   enum : uint8_t { kUnused = 0, kInterior = 1, kBoundary = 2 };
   bool evalSupported(int32_t slot) const;
+  void buildLevelOrder() const;
   // Propagates from the seeded worklist; stops early when `stop_on_new_unsupported` and a
   // face that is present turns unsupported. Returns false if stopped early.
   bool propagate(bool stop_on_new_unsupported);
@@ -165,6 +202,8 @@ class SupportState {
   DefaultInitVector<std::array<int32_t, 4>> holders_;
   // Per slot: tracked faces this face holds (F_a(v + e_y), F_y(v + e_y), y != a), or -1.
   DefaultInitVector<std::array<int32_t, 4>> dependents_;
+  mutable std::vector<int32_t> by_level_, level_start_;  // byLevel(), levelStarts()
+  mutable bool level_order_built_ = false;
   DefaultInitVector<uint8_t> present_;    // per slot (1 for boundary, 0 for unused slots)
   DefaultInitVector<uint8_t> supported_;  // per slot (1 for unused slots)
   DefaultInitVector<uint8_t> ok_;         // per slot: present_ && supported_ (what holders need)
