@@ -237,48 +237,63 @@ SnappedMesh extractSnapped(const VoidContext& ctx, int col, const openvdb::Float
 
 // A meshed try: the output form and its checks. A try whose vertices already deviate too far
 // (before the output form, which only adds pinch movement) cannot pass; its output form is
-// built only when the choice among failed tries needs it (`pending` until then).
+// built only when the choice among failed tries needs it (`pending` until then: the try is then
+// meshed again, with the same result, instead of keeping its mesh alive meanwhile).
 struct Candidate {
   TriMesh world;
   MeshTopology topo;
   double dev = 0.0;     // largest vertex deviation + pinch movement, index units
   bool topoOk = false;  // closed, oriented, every shell inward
-  std::shared_ptr<const SnappedMesh> pending;  // set while world/topo/topoOk are not built
+  bool pending = false;  // world/topo/topoOk are not built
 };
 
-// Builds the output form of cand->pending and checks it.
-void finishCandidate(const LatticeGeometry& geom, int n, bool simplify, Candidate* cand) {
+// Builds the output form of the snapped mesh *sm (released on the way) into *cand, checks it.
+void finishCandidate(const LatticeGeometry& geom, int n, bool simplify,
+                     std::shared_ptr<const SnappedMesh>* sm, Candidate* cand) {
   double pinchMove = 0.0;
-  cand->world = cleanMesh(cand->pending->cm, cand->pending->unsnapped, geom, n, simplify,
-                          &pinchMove);
-  cand->pending.reset();
+  cand->world = cleanMesh((*sm)->cm, (*sm)->unsnapped, geom, n, simplify, &pinchMove);
+  sm->reset();
+  cand->pending = false;
   cand->dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
   cand->topo = analyzeTopology(cand->world);
   cand->topoOk = cand->topo.closed() && cand->topo.oriented();
   for (const auto& sh : cand->topo.shells) cand->topoOk = cand->topoOk && sh.is_void;
 }
 
+// True when ladder step b starts with the same extraction as step a.
+bool sameFirstRound(const LadderStep& a, const LadderStep& b) {
+  return a.adaptivity == b.adaptivity && a.snap == b.snap;
+}
+
 // Meshes colour `col` (grid `cg`) with one ladder step. With snapping and step.refine,
 // regions whose vertex would have to sit on two parallel planes (a step or a fin inside a
 // merged region) or that deviate too far are marked in a no-merge mask and the colour is
 // re-meshed (up to 3 times); marked voxels then get a vertex each, snapped in their own voxel.
-// *first: the first extraction (no mask) of the previous try; reused when that try had the same
-// adaptivity and snap block (the ladder's refining step repeats its predecessor's first round),
-// replaced by this try's first extraction otherwise.
+// *first: the first extraction (no mask) of the previous try when this try starts with the same
+// one (the ladder's refining step repeats its predecessor's first round), else null; on return
+// this try's first extraction when `next` (the following step, or null) starts with it, else
+// null. Only one extraction is kept alive at a time besides *first. `finish`: build the output
+// form even when the deviation is too large. *plain (when not null and this try extracts its
+// first round itself): that round's points before snapping.
 Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
                   const LadderStep& step, const LatticeGeometry& geom,
-                  const VoidMeshOptions& options, const LadderStep* prev,
-                  std::shared_ptr<const SnappedMesh>* first) {
+                  const VoidMeshOptions& options, const LadderStep* next,
+                  std::shared_ptr<const SnappedMesh>* first, bool finish,
+                  std::vector<Eigen::Vector3d>* plain) {
   openvdb::BoolTree::Ptr noMerge;
   std::shared_ptr<const SnappedMesh> sm;
   const int rounds = step.refine ? 4 : 1;
   for (int round = 0; round < rounds; ++round) {
-    if (round == 0 && *first && prev && prev->adaptivity == step.adaptivity &&
-        prev->snap == step.snap) {
-      sm = *first;
+    if (round == 0 && *first) {
+      sm = std::move(*first);
     } else {
+      sm.reset();  // the previous round's mesh (its mask is built)
       sm = std::make_shared<const SnappedMesh>(extractSnapped(ctx, col, cg, step, noMerge));
-      if (round == 0) *first = sm;
+      if (round == 0 && plain) *plain = sm->unsnapped;
+    }
+    if (round == 0) {
+      first->reset();
+      if (next && sameFirstRound(step, *next)) *first = sm;
     }
     if (round + 1 == rounds) break;
     bool marked = false;
@@ -301,9 +316,9 @@ Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
   }
   Candidate cand;
   for (double d : sm->dev) cand.dev = std::max(cand.dev, d);
-  cand.pending = sm;
-  if (cand.dev <= options.max_deviation_samples) {
-    finishCandidate(geom, ctx.n, options.simplify, &cand);
+  cand.pending = true;
+  if (finish || cand.dev <= options.max_deviation_samples) {
+    finishCandidate(geom, ctx.n, options.simplify, &sm, &cand);
   }
   return cand;
 }
@@ -331,9 +346,45 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
   std::vector<Candidate> tried;
   std::shared_ptr<const SnappedMesh> first;
   size_t chosen = SIZE_MAX;
+  // A try without snapping meshes exactly the points of the first round of an earlier
+  // snapping try with the same adaptivity (the same extraction before snapping): those points
+  // (`plain`) are kept, and when one of them deviates too far the try cannot pass and is not
+  // meshed (pending). Only for adaptivity > 0, where that extraction is small.
+  std::vector<Eigen::Vector3d> plain;
+  double plainAdaptivity = -1.0;
   for (size_t step = 0; step < ladder.size() && chosen == SIZE_MAX; ++step) {
-    Candidate cand = meshTry(ctx, col, *cg, ladder[step], geom, options,
-                             step > 0 ? &ladder[step - 1] : nullptr, &first);
+    const LadderStep& ls = ladder[step];
+    if (ls.snap == 0 && ls.adaptivity == plainAdaptivity) {
+      std::vector<double> dev(plain.size(), 0.0);
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, plain.size(), 1024),
+                        [&](const tbb::blocked_range<size_t>& r) {
+        SurfaceScratch scratch;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+          dev[i] = voidSurfaceDistance(ctx, col, plain[i], &scratch);
+        }
+      });
+      double d = 0.0;
+      for (double v : dev) d = std::max(d, v);
+      std::vector<Eigen::Vector3d>().swap(plain);
+      plainAdaptivity = -1.0;
+      if (d > maxDev) {
+        first.reset();
+        Candidate cand;
+        cand.dev = d;
+        cand.pending = true;
+        tried.push_back(std::move(cand));
+        continue;
+      }
+    }
+    bool wantPlain = false;  // a later try meshes this try's first round unsnapped
+    for (size_t k = step + 1; k < ladder.size(); ++k) {
+      wantPlain = wantPlain || (ladder[k].snap == 0 && ladder[k].adaptivity == ls.adaptivity);
+    }
+    wantPlain = wantPlain && ls.snap > 0 && ls.adaptivity > 0.0 && !first;
+    if (wantPlain) plainAdaptivity = ls.adaptivity;
+    Candidate cand = meshTry(ctx, col, *cg, ls, geom, options,
+                             step + 1 < ladder.size() ? &ladder[step + 1] : nullptr, &first,
+                             false, wantPlain ? &plain : nullptr);
     if (!cand.pending && cand.topoOk && cand.topo.degenerate_triangles == 0 &&
         cand.dev <= maxDev) {
       chosen = tried.size();
@@ -342,8 +393,10 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
   }
   first.reset();
   if (chosen == SIZE_MAX) {  // the choice among failed tries needs every output form
-    for (Candidate& c : tried) {
-      if (c.pending) finishCandidate(geom, ctx.n, options.simplify, &c);
+    for (size_t i = 0; i < tried.size(); ++i) {
+      if (!tried[i].pending) continue;
+      std::shared_ptr<const SnappedMesh> none;
+      tried[i] = meshTry(ctx, col, *cg, ladder[i], geom, options, nullptr, &none, true, nullptr);
     }
   }
   // None passed: the first closed, oriented one within the deviation limit (zero-area
