@@ -38,13 +38,20 @@ inline uint64_t hashCell(const CellKey& c) {
   return h ^ (h >> 31);
 }
 
-// Open-addressing map from grid cell to the head of a list of point indices (no erase).
+// The welding grid cell of point x (cells of 1 / inv).
+inline CellKey cellOf(const Eigen::Vector3d& x, double inv) {
+  return {int64_t(std::floor(x.x() * inv)), int64_t(std::floor(x.y() * inv)),
+          int64_t(std::floor(x.z() * inv))};
+}
+
+// Open-addressing map from grid cell to the head of a list of point indices (no erase). A slot
+// holds only the head; its cell is that point's cell (cellOf), so no keys are stored.
 class CellTable {
  public:
-  explicit CellTable(size_t expected) {
+  CellTable(size_t expected, const std::vector<Eigen::Vector3d>& xs, double inv)
+      : xs_(xs), inv_(inv) {
     size_t cap = 16;
     while (cap < 2 * expected) cap *= 2;
-    keys_.resize(cap);
     heads_.assign(cap, -1);
     mask_ = cap - 1;
   }
@@ -52,22 +59,20 @@ class CellTable {
   int32_t find(const CellKey& c) const {
     for (size_t s = hashCell(c) & mask_;; s = (s + 1) & mask_) {
       if (heads_[s] < 0) return -1;
-      if (keys_[s] == c) return heads_[s];
+      if (cellOf(xs_[heads_[s]], inv_) == c) return heads_[s];
     }
   }
-  // The head slot of cell c, created empty (-1) when missing. Keep at most `expected` cells.
+  // The head slot of cell c, created empty (-1) when missing; the caller then stores a point of
+  // cell c in it. Keep at most `expected` cells.
   int32_t* slot(const CellKey& c) {
     for (size_t s = hashCell(c) & mask_;; s = (s + 1) & mask_) {
-      if (heads_[s] < 0) {
-        keys_[s] = c;
-        return &heads_[s];
-      }
-      if (keys_[s] == c) return &heads_[s];
+      if (heads_[s] < 0 || cellOf(xs_[heads_[s]], inv_) == c) return &heads_[s];
     }
   }
 
  private:
-  std::vector<CellKey> keys_;
+  const std::vector<Eigen::Vector3d>& xs_;
+  double inv_;
   std::vector<int32_t> heads_;
   size_t mask_ = 0;
 };
@@ -134,51 +139,63 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
     }
     return rep;
   }
-  // All points in a grid of cell size 4 tol, each cell a list through `next`: a point within
+  // All points in a grid of cell size 16 tol, each cell a list through `next`: a point within
   // tol of x lies in the cells meeting [x - 1.5 tol, x + 1.5 tol] per axis (at most two per
-  // axis; the margin covers rounding of the cell coordinates).
-  CellTable cells(np);
+  // axis, mostly one; the margin covers rounding of the cell coordinates). The cell size does
+  // not change the result, only how many cells are searched.
+  const double inv = 1.0 / (16.0 * tol), tol2 = tol * tol, m = 1.5 * tol;
+  CellTable cells(np, xs, inv);
   std::vector<int32_t> next(np, -1);
-  const double inv = 1.0 / (4.0 * tol), tol2 = tol * tol, m = 1.5 * tol;
   for (size_t i = 0; i < np; ++i) {
-    const CellKey c{int64_t(std::floor(xs[i].x() * inv)), int64_t(std::floor(xs[i].y() * inv)),
-                    int64_t(std::floor(xs[i].z() * inv))};
-    int32_t* head = cells.slot(c);
+    int32_t* head = cells.slot(cellOf(xs[i], inv));
     next[i] = *head;
     *head = int32_t(i);
   }
-  // The smallest j < i within tol of point i that passes `take`, or -1.
-  auto nearest = [&](size_t i, auto take) {
+  // The cell range searched for point i.
+  auto range = [&](size_t i, int64_t lo[3], int64_t hi[3]) {
     const Eigen::Vector3d& x = xs[i];
-    int64_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       lo[a] = int64_t(std::floor((x[a] - m) * inv));
       hi[a] = int64_t(std::floor((x[a] + m) * inv));
     }
-    int32_t best = -1;
-    for (int64_t cz = lo[2]; cz <= hi[2]; ++cz)
-      for (int64_t cy = lo[1]; cy <= hi[1]; ++cy)
-        for (int64_t cx = lo[0]; cx <= hi[0]; ++cx) {
-          for (int32_t r = cells.find({cx, cy, cz}); r >= 0; r = next[r]) {
-            if (r < int32_t(i) && (best < 0 || r < best) && take(r) &&
-                (xs[r] - x).squaredNorm() <= tol2) {
-              best = r;
-            }
-          }
-        }
-    return best;
   };
   // Points with an earlier point within tol (parallel, read only); only those can join one.
   std::vector<uint8_t> near(np, 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096),
                     [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      near[i] = nearest(i, [](int32_t) { return true; }) >= 0;
+      int64_t lo[3], hi[3];
+      range(i, lo, hi);
+      const Eigen::Vector3d& x = xs[i];
+      bool found = false;
+      for (int64_t cz = lo[2]; cz <= hi[2] && !found; ++cz)
+        for (int64_t cy = lo[1]; cy <= hi[1] && !found; ++cy)
+          for (int64_t cx = lo[0]; cx <= hi[0] && !found; ++cx) {
+            for (int32_t r = cells.find({cx, cy, cz}); r >= 0 && !found; r = next[r]) {
+              found = r < int32_t(i) && (xs[r] - x).squaredNorm() <= tol2;
+            }
+          }
+      near[i] = found;
     }
   });
   // In index order: the earliest representative within tol (representatives: rep[j] == j).
   for (size_t i = 0; i < np; ++i) {
-    const int32_t best = near[i] ? nearest(i, [&rep](int32_t j) { return rep[j] == j; }) : -1;
+    int32_t best = -1;
+    if (near[i]) {
+      int64_t lo[3], hi[3];
+      range(i, lo, hi);
+      const Eigen::Vector3d& x = xs[i];
+      for (int64_t cz = lo[2]; cz <= hi[2]; ++cz)
+        for (int64_t cy = lo[1]; cy <= hi[1]; ++cy)
+          for (int64_t cx = lo[0]; cx <= hi[0]; ++cx) {
+            for (int32_t r = cells.find({cx, cy, cz}); r >= 0; r = next[r]) {
+              if (r < int32_t(i) && (best < 0 || r < best) && rep[r] == r &&
+                  (xs[r] - x).squaredNorm() <= tol2) {
+                best = r;
+              }
+            }
+          }
+    }
     rep[i] = best >= 0 ? best : int32_t(i);
   }
   return rep;

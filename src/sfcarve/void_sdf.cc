@@ -448,18 +448,14 @@ IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,
   openvdb::tools::VolumeToMesh mesher(0.0, adaptivity, true);
   if (no_merge) mesher.setAdaptivityMask(no_merge);
   mesher(grid);
-  std::vector<openvdb::Vec3s> pts(mesher.pointListSize());
-  for (size_t i = 0; i < pts.size(); ++i) pts[i] = mesher.pointList()[i];
-  std::vector<openvdb::Vec3I> tris;
-  std::vector<openvdb::Vec4I> quads;
-  for (size_t pi = 0; pi < mesher.polygonPoolListSize(); ++pi) {
-    const openvdb::tools::PolygonPool& pool = mesher.polygonPoolList()[pi];
-    for (size_t i = 0; i < pool.numQuads(); ++i) quads.push_back(pool.quad(i));
-    for (size_t i = 0; i < pool.numTriangles(); ++i) tris.push_back(pool.triangle(i));
-  }
+  // The mesher's own point list and polygon pools are read in place (no copies).
+  const size_t npts = mesher.pointListSize();
+  const openvdb::Vec3s* pts = mesher.pointList().get();
+  const size_t npools = mesher.polygonPoolListSize();
+  const openvdb::tools::PolygonPool* pools = mesher.polygonPoolList().get();
 
   // Exact-duplicate points -> representative (lowest index with that position).
-  std::vector<uint32_t> order(pts.size());
+  std::vector<uint32_t> order(npts);
   std::iota(order.begin(), order.end(), 0u);
   auto less = [&](uint32_t a, uint32_t b) {
     const auto &p = pts[a], &q = pts[b];
@@ -469,7 +465,7 @@ IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,
     return a < b;
   };
   tbb::parallel_sort(order.begin(), order.end(), less);  // a total order (ties: index)
-  std::vector<uint32_t> rep(pts.size());
+  std::vector<uint32_t> rep(npts);
   for (size_t i = 0; i < order.size(); ++i) {
     if (i > 0 && pts[order[i]] == pts[order[i - 1]]) {
       rep[order[i]] = rep[order[i - 1]];
@@ -479,7 +475,7 @@ IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,
   }
 
   IndexMesh m;
-  std::vector<int32_t> newIndex(pts.size(), -1);
+  std::vector<int32_t> newIndex(npts, -1);
   auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
     a = rep[a];
     b = rep[b];
@@ -498,12 +494,25 @@ IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,
     }
     m.tris.push_back(t);
   };
-  m.tris.reserve(2 * quads.size() + tris.size());
-  for (const auto& q : quads) {
-    emit(q[0], q[1], q[2]);
-    emit(q[0], q[2], q[3]);
+  size_t nq = 0, nt = 0;
+  for (size_t pi = 0; pi < npools; ++pi) {
+    nq += pools[pi].numQuads();
+    nt += pools[pi].numTriangles();
   }
-  for (const auto& t : tris) emit(t[0], t[1], t[2]);
+  m.tris.reserve(2 * nq + nt);
+  for (size_t pi = 0; pi < npools; ++pi) {  // all quads (pool order), then all triangles
+    for (size_t i = 0; i < pools[pi].numQuads(); ++i) {
+      const openvdb::Vec4I& q = pools[pi].quad(i);
+      emit(q[0], q[1], q[2]);
+      emit(q[0], q[2], q[3]);
+    }
+  }
+  for (size_t pi = 0; pi < npools; ++pi) {
+    for (size_t i = 0; i < pools[pi].numTriangles(); ++i) {
+      const openvdb::Vec3I& t = pools[pi].triangle(i);
+      emit(t[0], t[1], t[2]);
+    }
+  }
   return m;
 }
 

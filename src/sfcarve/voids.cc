@@ -114,6 +114,15 @@ int colourCavities(const std::vector<int32_t>& cavity,
   return ncol;
 }
 
+// One extraction of a colour's grid with every vertex snapped (when the step snaps): the index
+// mesh, the points before snapping, and per vertex the deviation and the snap region.
+struct SnappedMesh {
+  IndexMesh cm;
+  std::vector<Eigen::Vector3d> unsnapped;
+  std::vector<double> dev;
+  std::vector<SnapInfo> info;
+};
+
 // The output form of one colour's mesh (see voids.h). Points within kWeldSamples are welded
 // (index space); where that welding joins the two sides of a pinch (nonManifoldPoints: e.g. two
 // parts of the void touching along a box edge, which volumeToMesh kept apart by a sample and
@@ -123,16 +132,20 @@ int colourCavities(const std::vector<int32_t>& cavity,
 // the points mapped to world mm, every coordinate rounded to float32 (what binary STL and
 // slicers keep) and equal positions welded again. Whatever the topology check then says about
 // the result holds for its float32 form too. *moved_samples: the total pinch movement.
-TriMesh cleanMesh(const IndexMesh& cm, const std::vector<Eigen::Vector3d>& unsnapped,
-                  const LatticeGeometry& geom, int n, bool simplify, double* moved_samples) {
+TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simplify,
+                  double* moved_samples) {
   *moved_samples = 0.0;
-  std::vector<Eigen::Vector3d> xs = cm.xs;
+  std::vector<double>().swap(sm.dev);  // each buffer is released once it is consumed
+  std::vector<SnapInfo>().swap(sm.info);
+  std::vector<Eigen::Vector3d> xs = std::move(sm.cm.xs);
+  const std::vector<Eigen::Vector3d>& unsnapped = sm.unsnapped;
+  const TriangleList& cmTris = sm.cm.tris;
   std::vector<int32_t> rep;
   TriangleList tris;
   for (int iter = 0; iter < 4; ++iter) {
     rep = weldPoints(xs, kWeldSamples);
     tris.clear();
-    for (const auto& t : cm.tris) tris.push_back({rep[t[0]], rep[t[1]], rep[t[2]]});
+    for (const auto& t : cmTris) tris.push_back({rep[t[0]], rep[t[1]], rep[t[2]]});
     tris = dropDegenerateAndCancelling(tris);
     if (iter == 3) break;
     const std::vector<uint8_t> bad = nonManifoldPoints(tris, xs.size());
@@ -149,6 +162,8 @@ TriMesh cleanMesh(const IndexMesh& cm, const std::vector<Eigen::Vector3d>& unsna
     }
     if (!moved) break;
   }
+  TriangleList().swap(sm.cm.tris);
+  std::vector<Eigen::Vector3d>().swap(sm.unsnapped);
   repairCaps(xs, &tris);
   if (simplify) simplifyPlanar(xs, &tris);
   TriMesh w;
@@ -196,15 +211,6 @@ std::vector<LadderStep> fallbackLadder(const VoidMeshOptions& options) {
   return ladder;
 }
 
-// One extraction of a colour's grid with every vertex snapped (when the step snaps): the index
-// mesh, the points before snapping, and per vertex the deviation and the snap region.
-struct SnappedMesh {
-  IndexMesh cm;
-  std::vector<Eigen::Vector3d> unsnapped;
-  std::vector<double> dev;
-  std::vector<SnapInfo> info;
-};
-
 SnappedMesh extractSnapped(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
                            const LadderStep& step, const openvdb::BoolTree::Ptr& noMerge) {
   SnappedMesh sm;
@@ -249,9 +255,12 @@ struct Candidate {
 
 // Builds the output form of the snapped mesh *sm (released on the way) into *cand, checks it.
 void finishCandidate(const LatticeGeometry& geom, int n, bool simplify,
-                     std::shared_ptr<const SnappedMesh>* sm, Candidate* cand) {
+                     std::shared_ptr<SnappedMesh>* sm, Candidate* cand) {
   double pinchMove = 0.0;
-  cand->world = cleanMesh((*sm)->cm, (*sm)->unsnapped, geom, n, simplify, &pinchMove);
+  // Moved when not shared with the next try (which reuses a first round), else copied.
+  cand->world = sm->use_count() == 1
+                    ? cleanMesh(std::move(**sm), geom, n, simplify, &pinchMove)
+                    : cleanMesh(**sm, geom, n, simplify, &pinchMove);
   sm->reset();
   cand->pending = false;
   cand->dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
@@ -278,17 +287,17 @@ bool sameFirstRound(const LadderStep& a, const LadderStep& b) {
 Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
                   const LadderStep& step, const LatticeGeometry& geom,
                   const VoidMeshOptions& options, const LadderStep* next,
-                  std::shared_ptr<const SnappedMesh>* first, bool finish,
+                  std::shared_ptr<SnappedMesh>* first, bool finish,
                   std::vector<Eigen::Vector3d>* plain) {
   openvdb::BoolTree::Ptr noMerge;
-  std::shared_ptr<const SnappedMesh> sm;
+  std::shared_ptr<SnappedMesh> sm;
   const int rounds = step.refine ? 4 : 1;
   for (int round = 0; round < rounds; ++round) {
     if (round == 0 && *first) {
       sm = std::move(*first);
     } else {
       sm.reset();  // the previous round's mesh (its mask is built)
-      sm = std::make_shared<const SnappedMesh>(extractSnapped(ctx, col, cg, step, noMerge));
+      sm = std::make_shared<SnappedMesh>(extractSnapped(ctx, col, cg, step, noMerge));
       if (round == 0 && plain) *plain = sm->unsnapped;
     }
     if (round == 0) {
@@ -344,7 +353,7 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
   const std::vector<LadderStep> ladder = fallbackLadder(options);
   const double maxDev = options.max_deviation_samples;
   std::vector<Candidate> tried;
-  std::shared_ptr<const SnappedMesh> first;
+  std::shared_ptr<SnappedMesh> first;
   size_t chosen = SIZE_MAX;
   // A try without snapping meshes exactly the points of the first round of an earlier
   // snapping try with the same adaptivity (the same extraction before snapping): those points
@@ -395,7 +404,7 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
   if (chosen == SIZE_MAX) {  // the choice among failed tries needs every output form
     for (size_t i = 0; i < tried.size(); ++i) {
       if (!tried[i].pending) continue;
-      std::shared_ptr<const SnappedMesh> none;
+      std::shared_ptr<SnappedMesh> none;
       tried[i] = meshTry(ctx, col, *cg, ladder[i], geom, options, nullptr, &none, true, nullptr);
     }
   }
