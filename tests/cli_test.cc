@@ -6,12 +6,12 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <new>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -132,11 +132,22 @@ TEST(Cli, HelpAndUsage) {
                              "4 internal error"})
       EXPECT_NE(text.find(code), std::string::npos) << code << " missing in:\n" << text;
   // Defaults read as typed: "0.1", not Boost's 17 digits of the double ("0.10000000000000001").
-  const std::regex long_number("[0-9]\\.[0-9]{7,}");
+  // (A hand scan: std::regex trips GCC 12's -Wmaybe-uninitialized in the sanitizer build.)
+  const auto hasLongNumber = [](const std::string& t) {  // a digit, '.', then 7 or more digits
+    for (size_t i = 0; i + 1 < t.size(); ++i) {
+      if (t[i + 1] != '.' || !std::isdigit(static_cast<unsigned char>(t[i]))) continue;
+      size_t k = i + 2;
+      while (k < t.size() && std::isdigit(static_cast<unsigned char>(t[k]))) ++k;
+      if (k - (i + 2) >= 7) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(hasLongNumber("(=0.10000000000000001)"));
+  EXPECT_FALSE(hasLongNumber("(=0.1) (=0.45) 1.125"));
   for (const char* cmd : {"carve --help", "verify --help", "voxelize --help", "section --help"}) {
     const CliRun c = run(cmd);
     EXPECT_EQ(c.code, 0) << cmd;
-    EXPECT_FALSE(std::regex_search(c.out, long_number)) << cmd << ":\n" << c.out;
+    EXPECT_FALSE(hasLongNumber(c.out)) << cmd << ":\n" << c.out;
   }
   EXPECT_NE(run("carve --help").out.find("--contact-eps arg (=0.1)"), std::string::npos);
   const CliRun v = run("voxelize --help");
