@@ -136,6 +136,110 @@ TEST(MeshCleanup, WeldToleranceMatchesTheRuleOnRandomClusters) {
   EXPECT_GT(joined, xs.size() / 10);  // the clusters do weld
 }
 
+// The surface of axis-aligned boxes, each face an n x n grid of quads with its own points (so
+// box edges and touching boxes only join when welded), faces oriented outward.
+void addBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, int n, Points* xs,
+            TriangleList* tris) {
+  const Eigen::Vector3d h = hi - lo, x(h.x(), 0, 0), y(0, h.y(), 0), z(0, 0, h.z());
+  const std::array<std::array<Eigen::Vector3d, 3>, 6> faces = {{{lo, z, y},
+                                                                {lo + x, y, z},
+                                                                {lo, x, z},
+                                                                {lo + y, z, x},
+                                                                {lo, y, x},
+                                                                {lo + z, x, y}}};
+  for (const auto& [o, e1, e2] : faces) {
+    const int32_t base = int32_t(xs->size());
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) xs->push_back(o + (double(i) / n) * e1 + (double(j) / n) * e2);
+    auto id = [&](int i, int j) { return base + j * (n + 1) + i; };
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        tris->push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+        tris->push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+      }
+  }
+}
+
+TriangleList mapThrough(const TriangleList& tris, const std::vector<int32_t>& rep) {
+  TriangleList out;
+  for (const auto& t : tris) out.push_back({rep[t[0]], rep[t[1]], rep[t[2]]});
+  return out;
+}
+
+// PointWelder::Move and WeldedTriangles::Update (local rounds) against weldPoints,
+// dropDegenerateAndCancelling and nonManifoldPoints of the whole moved mesh, over many rounds
+// of random moves: points moved onto other points (joining them), off their representatives
+// (leaving them) and far away, on boxes that share a face (cancelling pairs) and an edge
+// (non-manifold points).
+TEST(MeshCleanup, LocalWeldRoundsMatchFullRounds) {
+  Points xs;
+  TriangleList tris;
+  addBox({0, 0, 0}, {1, 1, 1}, 4, &xs, &tris);
+  addBox({1, 0, 0}, {2, 1, 1}, 4, &xs, &tris);  // shares the face x = 1
+  addBox({0, 1, 1}, {1, 2, 2}, 3, &xs, &tris);  // shares the edge y = 1, z = 1
+  const double tol = 1e-3;
+  PointWelder welder(xs, tol);
+  WeldedTriangles welded(tris, welder.rep());
+  ASSERT_EQ(welder.rep(), weldPoints(xs, tol));
+  {
+    const TriangleList kept = dropDegenerateAndCancelling(mapThrough(tris, welder.rep()));
+    ASSERT_EQ(welded.Kept(welder.rep()), kept);
+    ASSERT_EQ(welded.bad(), nonManifoldPoints(kept, xs.size()));
+  }
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<size_t> anyPoint(0, xs.size() - 1);
+  std::uniform_int_distribution<int> count(1, 6), kind(0, 2);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Points cur = xs;
+  size_t changedTotal = 0, badRounds = 0, oldBadSum = 0;
+  for (int round = 0; round < 200; ++round) {
+    std::vector<int32_t> ids;
+    Points to;
+    const int k = count(rng);
+    for (int m = 0; m < k; ++m) {
+      const int32_t i = int32_t(anyPoint(rng));
+      if (std::find(ids.begin(), ids.end(), i) != ids.end()) continue;
+      const Eigen::Vector3d d(u(rng), u(rng), u(rng));
+      Eigen::Vector3d x;
+      switch (kind(rng)) {
+        case 0: x = cur[anyPoint(rng)] + 0.4 * tol * d; break;  // onto another point
+        case 1: x = cur[i] + 1.2 * tol * d; break;              // just off
+        default: x = cur[i] + 0.1 * d; break;                   // far
+      }
+      ids.push_back(i);
+      to.push_back(x);
+    }
+    const std::vector<int32_t> before = welder.rep();
+    std::vector<int32_t> oldRep;
+    const std::vector<int32_t> changed = welder.Move(ids, to, &oldRep);
+    for (size_t m = 0; m < ids.size(); ++m) cur[ids[m]] = to[m];
+    for (int32_t i = 0; i < int32_t(xs.size()); ++i) EXPECT_EQ(welder.Position(i), cur[i]);
+    const std::vector<int32_t> full = weldPoints(cur, tol);
+    ASSERT_EQ(welder.rep(), full) << "round " << round;
+    std::vector<int32_t> diff, diffOld;
+    for (size_t i = 0; i < full.size(); ++i) {
+      if (full[i] != before[i]) {
+        diff.push_back(int32_t(i));
+        diffOld.push_back(before[i]);
+      }
+    }
+    ASSERT_EQ(changed, diff);
+    ASSERT_EQ(oldRep, diffOld);
+    changedTotal += changed.size();
+    welded.Update(welder.rep(), changed, oldRep);
+    const TriangleList kept = dropDegenerateAndCancelling(mapThrough(tris, full));
+    ASSERT_EQ(welded.Kept(full), kept) << "round " << round;
+    const std::vector<uint8_t> bad = nonManifoldPoints(kept, xs.size());
+    ASSERT_EQ(welded.bad(), bad) << "round " << round;
+    const size_t nbad = size_t(std::count(bad.begin(), bad.end(), 1));
+    badRounds += nbad > 0;
+    oldBadSum += nbad;
+  }
+  EXPECT_GT(changedTotal, 100u);  // the moves do change representatives
+  EXPECT_GT(badRounds, 100u);     // and the meshes are non-manifold
+  EXPECT_GT(oldBadSum, 0u);
+}
+
 TEST(MeshCleanup, DropsRepeatedIndicesAndCancellingPairs) {
   // (0,1,2) and (1,2,0) are the same oriented triangle, (2,1,0) its reverse: the first
   // positive and the first negative cancel, the second positive stays.

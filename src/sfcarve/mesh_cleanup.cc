@@ -11,6 +11,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <map>
+#include <queue>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 namespace sfcarve {
@@ -120,8 +124,8 @@ inline double minSine(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const 
 
 std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double tol) {
   const size_t np = xs.size();
-  std::vector<int32_t> rep(np);
   if (!(tol > 0.0)) {
+    std::vector<int32_t> rep(np);
     // Sort by bit pattern (then index): each run of identical coordinates joins its first point.
     std::vector<std::array<uint64_t, 4>> keys(np);
     for (size_t i = 0; i < np; ++i) {
@@ -139,34 +143,76 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
     }
     return rep;
   }
-  // All points in a grid of cell size 16 tol, each cell a list through `next`: a point within
-  // tol of x lies in the cells meeting [x - 1.5 tol, x + 1.5 tol] per axis (at most two per
-  // axis, mostly one; the margin covers rounding of the cell coordinates). The cell size does
-  // not change the result, only how many cells are searched.
-  const double inv = 1.0 / (16.0 * tol), tol2 = tol * tol, m = 1.5 * tol;
-  CellTable cells(np, xs, inv);
-  std::vector<int32_t> next(np, -1);
-  for (size_t i = 0; i < np; ++i) {
-    int32_t* head = cells.slot(cellOf(xs[i], inv));
-    next[i] = *head;
-    *head = int32_t(i);
-  }
-  // The cell range searched for point i.
-  auto range = [&](size_t i, int64_t lo[3], int64_t hi[3]) {
-    const Eigen::Vector3d& x = xs[i];
+  return PointWelder(xs, tol).rep();
+}
+
+// The grid of PointWelder: all points at their first positions in cells of size 16 tol, each
+// cell a list through `next`: a point within tol of x lies in the cells meeting
+// [x - 1.5 tol, x + 1.5 tol] per axis (at most two per axis, mostly one; the margin covers
+// rounding of the cell coordinates). The cell size does not change the result, only how many
+// cells are searched. Moved points stay listed at their first cell (skipped by forNear) and
+// are found through a small map of their current cells.
+struct PointWelder::Impl {
+  Impl(const std::vector<Eigen::Vector3d>& points, double tol)
+      : xs(points), inv(1.0 / (16.0 * tol)), tol2(tol * tol), m(1.5 * tol),
+        cells(points.size(), points, inv), next(points.size(), -1) {}
+  const Eigen::Vector3d& pos(int32_t i) const { return moved[i] ? cur.at(i) : xs[i]; }
+  // The cell range searched around x.
+  void range(const Eigen::Vector3d& x, int64_t lo[3], int64_t hi[3]) const {
     for (int a = 0; a < 3; ++a) {
       lo[a] = int64_t(std::floor((x[a] - m) * inv));
       hi[a] = int64_t(std::floor((x[a] + m) * inv));
     }
-  };
+  }
+  // Calls f(r) for every point r whose current position lies in the cells searched around x
+  // (a superset of the points within tol of x). Only after Move (reads `moved`).
+  template <class F>
+  void forNear(const Eigen::Vector3d& x, F&& f) const {
+    int64_t lo[3], hi[3];
+    range(x, lo, hi);
+    for (int64_t cz = lo[2]; cz <= hi[2]; ++cz)
+      for (int64_t cy = lo[1]; cy <= hi[1]; ++cy)
+        for (int64_t cx = lo[0]; cx <= hi[0]; ++cx) {
+          for (int32_t r = cells.find({cx, cy, cz}); r >= 0; r = next[r]) {
+            if (!moved[r]) f(r);
+          }
+          auto it = movedCells.find({cx, cy, cz});
+          if (it != movedCells.end()) {
+            for (int32_t r : it->second) f(r);
+          }
+        }
+  }
+
+  const std::vector<Eigen::Vector3d>& xs;
+  double inv, tol2, m;
+  CellTable cells;
+  std::vector<int32_t> next;
+  std::vector<uint8_t> moved;  // after the first Move: 1 where the position is in `cur`
+  std::unordered_map<int32_t, Eigen::Vector3d> cur;
+  std::map<std::array<int64_t, 3>, std::vector<int32_t>> movedCells;  // current cells of `cur`
+};
+
+PointWelder::PointWelder(const std::vector<Eigen::Vector3d>& xs, double tol)
+    : impl_(std::make_shared<Impl>(xs, tol)) {
+  Impl& d = *impl_;
+  const size_t np = xs.size();
+  const double inv = d.inv, tol2 = d.tol2;
+  rep_.resize(np);
+  for (size_t i = 0; i < np; ++i) {
+    int32_t* head = d.cells.slot(cellOf(xs[i], inv));
+    d.next[i] = *head;
+    *head = int32_t(i);
+  }
+  const CellTable& cells = d.cells;
+  const std::vector<int32_t>& next = d.next;
   // Points with an earlier point within tol (parallel, read only); only those can join one.
   std::vector<uint8_t> near(np, 0);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096),
                     [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       int64_t lo[3], hi[3];
-      range(i, lo, hi);
       const Eigen::Vector3d& x = xs[i];
+      d.range(x, lo, hi);
       bool found = false;
       for (int64_t cz = lo[2]; cz <= hi[2] && !found; ++cz)
         for (int64_t cy = lo[1]; cy <= hi[1] && !found; ++cy)
@@ -179,12 +225,13 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
     }
   });
   // In index order: the earliest representative within tol (representatives: rep[j] == j).
+  std::vector<int32_t>& rep = rep_;
   for (size_t i = 0; i < np; ++i) {
     int32_t best = -1;
     if (near[i]) {
       int64_t lo[3], hi[3];
-      range(i, lo, hi);
       const Eigen::Vector3d& x = xs[i];
+      d.range(x, lo, hi);
       for (int64_t cz = lo[2]; cz <= hi[2]; ++cz)
         for (int64_t cy = lo[1]; cy <= hi[1]; ++cy)
           for (int64_t cx = lo[0]; cx <= hi[0]; ++cx) {
@@ -198,30 +245,109 @@ std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& xs, double t
     }
     rep[i] = best >= 0 ? best : int32_t(i);
   }
-  return rep;
 }
 
-TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
-  TriangleList tris;
-  tris.reserve(in.size());
-  for (const auto& t : in) {
-    if (t[0] != t[1] && t[1] != t[2] && t[2] != t[0]) tris.push_back(t);
+const Eigen::Vector3d& PointWelder::Position(int32_t i) const {
+  return impl_->moved.empty() ? impl_->xs[i] : impl_->pos(i);
+}
+
+std::vector<int32_t> PointWelder::Move(const std::vector<int32_t>& ids,
+                                       const std::vector<Eigen::Vector3d>& positions,
+                                       std::vector<int32_t>* old_rep) {
+  Impl& d = *impl_;
+  if (d.moved.empty()) d.moved.assign(d.xs.size(), 0);
+  std::vector<Eigen::Vector3d> before(ids.size());
+  std::unordered_map<int32_t, size_t> movedNow;
+  for (size_t k = 0; k < ids.size(); ++k) {
+    before[k] = d.pos(ids[k]);
+    d.moved[ids[k]] = 1;
+    d.cur[ids[k]] = positions[k];
+    movedNow[ids[k]] = k;
   }
+  d.movedCells.clear();
+  for (const auto& [i, x] : d.cur) {
+    const CellKey c = cellOf(x, d.inv);
+    d.movedCells[{c.i, c.j, c.k}].push_back(i);
+  }
+  // A point's representative depends only on the positions and roles (representative or not) of
+  // the earlier points within tol. So it is computed again for the moved points and for every
+  // later point within tol of a moved point (before or after moving) or of a point whose role
+  // changed, in index order (each depends only on earlier ones); no other point can change.
+  std::priority_queue<int32_t, std::vector<int32_t>, std::greater<int32_t>> heap;
+  std::unordered_set<int32_t> queued;
+  for (int32_t i : ids) {
+    if (queued.insert(i).second) heap.push(i);
+  }
+  auto enqueueNear = [&](const Eigen::Vector3d& x, int32_t after) {
+    d.forNear(x, [&](int32_t j) {
+      if (j > after && (d.pos(j) - x).squaredNorm() <= d.tol2 && queued.insert(j).second) {
+        heap.push(j);
+      }
+    });
+  };
+  std::vector<int32_t> changed;
+  old_rep->clear();
+  while (!heap.empty()) {
+    const int32_t i = heap.top();
+    heap.pop();
+    const Eigen::Vector3d& x = d.pos(i);
+    int32_t best = -1;
+    d.forNear(x, [&](int32_t r) {
+      if (r < i && (best < 0 || r < best) && rep_[r] == r &&
+          (d.pos(r) - x).squaredNorm() <= d.tol2) {
+        best = r;
+      }
+    });
+    const int32_t nr = best >= 0 ? best : i;
+    const bool wasRep = rep_[i] == i, isRep = nr == i;
+    if (nr != rep_[i]) {
+      changed.push_back(i);
+      old_rep->push_back(rep_[i]);
+      rep_[i] = nr;
+    }
+    const auto it = movedNow.find(i);
+    if (it != movedNow.end()) {
+      enqueueNear(before[it->second], i);
+      enqueueNear(x, i);
+    } else if (wasRep != isRep) {
+      enqueueNear(x, i);
+    }
+  }
+  return changed;
+}
+
+namespace {
+
+// The canonical key of a non-degenerate triangle: its indices ascending, and +1 when that order
+// is a rotation of the triangle's (same orientation), else -1.
+inline std::array<int32_t, 3> sortedKey(std::array<int32_t, 3> t, int8_t* sign) {
+  while (t[0] > t[1] || t[0] > t[2]) std::rotate(t.begin(), t.begin() + 1, t.end());
+  *sign = t[1] < t[2] ? 1 : -1;
+  return {t[0], std::min(t[1], t[2]), std::max(t[1], t[2])};
+}
+
+inline bool degenerate(const std::array<int32_t, 3>& t) {
+  return t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
+}
+
+// Per triangle of `tris`: 1 when dropDegenerateAndCancelling keeps it.
+std::vector<uint8_t> keptFlags(const TriangleList& tris) {
   const size_t nt = tris.size();
-  std::vector<std::array<int32_t, 4>> keys(nt);  // a, min(b,c), max(b,c), triangle id
+  std::vector<uint8_t> keep(nt, 0);
+  std::vector<std::array<int32_t, 4>> keys;  // a, min(b,c), max(b,c), triangle id
+  keys.reserve(nt);
   std::vector<int8_t> sign(nt);
   for (size_t i = 0; i < nt; ++i) {
-    auto t = tris[i];
-    while (t[0] > t[1] || t[0] > t[2]) std::rotate(t.begin(), t.begin() + 1, t.end());
-    sign[i] = t[1] < t[2] ? 1 : -1;
-    keys[i] = {t[0], std::min(t[1], t[2]), std::max(t[1], t[2]), int32_t(i)};
+    if (degenerate(tris[i])) continue;
+    keep[i] = 1;
+    const auto k = sortedKey(tris[i], &sign[i]);
+    keys.push_back({k[0], k[1], k[2], int32_t(i)});
   }
   tbb::parallel_sort(keys.begin(), keys.end());  // keys are distinct: one order
-  std::vector<uint8_t> drop(nt, 0);
   std::vector<int32_t> pos, neg;
-  for (size_t i = 0; i < nt;) {
+  for (size_t i = 0; i < keys.size();) {
     size_t j = i + 1;
-    while (j < nt && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
+    while (j < keys.size() && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
            keys[j][2] == keys[i][2]) {
       ++j;
     }
@@ -230,18 +356,64 @@ TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
       neg.clear();
       for (size_t k = i; k < j; ++k) (sign[keys[k][3]] > 0 ? pos : neg).push_back(keys[k][3]);
       for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) {
-        drop[pos[k]] = drop[neg[k]] = 1;
+        keep[pos[k]] = keep[neg[k]] = 0;
       }
     }
     i = j;
   }
+  return keep;
+}
+
+}  // namespace
+
+TriangleList dropDegenerateAndCancelling(const TriangleList& in) {
+  const std::vector<uint8_t> keep = keptFlags(in);
   TriangleList out;
-  out.reserve(nt);
-  for (size_t i = 0; i < nt; ++i) {
-    if (!drop[i]) out.push_back(tris[i]);
+  out.reserve(in.size());
+  for (size_t i = 0; i < in.size(); ++i) {
+    if (keep[i]) out.push_back(in[i]);
   }
   return out;
 }
+
+namespace {
+
+// Whether the n triangles triAt(0..n-1) around point u form one closed, consistently oriented
+// fan: (u, a, b) maps a -> b, every a distinct and one cycle through all of them.
+template <class TriAt>
+bool oneFan(int32_t u, int32_t n, TriAt&& triAt, std::vector<std::pair<int32_t, int32_t>>* next) {
+  next->clear();
+  bool ok = true;
+  for (int32_t s = 0; s < n && ok; ++s) {
+    const auto& t = triAt(s);
+    int k = 0;
+    while (t[k] != u) ++k;
+    const int32_t a = t[(k + 1) % 3];
+    for (const auto& p : *next) ok = ok && p.first != a;
+    next->emplace_back(a, t[(k + 2) % 3]);
+  }
+  if (ok) {  // one cycle through all of them
+    const int32_t v0 = (*next)[0].first;
+    int32_t v = v0;
+    size_t steps = 0;
+    do {
+      int32_t w = -1;
+      for (const auto& p : *next) {
+        if (p.first == v) {
+          w = p.second;
+          break;
+        }
+      }
+      if (w < 0) break;
+      v = w;
+      ++steps;
+    } while (v != v0 && steps <= next->size());
+    ok = steps == next->size() && v == v0;
+  }
+  return ok;
+}
+
+}  // namespace
 
 std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
   std::vector<uint64_t> edges;
@@ -278,40 +450,167 @@ std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
     for (size_t u = r.begin(); u != r.end(); ++u) {
       const int32_t n0 = start[u], n1 = start[u + 1];
       if (bad[u] || n1 - n0 < 3) continue;
-      next.clear();
-      bool ok = true;
-      for (int32_t s = n0; s < n1 && ok; ++s) {
-        const auto& t = tris[inc[s]];
-        int k = 0;
-        while (t[k] != int32_t(u)) ++k;
-        const int32_t a = t[(k + 1) % 3];
-        for (const auto& p : next) ok = ok && p.first != a;
-        next.emplace_back(a, t[(k + 2) % 3]);
-      }
-      if (ok) {  // one cycle through all of them
-        const int32_t v0 = next[0].first;
-        int32_t v = v0;
-        size_t steps = 0;
-        do {
-          int32_t w = -1;
-          for (const auto& p : next) {
-            if (p.first == v) {
-              w = p.second;
-              break;
-            }
-          }
-          if (w < 0) break;
-          v = w;
-          ++steps;
-        } while (v != v0 && steps <= next.size());
-        ok = steps == next.size() && v == v0;
-      }
+      const bool ok = oneFan(int32_t(u), n1 - n0,
+                             [&](int32_t s) -> const std::array<int32_t, 3>& {
+                               return tris[inc[n0 + s]];
+                             },
+                             &next);
       if (!ok) pinch[u] = 1;
     }
   };
   tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), fans);
   for (size_t u = 0; u < np; ++u) bad[u] |= pinch[u];
   return bad;
+}
+
+WeldedTriangles::WeldedTriangles(const TriangleList& tris, const std::vector<int32_t>& rep)
+    : tris_(tris) {
+  TriangleList kept;
+  {
+    TriangleList mapped(tris.size());
+    for (size_t f = 0; f < tris.size(); ++f) {
+      const auto& t = tris[f];
+      mapped[f] = {rep[t[0]], rep[t[1]], rep[t[2]]};
+    }
+    keep_ = keptFlags(mapped);
+    kept.reserve(mapped.size());
+    for (size_t f = 0; f < mapped.size(); ++f) {
+      if (keep_[f]) kept.push_back(mapped[f]);
+    }
+  }
+  bad_ = nonManifoldPoints(kept, rep.size());
+}
+
+TriangleList WeldedTriangles::Kept(const std::vector<int32_t>& rep) const {
+  TriangleList out;
+  out.reserve(tris_.size());
+  for (size_t f = 0; f < tris_.size(); ++f) {
+    if (!keep_[f]) continue;
+    const auto& t = tris_[f];
+    out.push_back({rep[t[0]], rep[t[1]], rep[t[2]]});
+  }
+  return out;
+}
+
+void WeldedTriangles::Update(const std::vector<int32_t>& rep, const std::vector<int32_t>& changed,
+                             const std::vector<int32_t>& old_rep) {
+  if (changed.empty()) return;
+  const size_t np = rep.size(), nt = tris_.size();
+  auto mapped = [&](size_t f) -> std::array<int32_t, 3> {
+    const auto& t = tris_[f];
+    return {rep[t[0]], rep[t[1]], rep[t[2]]};
+  };
+  std::vector<uint8_t> flag(np, 0);
+  std::unordered_map<int32_t, int32_t> oldOf;
+  for (size_t k = 0; k < changed.size(); ++k) {
+    flag[changed[k]] = 1;
+    oldOf[changed[k]] = old_rep[k];
+  }
+  auto oldMapped = [&](size_t f) -> std::array<int32_t, 3> {
+    std::array<int32_t, 3> t = tris_[f];
+    for (int k = 0; k < 3; ++k) t[k] = flag[t[k]] ? oldOf.at(t[k]) : rep[t[k]];
+    return t;
+  };
+  // The triangles with a changed point, and the groups (same three points) they leave or join:
+  // only those triangles' kept flags can change (the matching of cancelling pairs in a group
+  // depends on nothing else).
+  std::vector<int32_t> tc;
+  for (size_t f = 0; f < nt; ++f) {
+    const auto& t = tris_[f];
+    if (flag[t[0]] | flag[t[1]] | flag[t[2]]) tc.push_back(int32_t(f));
+  }
+  std::vector<std::array<int32_t, 3>> keys;
+  int8_t sg;
+  for (int32_t f : tc) {
+    const auto o = oldMapped(f), w = mapped(f);
+    if (!degenerate(o)) keys.push_back(sortedKey(o, &sg));
+    if (!degenerate(w)) keys.push_back(sortedKey(w, &sg));
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<uint8_t> lead(np, 0);
+  for (const auto& k : keys) lead[k[0]] = 1;
+  std::vector<std::pair<std::array<int32_t, 3>, int32_t>> members;  // (key, triangle), sorted
+  std::vector<int8_t> memberSign;
+  for (size_t f = 0; f < nt; ++f) {
+    const auto w = mapped(f);
+    if (degenerate(w) || !lead[std::min({w[0], w[1], w[2]})]) continue;
+    const auto k = sortedKey(w, &sg);
+    if (std::binary_search(keys.begin(), keys.end(), k)) members.emplace_back(k, int32_t(f));
+  }
+  std::sort(members.begin(), members.end());
+  std::vector<std::pair<int32_t, uint8_t>> newKeep;  // (triangle, kept), sorted below
+  std::vector<int32_t> pos, neg;
+  for (size_t i = 0; i < members.size();) {
+    size_t j = i + 1;
+    while (j < members.size() && members[j].first == members[i].first) ++j;
+    pos.clear();
+    neg.clear();
+    for (size_t k = i; k < j; ++k) {
+      const int32_t f = members[k].second;
+      sortedKey(mapped(f), &sg);
+      (sg > 0 ? pos : neg).push_back(f);
+    }
+    const size_t pairs = std::min(pos.size(), neg.size());
+    for (size_t k = 0; k < pos.size(); ++k) newKeep.emplace_back(pos[k], k >= pairs);
+    for (size_t k = 0; k < neg.size(); ++k) newKeep.emplace_back(neg[k], k >= pairs);
+    i = j;
+  }
+  for (int32_t f : tc) {
+    if (degenerate(mapped(f))) newKeep.emplace_back(f, 0);
+  }
+  std::sort(newKeep.begin(), newKeep.end());
+  // The points whose kept triangles change: their non-manifold flags are computed again.
+  std::vector<int32_t> us;
+  for (const auto& [f, k] : newKeep) {
+    const bool inTc = std::binary_search(tc.begin(), tc.end(), f);
+    if (inTc || k != keep_[f]) {
+      if (keep_[f]) {
+        for (int32_t v : oldMapped(f)) us.push_back(v);
+      }
+      if (k) {
+        for (int32_t v : mapped(f)) us.push_back(v);
+      }
+    }
+    keep_[f] = k;
+  }
+  if (us.empty()) return;
+  std::sort(us.begin(), us.end());
+  us.erase(std::unique(us.begin(), us.end()), us.end());
+  std::fill(flag.begin(), flag.end(), 0);
+  for (int32_t u : us) flag[u] = 1;
+  std::vector<std::vector<int32_t>> around(us.size());  // kept triangles of us[i], in order
+  for (size_t f = 0; f < nt; ++f) {
+    if (!keep_[f]) continue;
+    const auto w = mapped(f);
+    for (int k = 0; k < 3; ++k) {
+      if (!flag[w[k]]) continue;
+      around[std::lower_bound(us.begin(), us.end(), w[k]) - us.begin()].push_back(int32_t(f));
+    }
+  }
+  // nonManifoldPoints at each such point from its own triangles: an edge (u, v) of more than two
+  // triangles, else (three or more triangles) not one fan.
+  std::vector<int32_t> others;
+  std::vector<std::pair<int32_t, int32_t>> next;
+  std::vector<std::array<int32_t, 3>> ts;
+  for (size_t i = 0; i < us.size(); ++i) {
+    const int32_t u = us[i];
+    ts.clear();
+    others.clear();
+    for (int32_t f : around[i]) {
+      ts.push_back(mapped(f));
+      for (int32_t v : ts.back())
+        if (v != u) others.push_back(v);
+    }
+    std::sort(others.begin(), others.end());
+    bool b = false;
+    for (size_t k = 0; k + 2 < others.size() && !b; ++k) b = others[k] == others[k + 2];
+    if (!b && ts.size() >= 3) {
+      b = !oneFan(u, int32_t(ts.size()),
+                  [&](int32_t s) -> const std::array<int32_t, 3>& { return ts[s]; }, &next);
+    }
+    bad_[u] = b;
+  }
 }
 
 size_t repairCaps(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris) {

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace sfcarve {
@@ -21,6 +22,51 @@ using TriangleList = std::vector<std::array<int32_t, 3>>;  // indices into a poi
 // point may be farther than tol from points that joined the same representative. tol <= 0
 // (or NaN): exact, points with identical coordinates (-0 and +0 equal) join the first one.
 std::vector<int32_t> weldPoints(const std::vector<Eigen::Vector3d>& points, double tol);
+
+// weldPoints (tol > 0) that can then move some points and weld again locally: after Move the
+// representatives are those weldPoints gives for the moved point list, but only the points
+// within tol of a moved point (old or new position) or of a point whose role (representative
+// or not) changed are looked at again. `points` is referenced, must outlive the welder and is
+// not changed by it: moved points keep their new positions inside (Position).
+class PointWelder {
+ public:
+  PointWelder(const std::vector<Eigen::Vector3d>& points, double tol);
+  // The representative of every point (weldPoints of the current positions).
+  const std::vector<int32_t>& rep() const { return rep_; }
+  // The current position of point i.
+  const Eigen::Vector3d& Position(int32_t i) const;
+  // Moves points ids[k] to positions[k] (ids distinct) and welds again. Returns the points
+  // whose representative changed (ascending) and, in *old_rep, their previous representatives.
+  std::vector<int32_t> Move(const std::vector<int32_t>& ids,
+                            const std::vector<Eigen::Vector3d>& positions,
+                            std::vector<int32_t>* old_rep);
+
+ private:
+  struct Impl;
+  std::vector<int32_t> rep_;
+  std::shared_ptr<Impl> impl_;
+};
+
+// A triangle list over a point list seen through representatives rep (triangle (a, b, c)
+// becomes (rep[a], rep[b], rep[c])): which mapped triangles dropDegenerateAndCancelling keeps and
+// the nonManifoldPoints of those, updated locally (only around the changed points) when some
+// representatives change. `tris` is referenced and must outlive this.
+class WeldedTriangles {
+ public:
+  WeldedTriangles(const TriangleList& tris, const std::vector<int32_t>& rep);
+  // rep: the new representatives; changed: the points whose representative changed
+  // (ascending), old_rep: their previous ones.
+  void Update(const std::vector<int32_t>& rep, const std::vector<int32_t>& changed,
+              const std::vector<int32_t>& old_rep);
+  // nonManifoldPoints(Kept(rep), rep.size()).
+  const std::vector<uint8_t>& bad() const { return bad_; }
+  // dropDegenerateAndCancelling of the mapped list, for the current representatives rep.
+  TriangleList Kept(const std::vector<int32_t>& rep) const;
+
+ private:
+  const TriangleList& tris_;
+  std::vector<uint8_t> keep_, bad_;
+};
 
 // Drops triangles with a repeated index, then cancelling pairs: two triangles on the same
 // three indices with opposite orientation (a zero-volume fin) are both dropped. Pairs are

@@ -140,27 +140,42 @@ TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simpl
   std::vector<Eigen::Vector3d> xs = std::move(sm.cm.xs);
   const std::vector<Eigen::Vector3d>& unsnapped = sm.unsnapped;
   const TriangleList& cmTris = sm.cm.tris;
-  std::vector<int32_t> rep;
   TriangleList tris;
-  for (int iter = 0; iter < 4; ++iter) {
-    rep = weldPoints(xs, kWeldSamples);
-    tris.clear();
-    for (const auto& t : cmTris) tris.push_back({rep[t[0]], rep[t[1]], rep[t[2]]});
-    tris = dropDegenerateAndCancelling(tris);
-    if (iter == 3) break;
-    const std::vector<uint8_t> bad = nonManifoldPoints(tris, xs.size());
-    bool moved = false;
-    for (size_t i = 0; i < xs.size(); ++i) {
-      if (!bad[rep[i]]) continue;
-      const Eigen::Vector3d d = unsnapped[i] - xs[i];
-      const double len = d.norm();
-      if (len <= kWeldSamples) continue;
-      const double step = std::min(kPinchSamples, 0.5 * len);
-      xs[i] += step * d / len;
-      *moved_samples += step;  // bound on the distance moved (summed over iterations)
-      moved = true;
+  {
+    // The first round welds and tests every point; later rounds only the neighbourhood of the
+    // points the previous one moved (PointWelder::Move, WeldedTriangles::Update: the same
+    // result as welding and testing all points again).
+    PointWelder welder(xs, kWeldSamples);
+    WeldedTriangles welded(cmTris, welder.rep());
+    std::vector<int32_t> ids, oldRep, everMoved;
+    std::vector<Eigen::Vector3d> to;
+    for (int iter = 0; iter < 3; ++iter) {
+      const std::vector<uint8_t>& bad = welded.bad();
+      const std::vector<int32_t>& rep = welder.rep();
+      ids.clear();
+      to.clear();
+      for (size_t i = 0; i < xs.size(); ++i) {
+        if (!bad[rep[i]]) continue;
+        const Eigen::Vector3d& x = welder.Position(int32_t(i));
+        const Eigen::Vector3d d = unsnapped[i] - x;
+        const double len = d.norm();
+        if (len <= kWeldSamples) continue;
+        const double step = std::min(kPinchSamples, 0.5 * len);
+        to.push_back(x + step * d / len);
+        ids.push_back(int32_t(i));
+        *moved_samples += step;  // bound on the distance moved (summed over iterations)
+      }
+      if (ids.empty()) break;
+      everMoved.insert(everMoved.end(), ids.begin(), ids.end());
+      const std::vector<int32_t> changed = welder.Move(ids, to, &oldRep);
+      welded.Update(welder.rep(), changed, oldRep);
     }
-    if (!moved) break;
+    tris = welded.Kept(welder.rep());
+    std::sort(everMoved.begin(), everMoved.end());
+    everMoved.erase(std::unique(everMoved.begin(), everMoved.end()), everMoved.end());
+    std::vector<Eigen::Vector3d> at;
+    for (int32_t i : everMoved) at.push_back(welder.Position(i));
+    for (size_t k = 0; k < everMoved.size(); ++k) xs[everMoved[k]] = at[k];
   }
   TriangleList().swap(sm.cm.tris);
   std::vector<Eigen::Vector3d>().swap(sm.unsnapped);
