@@ -90,6 +90,23 @@ std::vector<int32_t> interiorSlots(const SupportState& st) {
   return out;
 }
 
+// A random grid's support state (every face present, tau 0.2) and random interior slots of it.
+struct RandomState {
+  explicit RandomState(unsigned seed)
+      : rng(seed),
+        grid(randomGrid(&rng, 8, 0.8)),
+        st(Structure::uniform(grid, 0.2)),
+        slots(interiorSlots(st)),
+        pick(0, slots.size() - 1) {}
+  int32_t anySlot() { return slots[pick(rng)]; }
+
+  std::mt19937 rng;
+  std::shared_ptr<CellGrid> grid;
+  SupportState st;
+  std::vector<int32_t> slots;
+  std::uniform_int_distribution<size_t> pick;
+};
+
 // Every face present (uniform tau > 0, solid): every face is supported by induction on i+j+k
 // (its holders are present, lower, and supported; the induction bottoms out at shell faces), on
 // any cell set: box, ball, irregular blob, ball with non-carvable holes.
@@ -384,15 +401,13 @@ TEST(Support, IncrementalAgreesWithFullCheckerOnRandomEdits) {
 // marks() / restore() return to the saved presence and support after any edits; byLevel()
 // lists every tracked slot once, in increasing level, with holders one level below.
 TEST(Support, MarksRestoreTheStateAndLevelsAreOrdered) {
-  std::mt19937 rng(21);
-  const auto grid = randomGrid(&rng, 8, 0.8);
-  SupportState st(Structure::uniform(grid, 0.2));
-  const std::vector<int32_t> slots = interiorSlots(st);
-  std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
-  st.setPresent({slots[pick(rng)], slots[pick(rng)]}, false);
+  RandomState r(21);
+  SupportState& st = r.st;
+  const auto& grid = r.grid;
+  st.setPresent({r.anySlot(), r.anySlot()}, false);
   const std::vector<Face> before = st.unsupportedFaces();
   const SupportState::Marks saved = st.marks();
-  for (int step = 0; step < 40; ++step) st.setPresent({slots[pick(rng)]}, step % 4 == 0);
+  for (int step = 0; step < 40; ++step) st.setPresent({r.anySlot()}, step % 4 == 0);
   ASSERT_NE(st.marks().present, saved.present);  // the edits did change something
   st.restore(saved);
   EXPECT_EQ(st.unsupportedFaces(), before);
@@ -401,7 +416,7 @@ TEST(Support, MarksRestoreTheStateAndLevelsAreOrdered) {
   EXPECT_EQ(st.marks().supported, saved.supported);
   // The restored state behaves like the saved one: the same edit gives the same result as on
   // a fresh state with that presence.
-  const std::vector<int32_t> edit = {slots[pick(rng)], slots[pick(rng)]};
+  const std::vector<int32_t> edit = {r.anySlot(), r.anySlot()};
   SupportState fresh(Structure::uniform(grid, 0.2));
   fresh.restore(saved);
   EXPECT_EQ(st.setPresent(edit, false), fresh.setPresent(edit, false));
@@ -422,7 +437,7 @@ TEST(Support, MarksRestoreTheStateAndLevelsAreOrdered) {
         }
       }
     }
-  for (const int32_t sl : slots) EXPECT_EQ(seen[size_t(sl)], 1);
+  for (const int32_t sl : r.slots) EXPECT_EQ(seen[size_t(sl)], 1);
 }
 
 // From a solid state, random small openings through tryOpen: an opening is kept exactly when
@@ -489,12 +504,10 @@ TEST(Support, SortFacesByLevelMatchesSortByFaceLess) {
 // absentFaces(): exactly the interior faces opened so far (found here from the materialised
 // structure), sorted by faceLess.
 TEST(Support, AbsentFacesAreTheOpenedInteriorFaces) {
-  std::mt19937 rng(5);
-  const auto grid = randomGrid(&rng, 8, 0.8);
-  SupportState st(Structure::uniform(grid, 0.2));
-  const std::vector<int32_t> slots = interiorSlots(st);
-  std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
-  for (int step = 0; step < 60; ++step) st.setPresent({slots[pick(rng)]}, false);
+  RandomState r(5);
+  SupportState& st = r.st;
+  const auto& grid = r.grid;
+  for (int step = 0; step < 60; ++step) st.setPresent({r.anySlot()}, false);
   Structure m = Structure::uniform(grid, 0.2);
   st.applyOpenings(&m);
   std::vector<Face> expect;
