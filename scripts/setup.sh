@@ -17,6 +17,9 @@ LOG="$BUILD/cmake-configure.log"
 # ccache, when installed, makes rebuilds in a second build dir or clone cheap (not required).
 LAUNCHER=()
 if command -v ccache > /dev/null; then LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCMAKE_COMPILE_WARNING_AS_ERROR=ON "${LAUNCHER[@]}" "$@" > "$LOG" 2>&1 ||
+# The benchmarks are on unless the caller says otherwise (scripts/test.sh turns them off): set
+# here, not left to the cache, so a build dir the test command configured builds them again.
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DCMAKE_COMPILE_WARNING_AS_ERROR=ON \
+  -DSFCARVE_BUILD_BENCH=ON "${LAUNCHER[@]}" "$@" > "$LOG" 2>&1 ||
   { cat "$LOG"; exit 1; }
 cmake --build "$BUILD" -j"$(nproc)"
