@@ -116,7 +116,7 @@ class Refiner {
   // the min over its two holders (a shell holder: 0). A function of rstate_ alone (no search
   // floor): closeCost(sl, d) is kInfCost exactly when height_[sl] > d, so searches skip such
   // faces, and chooseHolder() searches only at the depth its loop would have ended at.
-  // computeHeights(): every slot, level by level (parallel within a level); updateHeights():
+  // computeHeights(): every slot, in level order (SupportState::byLevel()); updateHeights():
   // after rstate_ of the slots in changed_ changed, those and the faces above them whose
   // height changes, in level order.
   static constexpr uint8_t kNoHeight = kRepairMaxDepth + 1;

@@ -93,7 +93,6 @@ void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
     r.interior = r.surface->deepCopy();
   } else {
     r.interior = std::move(r.surface);  // same values as from a copy, one grid in memory
-    r.surface.reset();
   }
   r.interior->setName("shell");
   const float shift = float(o.shell_mm);
