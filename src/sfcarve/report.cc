@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <tbb/parallel_invoke.h>
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
@@ -212,17 +213,24 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
   try {
     // A 3MF carries the print settings the sparse-infill prediction assumes (solid: as before).
     // Everything is written in the input frame (model frame + origin_mm, prepare.h).
+    // The mesh and the grids are independent files: written concurrently (each write is
+    // mostly serial: encoding, compression, the write itself); the bytes do not depend on it.
     const Eigen::Vector3d& o = model.origin_mm;
     const PrintSettings ps = r.print_model.solid() ? PrintSettings() : r.print;
-    if (o.isZero()) writeMesh(out.mesh_path + part, r.mesh, fmt, ps);
-    else writeMesh(out.mesh_path + part, toInputFrame(r.mesh, o), fmt, ps);
-    openvdb::GridPtrVec grids;
-    grids.push_back(inInputFrame(model.shell.interior, o));
-    grids.push_back(makeCellsGrid(r.structure, o));
-    if (r.voids.grid) grids.push_back(inInputFrame(r.voids.grid, o));
-    openvdb::MetaMap meta;
-    addLatticeMetadata(meta, model.lattice.grid->geom, o);
-    writeVdb(out.vdb_path + part, grids, meta);
+    tbb::parallel_invoke(
+        [&] {
+          if (o.isZero()) writeMesh(out.mesh_path + part, r.mesh, fmt, ps);
+          else writeMesh(out.mesh_path + part, toInputFrame(r.mesh, o), fmt, ps);
+        },
+        [&] {
+          openvdb::GridPtrVec grids;
+          grids.push_back(inInputFrame(model.shell.interior, o));
+          grids.push_back(makeCellsGrid(r.structure, o));
+          if (r.voids.grid) grids.push_back(inInputFrame(r.voids.grid, o));
+          openvdb::MetaMap meta;
+          addLatticeMetadata(meta, model.lattice.grid->geom, o);
+          writeVdb(out.vdb_path + part, grids, meta);
+        });
     writeAtomically(out.json_path + part, [&](const std::string& tmp) {
       std::ofstream f(tmp, std::ios::binary);
       f << report;
