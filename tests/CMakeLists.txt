@@ -60,6 +60,10 @@ sfcarve_test(reliability DEPS sfcarve_prepare sfcarve_mesh_io sfcarve_vdb_io Ope
              nlohmann_json::nlohmann_json)
 sfcarve_test(prusa_slicer DEPS sfcarve_gcode sfcarve_mesh_io sfcarve_body)
 
+# Costs of the longest tests, so a fresh build directory runs them first (test_costs.cmake).
+# Appended after every gtest_discover_tests include file, so it sees the discovered tests.
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/test_costs.cmake)
+
 # Blender (tools/blender/sfcarve_inspect.py) on a coarse tower carve; the assertions run inside
 # Blender (tests/blender/check_inspect.py). Fails, not skips, when blender is missing.
 if(TARGET sfcarve_vdb_io)
@@ -68,5 +72,5 @@ if(TARGET sfcarve_vdb_io)
   add_test(NAME Blender.inspect
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/blender_test.sh $<TARGET_FILE:sfcarve>
                    $<TARGET_FILE:grid_facts> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
-  set_tests_properties(Blender.inspect PROPERTIES TIMEOUT 900)
+  set_tests_properties(Blender.inspect PROPERTIES TIMEOUT 900 COST 7)  # COST: test_costs.cmake
 endif()

@@ -9,9 +9,9 @@ set(SFCARVE_FUZZ_ITERATIONS 2000 CACHE STRING "Mutated inputs per format in ctes
 if(SFCARVE_BUILD_TESTS)
   add_test(NAME FuzzReaders.Bounded COMMAND fuzz_readers --iterations ${SFCARVE_FUZZ_ITERATIONS} --seed 1
            --formats obj,stl,ply,off,3mf)
-  set_tests_properties(FuzzReaders.Bounded PROPERTIES TIMEOUT 900)
+  set_tests_properties(FuzzReaders.Bounded PROPERTIES TIMEOUT 900 COST 48)  # COST: tests/test_costs.cmake
   # .vdb inputs are probed in a child process each (isolate.h); some corrupt ones keep OpenVDB
   # busy until the probe's timeout, so the bounded run is short.
   add_test(NAME FuzzReaders.Vdb COMMAND fuzz_readers --iterations 20 --seed 1 --formats vdb)
-  set_tests_properties(FuzzReaders.Vdb PROPERTIES TIMEOUT 900)
+  set_tests_properties(FuzzReaders.Vdb PROPERTIES TIMEOUT 900 COST 79)
 endif()
