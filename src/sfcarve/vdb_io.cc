@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
@@ -111,7 +110,13 @@ openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s, const Eigen::Vector3d&
 static void makeUuidDeterministic(const std::string& file) {
   std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
   if (!f) return;
-  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  // One read of the whole file (an istreambuf_iterator copy cost about 1 s at 170 MB).
+  f.seekg(0, std::ios::end);
+  const std::streamoff size = f.tellg();
+  if (size <= 0) return;
+  std::string bytes(size_t(size), '\0');
+  f.seekg(0);
+  if (!f.read(&bytes[0], size)) return;
   constexpr size_t kAt = 21, kLen = 36;
   if (bytes.size() < kAt + kLen) return;
   const std::string old = bytes.substr(kAt, kLen);
