@@ -76,6 +76,9 @@ bool Refiner::openAllAndRepair(RefineResult* r) {
 }
 
 int Refiner::chooseHolder(const std::array<int32_t, 2>& h) {
+  // The searches below read heights at the holders' level and below only.
+  const int32_t hl = h[0] >= 0 ? h[0] : h[1];
+  if (hl >= 0) updateHeights(st_.level(hl));
   const bool can0 = closable(h[0]), can1 = closable(h[1]);
   if (!can0 || !can1) return can0 ? 0 : can1 ? 1 : -1;
   // The depths 2, 4, 8, 16 are tried in turn until either cost is finite, i.e. until the depth
@@ -153,8 +156,10 @@ void Refiner::closeFace(int32_t sl) {
     }
   }
   st_.lastChanged(&changed_);
-  for (const int32_t x : changed_) rstate_[size_t(x)] = repairState(x);
-  updateHeights();
+  for (const int32_t x : changed_) {
+    rstate_[size_t(x)] = repairState(x);
+    queueHeight(x);
+  }
 }
 
 uint8_t Refiner::heightOf(int32_t sl) const {
@@ -174,20 +179,22 @@ uint8_t Refiner::heightOf(int32_t sl) const {
 void Refiner::computeHeights() {
   height_.assign(rstate_.size(), kNoHeight);  // unused slots are never read
   hqueued_.assign(rstate_.size(), 0);
+  hheap_.clear();
   for (const int32_t sl : st_.byLevel()) height_[size_t(sl)] = heightOf(sl);  // holders first
 }
 
-void Refiner::updateHeights() {
-  hheap_.clear();
-  const auto push = [&](int32_t x) {
-    if (x < 0 || hqueued_[size_t(x)]) return;
-    hqueued_[size_t(x)] = 1;
-    hheap_.emplace_back(st_.level(x), x);
-    std::push_heap(hheap_.begin(), hheap_.end(), std::greater<>());
-  };
-  for (const int32_t x : changed_) push(x);
-  // Level order: every face is recomputed after all changed faces below it.
-  while (!hheap_.empty()) {
+void Refiner::queueHeight(int32_t x) {
+  if (x < 0 || hqueued_[size_t(x)]) return;
+  hqueued_[size_t(x)] = 1;
+  hheap_.emplace_back(st_.level(x), x);
+  std::push_heap(hheap_.begin(), hheap_.end(), std::greater<>());
+}
+
+void Refiner::updateHeights(int32_t max_level) {
+  // Level order: every face is recomputed after all queued faces below it, so a face's height
+  // is final once nothing at or below its level is queued. Faces above max_level wait (the
+  // closings of several repairs below them are then taken into account in one recomputation).
+  while (!hheap_.empty() && hheap_.front().first <= max_level) {
     std::pop_heap(hheap_.begin(), hheap_.end(), std::greater<>());
     const int32_t x = hheap_.back().second;
     hheap_.pop_back();
@@ -195,7 +202,7 @@ void Refiner::updateHeights() {
     const uint8_t h = heightOf(x);
     if (h == height_[size_t(x)]) continue;
     height_[size_t(x)] = h;
-    for (const int32_t y : st_.dependents(x)) push(y);
+    for (const int32_t y : st_.dependents(x)) queueHeight(y);
   }
 }
 

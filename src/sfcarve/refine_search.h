@@ -116,13 +116,16 @@ class Refiner {
   // the min over its two holders (a shell holder: 0). A function of rstate_ alone (no search
   // floor): closeCost(sl, d) is kInfCost exactly when height_[sl] > d, so searches skip such
   // faces, and chooseHolder() searches only at the depth its loop would have ended at.
-  // computeHeights(): every slot, in level order (SupportState::byLevel()); updateHeights():
-  // after rstate_ of the slots in changed_ changed, those and the faces above them whose
-  // height changes, in level order.
+  // computeHeights(): every slot, in level order (SupportState::byLevel()). closeFace()
+  // queues the slots whose rstate_ changed (queueHeight()); updateHeights(L) recomputes the
+  // queued slots up to level L and the faces above them whose height changes, in level order,
+  // so every height at level <= L is then what computeHeights() would give. Heights are read
+  // only by chooseHolder() (at and below its holders' level), which calls it first.
   static constexpr uint8_t kNoHeight = kRepairMaxDepth + 1;
   uint8_t heightOf(int32_t sl) const;
   void computeHeights();
-  void updateHeights();
+  void queueHeight(int32_t sl);
+  void updateHeights(int32_t max_level);
 
   Moments boxOf(int32_t c, const FaceOffsets& o) const;
   // box_ from the offsets (in parallel; each entry is a function of the offsets alone).
@@ -186,8 +189,8 @@ class Refiner {
   std::vector<uint8_t> rstate_;  // per tracked slot: repairState() during a repair
   std::vector<int32_t> changed_;  // scratch of closeFace()
   std::vector<uint8_t> height_;   // per tracked slot, see heightOf()
-  std::vector<uint8_t> hqueued_;  // per tracked slot: queued in updateHeights()
-  std::vector<std::pair<int32_t, int32_t>> hheap_;  // (level, slot) min-heap of updateHeights()
+  std::vector<uint8_t> hqueued_;  // per tracked slot: queued (queueHeight())
+  std::vector<std::pair<int32_t, int32_t>> hheap_;  // (level, slot) min-heap of queued slots
 };
 
 }  // namespace refine_internal
