@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
@@ -117,20 +118,30 @@ int64_t Refiner::pass(RefineResult* r, bool full) {
       }
     }
   });
-  heap_.clear();
+  sorted_.clear();
   for (std::vector<Move>& v : cand) {
-    heap_.insert(heap_.end(), v.begin(), v.end());
+    sorted_.insert(sorted_.end(), v.begin(), v.end());
     std::vector<Move>().swap(v);
   }
-  // `worse` is a total order on distinct moves: the apply order below does not depend on the
-  // order the candidates were collected in (nor on the thread count).
-  std::make_heap(heap_.begin(), heap_.end(), worse);
+  // Best first. `worse` is a total order on distinct moves: the apply order below does not
+  // depend on the order the candidates were collected in (nor on the thread count). The moves
+  // an accepted one makes possible (pushFollowUps) go to a heap by the same order, and each
+  // step takes the better of the two fronts: the same sequence as one heap of all of them.
+  tbb::parallel_sort(sorted_.begin(), sorted_.end(),
+                     [](const Move& a, const Move& b) { return worse(b, a); });
+  heap_.clear();
+  size_t next = 0;
   int64_t accepted = 0;
   Change ch;
-  while (!heap_.empty()) {
-    std::pop_heap(heap_.begin(), heap_.end(), worse);
-    const Move m = heap_.back();
-    heap_.pop_back();
+  while (next < sorted_.size() || !heap_.empty()) {
+    Move m;
+    if (heap_.empty() || (next < sorted_.size() && worse(heap_.front(), sorted_[next]))) {
+      m = sorted_[next++];
+    } else {
+      std::pop_heap(heap_.begin(), heap_.end(), worse);
+      m = heap_.back();
+      heap_.pop_back();
+    }
     if (!build(m, &ch)) continue;  // no longer applicable
     const size_t kind = m.kind;
     ++r->tried[kind];

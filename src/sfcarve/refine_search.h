@@ -174,7 +174,8 @@ class Refiner {
   Moments body_ref_;
   double tau_min_ = 0.0, w_req_ = 0.0;
   std::vector<Moments> box_;  // per cell: void box about ref_
-  std::vector<Move> heap_;    // candidate moves of the current pass (heap by `worse`)
+  std::vector<Move> sorted_;  // scored candidate moves of the current pass, best first
+  std::vector<Move> heap_;    // follow-up moves of the current pass (heap by `worse`)
   // Per interior slot: its opening was refused by the support rule and nothing that could
   // change that verdict has happened since (a face it holds opened, or any face closed).
   // Presence alone decides support, so skipping these is exact, not a heuristic.
