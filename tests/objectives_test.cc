@@ -173,6 +173,49 @@ TEST(Objectives, BlockedSumsAreThreadIndependent) {
   }
 }
 
+// The Ceres layout with parameter blocks of several cells: tau[b][j] is cell b * B + j, the
+// Jacobian block b row major (k x size_b). Same residuals as the contiguous layout (bit for
+// bit: the same sums), and every Jacobian entry in its place; blocks with a null Jacobian
+// pointer are left alone.
+TEST(Objectives, CeresBlockLayoutMatchesContiguous) {
+  const Problem pr = makeProblem(5, 7);  // 125 cells: the last block is short for B = 8, 16
+  for (const ObjectiveSpec& spec : {standSpec(), spinSpec()}) {
+    UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
+    obj.setSumBlock(0);
+    const size_t k = size_t(obj.numResiduals()), n = obj.numCells();
+    std::vector<double> r(k), jc(k * n);
+    ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), jc.data()));
+    for (size_t bc : {size_t(1), size_t(8), size_t(16), size_t(125), size_t(200)}) {
+      const size_t nb = (n + bc - 1) / bc;
+      std::vector<const double*> tau(nb);
+      std::vector<std::vector<double>> jb(nb);
+      std::vector<double*> jp(nb);
+      for (size_t b = 0; b < nb; ++b) {
+        tau[b] = &pr.tau[b * bc];
+        jb[b].assign(k * std::min(bc, n - b * bc), -7.0);
+        jp[b] = b == 1 ? nullptr : jb[b].data();  // block 1: no Jacobian wanted
+      }
+      std::vector<double> rb(k);
+      ASSERT_TRUE(obj.Evaluate(tau.data(), bc, rb.data(), jp.data())) << bc;
+      EXPECT_EQ(rb, r) << bc;
+      for (size_t b = 0; b < nb; ++b) {
+        const size_t size_b = std::min(bc, n - b * bc);
+        for (size_t j = 0; j < size_b; ++j)
+          for (size_t q = 0; q < k; ++q) {
+            const double got = jb[b][q * size_b + j];
+            if (b == 1)
+              EXPECT_EQ(got, -7.0);
+            else
+              EXPECT_EQ(got, jc[(b * bc + j) * k + q]) << "B " << bc << " cell " << b * bc + j;
+          }
+      }
+      std::vector<double> rn(k);
+      ASSERT_TRUE(obj.Evaluate(tau.data(), bc, rn.data(), nullptr));
+      EXPECT_EQ(rn, r);
+    }
+  }
+}
+
 TEST(Objectives, StandResidualsMatchMoments) { checkAgainstMoments(standSpec()); }
 TEST(Objectives, SpinResidualsMatchMoments) { checkAgainstMoments(spinSpec()); }
 TEST(Objectives, YoyoResidualsMatchMoments) {
@@ -207,7 +250,7 @@ void checkJacobian(const ObjectiveSpec& spec) {
   // Every residual depends on tau (no row is identically zero by construction).
   for (int k = 0; k < m; ++k) EXPECT_GT(jac.row(k).cwiseAbs().maxCoeff(), 0.0) << "row " << k;
 
-  // Ceres layout: per-cell pointers, some Jacobian blocks not requested.
+  // Ceres layout with one cell per block: per-cell pointers, some Jacobian blocks not requested.
   std::vector<const double*> tp(n);
   std::vector<std::vector<double>> jb(n, std::vector<double>(m, -12345.0));
   std::vector<double*> jp(n);
@@ -216,7 +259,7 @@ void checkJacobian(const ObjectiveSpec& spec) {
     jp[i] = (i % 3 == 1) ? nullptr : jb[i].data();
   }
   Eigen::VectorXd r2(m);
-  ASSERT_TRUE(obj.Evaluate(tp.data(), r2.data(), jp.data()));
+  ASSERT_TRUE(obj.Evaluate(tp.data(), 1, r2.data(), jp.data()));
   EXPECT_EQ((r2 - r).cwiseAbs().maxCoeff(), 0.0);
   for (size_t i = 0; i < n; ++i) {
     for (int k = 0; k < m; ++k) {
@@ -228,7 +271,7 @@ void checkJacobian(const ObjectiveSpec& spec) {
     }
   }
   Eigen::VectorXd r3(m);
-  ASSERT_TRUE(obj.Evaluate(tp.data(), r3.data(), nullptr));
+  ASSERT_TRUE(obj.Evaluate(tp.data(), 1, r3.data(), nullptr));
   EXPECT_EQ((r3 - r).cwiseAbs().maxCoeff(), 0.0);
 }
 

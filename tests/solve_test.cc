@@ -205,6 +205,52 @@ TEST(Solve, ThreadCountDoesNotChangeTau) {
   EXPECT_EQ(b.tau, c.tau);
 }
 
+// Ceres with parameter blocks of several cells (ceres_block_cells) and the IDENTITY
+// preconditioner: the same optimum as one block per cell, a reachable target reached, and an
+// unreachable one a KKT point after the active-set rounds (which hold single cells of a block
+// through a SubsetManifold, or whole blocks); the same tau at 1 and 2 threads.
+TEST(Solve, GroupedParameterBlocksReachTheSameOptimum) {
+  const Fixture f = makeFixture(12);  // 1,728 cells
+  SolveInput in = inputOf(f);
+  // Reachable; unreachable (ends 0.497 mm away after two active-set rounds: without the
+  // SubsetManifold holding, the projected gradient stays at ~1e-3 after up to 8 rounds).
+  for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0.6, -0.4), Eigen::Vector2d(2.0, 0.3)}) {
+    SolveOptions opt;
+    opt.method = SolveMethod::kCeres;
+    opt.target = xy(f.body.centreOfMass()) + shift;
+    opt.ceres_identity_preconditioner = true;
+    opt.ceres_block_cells = 1;
+    const SolveResult one = solveContinuous(in, opt);
+    for (int bc : {8, 24}) {  // 216 / 72 blocks
+      opt.ceres_block_cells = bc;
+      opt.num_threads = 1;
+      const SolveResult grouped = solveContinuous(in, opt);
+      opt.num_threads = 2;
+      const SolveResult grouped2 = solveContinuous(in, opt);
+      EXPECT_EQ(grouped.tau, grouped2.tau);
+      expectInBounds(grouped);
+      EXPECT_LT((grouped.com - independentCom(f, grouped.structure)).norm(), 1e-9);
+      if (shift.x() < 1.0) {
+        EXPECT_LT(grouped.distance_mm, 1e-5) << grouped.brief_report;
+        EXPECT_LT(one.distance_mm, 1e-5) << one.brief_report;
+        continue;
+      }
+      EXPECT_GT(grouped.distance_mm, 0.3);
+      EXPECT_GT(grouped.rounds, 1) << grouped.brief_report;  // the active-set rounds ran
+      EXPECT_LT(grouped.projected_gradient, 1e-8) << bc << ": " << grouped.message;
+      EXPECT_LT(one.projected_gradient, 1e-8) << one.message;
+      EXPECT_NEAR(grouped.distance_mm, one.distance_mm, 1e-6 * one.distance_mm) << bc;
+      double diff = 0.0;
+      for (size_t c = 0; c < one.tau.size(); ++c)
+        diff = std::max(diff, std::abs(one.tau[c] - grouped.tau[c]));
+      EXPECT_LT(diff, 1e-6) << bc;
+    }
+  }
+  SolveOptions bad;
+  bad.ceres_block_cells = 0;
+  EXPECT_FALSE(bad.IsValid(nullptr));
+}
+
 // Solves the spin goal about a point beside and below the fixture's com with *opt (goal and
 // spin point set here) and checks that the energy fell and that final_cost is the spin energy
 // of the returned structure, computed independently.

@@ -15,6 +15,14 @@ namespace {
 
 bool finite(double x) { return std::isfinite(x); }
 
+// One Jacobian column dr/dtau_i: entry k at p[k * stride] (null p = not wanted).
+struct JacColumn {
+  double* p;
+  size_t stride;
+  explicit operator bool() const { return p != nullptr; }
+  double& operator[](int k) const { return p[size_t(k) * stride]; }
+};
+
 // Spin residuals from the central second moment C and the com offset (mm) from the spin
 // point across the axis (d_b, d_c). Returns false when I_aa <= 0.
 bool spinResiduals(const ObjectiveSpec& spec, const Eigen::Matrix3d& c, double db, double dc,
@@ -188,7 +196,7 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
     const double k = 6.0 * det_ / v;
     forEachBlock(n, sum_block_, [&](size_t begin, size_t end, size_t) {
       for (size_t i = begin; i < end; ++i) {
-        double* j = jac_at(i);
+        const JacColumn j = jac_at(i);
         if (!j) continue;
         const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
         const double a =
@@ -222,7 +230,7 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
   const double ktr = aat_.trace();
   forEachBlock(n, sum_block_, [&](size_t begin, size_t end, size_t) {
     for (size_t i = begin; i < end; ++i) {
-      double* j = jac_at(i);
+      const JacColumn j = jac_at(i);
       if (!j) continue;
       const double w = std::max(0.0, 1.0 - 2.0 * tau_at(i));
       const double w2 = w * w;
@@ -253,18 +261,26 @@ bool UniformTauObjective::evaluateImpl(TauAt tau_at, double* residuals, JacAt ja
   return true;
 }
 
-bool UniformTauObjective::Evaluate(const double* const* tau, double* residuals,
-                                   double** jacobians) const {
+bool UniformTauObjective::Evaluate(const double* const* tau, size_t block_cells,
+                                   double* residuals, double** jacobians) const {
+  if (block_cells < 1) throwError(ErrorCode::kInternal, "objective: block_cells must be >= 1");
+  const size_t n = centres_.size(), bc = block_cells;
   return evaluateImpl(
-      [tau](size_t i) { return tau[i][0]; }, residuals,
-      [jacobians](size_t i) -> double* { return jacobians ? jacobians[i] : nullptr; });
+      [tau, bc](size_t i) { return tau[i / bc][i % bc]; }, residuals,
+      [jacobians, bc, n](size_t i) -> JacColumn {
+        const size_t b = i / bc;
+        if (!jacobians || !jacobians[b]) return JacColumn{nullptr, 0};
+        const size_t size_b = std::min(bc, n - b * bc);
+        return JacColumn{jacobians[b] + i % bc, size_b};
+      });
 }
 
 bool UniformTauObjective::Evaluate(const double* tau, double* residuals, double* jacobian) const {
   const int m = num_residuals_;
-  return evaluateImpl(
-      [tau](size_t i) { return tau[i]; }, residuals,
-      [jacobian, m](size_t i) -> double* { return jacobian ? jacobian + i * size_t(m) : nullptr; });
+  return evaluateImpl([tau](size_t i) { return tau[i]; }, residuals,
+                      [jacobian, m](size_t i) -> JacColumn {
+                        return JacColumn{jacobian ? jacobian + i * size_t(m) : nullptr, 1};
+                      });
 }
 
 Moments UniformTauObjective::moments(const double* tau) const {

@@ -120,11 +120,17 @@ class UniformTauObjective {
   size_t numCells() const { return centres_.size(); }
   const ObjectiveSpec& spec() const { return spec_; }
 
-  // Ceres layout: tau[i][0] is the tau of free cell i. residuals: numResiduals() values.
-  // jacobians may be null; if not, each non-null jacobians[i] receives numResiduals() values
-  // dr_k / dtau_i. Returns false (nothing meaningful written) when the model is degenerate
-  // (volume <= 0, I33 <= 0 or non-finite values). tau outside [0, 1/2] uses w = max(0, 1-2tau).
-  bool Evaluate(const double* const* tau, double* residuals, double** jacobians) const;
+  // Ceres layout with parameter blocks of block_cells (>= 1) cells: block b holds the free
+  // cells b * block_cells ... in order (the last block may be shorter, size_b cells), tau[b][j]
+  // is the tau of free cell b * block_cells + j. residuals: numResiduals() values. jacobians
+  // may be null; if not, each non-null jacobians[b] receives the row-major numResiduals() x
+  // size_b block dr_k / dtau (entry (k, j) at jacobians[b][k * size_b + j]). Returns false
+  // (nothing meaningful written) when the model is degenerate (volume <= 0, I33 <= 0 or
+  // non-finite values). tau outside [0, 1/2] uses w = max(0, 1-2tau). The sums are the same as
+  // those of the contiguous overload (same cell order and blocks): the values do not depend on
+  // block_cells.
+  bool Evaluate(const double* const* tau, size_t block_cells, double* residuals,
+                double** jacobians) const;
 
   // Contiguous layout: tau has numCells() values; jacobian (may be null) is column major,
   // numResiduals() x numCells() (column i = dr/dtau_i).

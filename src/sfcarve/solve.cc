@@ -21,20 +21,25 @@ namespace sfcarve {
 
 namespace {
 
-// One residual block over every free cell: parameter block i is the tau of free cell i.
+// One residual block over every free cell: parameter block b holds the tau of the free cells
+// b * block_cells ... (block_cells of them, the last block the rest).
 class UniformTauCost final : public ceres::CostFunction {
  public:
-  explicit UniformTauCost(const UniformTauObjective* objective) : objective_(objective) {
+  UniformTauCost(const UniformTauObjective* objective, size_t block_cells)
+      : objective_(objective), block_cells_(block_cells) {
     set_num_residuals(objective->numResiduals());
-    mutable_parameter_block_sizes()->assign(objective->numCells(), 1);
+    const size_t m = objective->numCells();
+    for (size_t b = 0; b < m; b += block_cells)
+      mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(std::min(block_cells, m - b)));
   }
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    return objective_->Evaluate(parameters, residuals, jacobians);
+    return objective_->Evaluate(parameters, block_cells_, residuals, jacobians);
   }
 
  private:
   const UniformTauObjective* objective_;
+  size_t block_cells_;
 };
 
 // Stops Ceres once the cost is below an absolute tolerance (Ceres has only relative ones).
@@ -317,6 +322,7 @@ bool SolveOptions::IsValid(std::string* error) const {
   if (max_rounds < 1) why << "max_rounds must be >= 1; ";
   if (!(cost_tolerance >= 0.0)) why << "cost_tolerance must be >= 0; ";
   if (!(cg_eta > 0.0 && cg_eta < 1.0)) why << "cg_eta must be in (0, 1); ";
+  if (ceres_block_cells < 1) why << "ceres_block_cells must be >= 1; ";
   const std::string s = why.str();
   if (error) *error = s;
   return s.empty();
@@ -407,18 +413,29 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   } else if (m > 0) {
     ceres::Problem::Options popt;
     popt.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // `manifolds` below owns them
     // Blocks are distinct, valid pointers by construction: skip Ceres' O(n log n) checks.
     popt.disable_all_safety_checks = true;
     ceres::Problem problem(popt);
-    std::vector<double*> blocks(m);
-    for (size_t i = 0; i < m; ++i) blocks[i] = &x[i];
-    problem.AddResidualBlock(new UniformTauCost(&objective), nullptr, blocks);
-    for (size_t i = 0; i < m; ++i) {
-      problem.SetParameterLowerBound(&x[i], 0, 0.0);
-      problem.SetParameterUpperBound(&x[i], 0, 0.5);
+    // Parameter blocks of bc consecutive free cells (solve.h, ceres_block_cells).
+    const size_t bc = static_cast<size_t>(options.ceres_block_cells);
+    const size_t num_blocks = (m + bc - 1) / bc;
+    auto blockSize = [&](size_t b) { return std::min(bc, m - b * bc); };
+    std::vector<double*> blocks(num_blocks);
+    for (size_t b = 0; b < num_blocks; ++b) blocks[b] = &x[b * bc];
+    problem.AddResidualBlock(new UniformTauCost(&objective, bc), nullptr, blocks);
+    for (size_t b = 0; b < num_blocks; ++b) {
+      for (size_t j = 0; j < blockSize(b); ++j) {
+        problem.SetParameterLowerBound(blocks[b], int(j), 0.0);
+        problem.SetParameterUpperBound(blocks[b], int(j), 0.5);
+      }
     }
+    // Manifolds holding part of a block (active-set rounds); kept until the problem is gone.
+    std::vector<std::unique_ptr<ceres::Manifold>> manifolds;
     ceres::Solver::Options sopt;
     sopt.linear_solver_type = ceres::CGNR;
+    sopt.preconditioner_type =
+        options.ceres_identity_preconditioner ? ceres::IDENTITY : ceres::JACOBI;
     sopt.num_threads = options.num_threads;
     sopt.eta = options.cg_eta;
     sopt.max_num_iterations = options.max_iterations;
@@ -450,16 +467,36 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     double cost_before = cost0;
     std::vector<uint8_t> held(m, 0);
     std::vector<double> saved;
+    std::vector<int> held_in_block;
     for (int round = 0; round < options.max_rounds; ++round) {
       if (round > 0) {
         size_t num_variable = 0;
-        for (size_t i = 0; i < m; ++i) {
-          // At tau = 1/2 the gradient is exactly 0 (w = 0): such cells cannot move either.
-          const bool hold = (x[i] <= 0.0 && grad[i] > 0.0) || (x[i] >= 0.5 && grad[i] == 0.0);
-          if (hold && !held[i]) problem.SetParameterBlockConstant(&x[i]);
-          if (!hold && held[i]) problem.SetParameterBlockVariable(&x[i]);
-          held[i] = hold;
-          num_variable += !hold;
+        for (size_t b = 0; b < num_blocks; ++b) {
+          const size_t size_b = blockSize(b);
+          bool changed = false;
+          held_in_block.clear();
+          for (size_t i = b * bc; i < b * bc + size_b; ++i) {
+            // At tau = 1/2 the gradient is exactly 0 (w = 0): such cells cannot move either.
+            const bool hold = (x[i] <= 0.0 && grad[i] > 0.0) || (x[i] >= 0.5 && grad[i] == 0.0);
+            changed |= hold != (held[i] != 0);
+            held[i] = hold;
+            num_variable += !hold;
+            if (hold) held_in_block.push_back(int(i - b * bc));
+          }
+          if (!changed) continue;
+          // Every cell held: the block is constant; some: a SubsetManifold holds them.
+          if (held_in_block.size() == size_b) {
+            problem.SetManifold(blocks[b], nullptr);
+            problem.SetParameterBlockConstant(blocks[b]);
+            continue;
+          }
+          problem.SetParameterBlockVariable(blocks[b]);
+          if (held_in_block.empty()) {
+            problem.SetManifold(blocks[b], nullptr);
+          } else {
+            manifolds.push_back(std::make_unique<ceres::SubsetManifold>(int(size_b), held_in_block));
+            problem.SetManifold(blocks[b], manifolds.back().get());
+          }
         }
         if (num_variable == 0) break;
       }

@@ -36,9 +36,10 @@ namespace sfcarve {
 //     32 times). Every pass over the cells runs on fixed blocks of cells
 //     (TBB-parallel) whose partial sums are added in block order: the result does not depend
 //     on the thread count.
-//   kCeres: Ceres' bounded LM with CGNR (one parameter block per cell, one residual block),
-//     with the active-set rounds described at max_rounds. Serial inside Ceres (one residual
-//     block), and its per-parameter-block overhead dominates at 10^5 cells and more.
+//   kCeres: Ceres' bounded LM with CGNR (one residual block; one parameter block per cell, or
+//     per ceres_block_cells cells), with the active-set rounds described at max_rounds. Serial
+//     inside Ceres (one residual block), and its per-parameter-block overhead dominates at
+//     10^4 cells and more with one block per cell.
 //   kAuto: kLowRank when the grid has at least low_rank_min_cells cells, else kCeres (whose
 //     results on the smaller grids of the samples the earlier outputs were made with).
 enum class SolveMethod { kAuto, kLowRank, kCeres };
@@ -83,6 +84,23 @@ struct SolveOptions {
   // cells) LM takes 8 iterations at eta 0.1, 1e-3 and 1e-5 and 4 at 1e-8; with an unreachable
   // target 18-19 at every eta.
   double cg_eta = 1e-3;
+  // kCeres only, >= 1. Free cells per Ceres parameter block: consecutive free cells (in grid
+  // order) share a block of this many coordinates, each with its own bounds; the active-set
+  // rounds hold single cells of a block with a ceres::SubsetManifold (a block whose cells are
+  // all held: SetParameterBlockConstant). Ceres' work per parameter block (state copies, Plus,
+  // evaluation bookkeeping; serial) then runs per block rather than per cell. With the JACOBI
+  // preconditioner CGNR's preconditioner becomes block-Jacobi over these blocks, which is a
+  // poor one here (the dense block of J^T J is rank <= 7 while the coupling between blocks is
+  // left out): use it with ceres_identity_preconditioner. 1 = one block per cell (default).
+  int ceres_block_cells = 1;
+  // kCeres only. CGNR preconditioner: false = JACOBI (block-Jacobi over the parameter blocks,
+  // the diagonal with 1-cell blocks; default), true = IDENTITY (Ceres' Jacobi column scaling
+  // still applies). With IDENTITY the result does not depend on ceres_block_cells (up to
+  // rounding in Ceres' block products). Measured (docs/performance.md, "Ceres solve below
+  // 100k cells"): 16-cell blocks with IDENTITY solve 3-8x faster and reach lower continuous
+  // costs on the samples, but their dithered results are up to 5 % further from the target
+  // (support margin up to 9 % smaller), so it is off by default.
+  bool ceres_identity_preconditioner = false;
 
   bool IsValid(std::string* error) const;
   ObjectiveSpec objective() const;  // the goal/target/spin part as an ObjectiveSpec
