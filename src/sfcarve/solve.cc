@@ -30,7 +30,8 @@ class UniformTauCost final : public ceres::CostFunction {
     set_num_residuals(objective->numResiduals());
     const size_t m = objective->numCells();
     for (size_t b = 0; b < m; b += block_cells)
-      mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(std::min(block_cells, m - b)));
+      mutable_parameter_block_sizes()->push_back(
+          static_cast<int32_t>(std::min(block_cells, m - b)));
   }
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -494,7 +495,8 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
           if (held_in_block.empty()) {
             problem.SetManifold(blocks[b], nullptr);
           } else {
-            manifolds.push_back(std::make_unique<ceres::SubsetManifold>(int(size_b), held_in_block));
+            manifolds.push_back(
+                std::make_unique<ceres::SubsetManifold>(int(size_b), held_in_block));
             problem.SetManifold(blocks[b], manifolds.back().get());
           }
         }
