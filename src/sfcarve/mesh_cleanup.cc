@@ -330,37 +330,64 @@ inline bool degenerate(const std::array<int32_t, 3>& t) {
   return t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
 }
 
-// Per triangle of `tris`: 1 when dropDegenerateAndCancelling keeps it.
+// Per triangle of `tris`: 1 when dropDegenerateAndCancelling keeps it. Triangles with the same
+// three points share their lowest point: they are bucketed by it (counting sort, triangle order
+// kept in a bucket) and each bucket is matched on its own, in parallel.
 std::vector<uint8_t> keptFlags(const TriangleList& tris) {
   const size_t nt = tris.size();
   std::vector<uint8_t> keep(nt, 0);
-  std::vector<std::array<int32_t, 4>> keys;  // a, min(b,c), max(b,c), triangle id
-  keys.reserve(nt);
-  std::vector<int8_t> sign(nt);
+  int32_t top = -1;
+  for (const auto& t : tris) top = std::max({top, t[0], t[1], t[2]});
+  const size_t nb = size_t(top) + 1;
+  std::vector<int32_t> start(nb + 1, 0);
   for (size_t i = 0; i < nt; ++i) {
-    if (degenerate(tris[i])) continue;
+    const auto& t = tris[i];
+    if (degenerate(t)) continue;
     keep[i] = 1;
-    const auto k = sortedKey(tris[i], &sign[i]);
-    keys.push_back({k[0], k[1], k[2], int32_t(i)});
+    ++start[size_t(std::min({t[0], t[1], t[2]})) + 1];
   }
-  tbb::parallel_sort(keys.begin(), keys.end());  // keys are distinct: one order
-  std::vector<int32_t> pos, neg;
-  for (size_t i = 0; i < keys.size();) {
-    size_t j = i + 1;
-    while (j < keys.size() && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1] &&
-           keys[j][2] == keys[i][2]) {
-      ++j;
+  for (size_t b = 0; b < nb; ++b) start[b + 1] += start[b];
+  std::vector<int32_t> bucket(size_t(start[nb]));
+  {
+    std::vector<int32_t> fill(start.begin(), start.end() - 1);
+    for (size_t i = 0; i < nt; ++i) {
+      if (!keep[i]) continue;
+      const auto& t = tris[i];
+      bucket[size_t(fill[std::min({t[0], t[1], t[2]})]++)] = int32_t(i);
     }
-    if (j - i > 1) {
-      pos.clear();
-      neg.clear();
-      for (size_t k = i; k < j; ++k) (sign[keys[k][3]] > 0 ? pos : neg).push_back(keys[k][3]);
-      for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) {
-        keep[pos[k]] = keep[neg[k]] = 0;
+  }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 4096),
+                    [&](const tbb::blocked_range<size_t>& r) {
+    std::vector<std::array<int32_t, 4>> keys;  // min(b,c), max(b,c), sign, triangle
+    std::vector<int32_t> pos, neg;
+    int8_t sg;
+    for (size_t b = r.begin(); b != r.end(); ++b) {
+      const int32_t n0 = start[b], n1 = start[b + 1];
+      if (n1 - n0 < 2) continue;
+      keys.clear();
+      for (int32_t k = n0; k < n1; ++k) {
+        const int32_t f = bucket[size_t(k)];
+        const auto key = sortedKey(tris[size_t(f)], &sg);
+        keys.push_back({key[1], key[2], sg, f});
+      }
+      std::sort(keys.begin(), keys.end(), [](const auto& x, const auto& y) {
+        return x[0] != y[0] ? x[0] < y[0] : x[1] != y[1] ? x[1] < y[1] : x[3] < y[3];
+      });
+      for (size_t i = 0; i < keys.size();) {
+        size_t j = i + 1;
+        while (j < keys.size() && keys[j][0] == keys[i][0] && keys[j][1] == keys[i][1]) ++j;
+        if (j - i > 1) {
+          pos.clear();
+          neg.clear();
+          for (size_t k = i; k < j; ++k) (keys[k][2] > 0 ? pos : neg).push_back(keys[k][3]);
+          for (size_t k = 0; k < std::min(pos.size(), neg.size()); ++k) {
+            keep[size_t(pos[k])] = keep[size_t(neg[k])] = 0;
+          }
+        }
+        i = j;
       }
     }
-    i = j;
-  }
+  });
   return keep;
 }
 
@@ -416,50 +443,76 @@ bool oneFan(int32_t u, int32_t n, TriAt&& triAt, std::vector<std::pair<int32_t, 
 }  // namespace
 
 std::vector<uint8_t> nonManifoldPoints(const TriangleList& tris, size_t np) {
-  std::vector<uint64_t> edges;
-  edges.reserve(3 * tris.size());
-  for (const auto& t : tris)
-    for (int e = 0; e < 3; ++e) {
-      const int32_t a = t[e], b = t[(e + 1) % 3];
-      edges.push_back(edgeKey(std::min(a, b), std::max(a, b)));
-    }
-  tbb::parallel_sort(edges.begin(), edges.end());
-  std::vector<uint8_t> bad(np, 0);
-  for (size_t i = 0; i < edges.size();) {
-    size_t j = i + 1;
-    while (j < edges.size() && edges[j] == edges[i]) ++j;
-    if (j - i > 2) {
-      bad[edges[i] >> 32] = 1;
-      bad[edges[i] & 0xffffffffu] = 1;
-    }
-    i = j;
-  }
-  // Pinch points: a vertex whose triangles form more than one fan (two sheets of the cavity
-  // touching at a point, e.g. at the end of a pinched box edge). Incidences in CSR form.
+  // Incidences in CSR form (a triangle with a repeated point is listed once per corner).
   std::vector<int32_t> start(np + 1, 0);
-  for (const auto& t : tris)
+  bool anyDegenerate = false;
+  for (const auto& t : tris) {
+    anyDegenerate = anyDegenerate || degenerate(t);
     for (int k = 0; k < 3; ++k) ++start[size_t(t[k]) + 1];
+  }
   for (size_t u = 0; u < np; ++u) start[u + 1] += start[u];
-  std::vector<int32_t> inc(start.back()), fill(start.begin(), start.end() - 1);
-  for (size_t f = 0; f < tris.size(); ++f)
-    for (int k = 0; k < 3; ++k) inc[fill[tris[f][k]]++] = int32_t(f);
-  // Fan test per point (reads only the edge flags of other points): parallel over points.
-  std::vector<uint8_t> pinch(np, 0);
-  auto fans = [&](const tbb::blocked_range<size_t>& r) {
+  std::vector<int32_t> inc(size_t(start.back()));
+  {
+    std::vector<int32_t> fill(start.begin(), start.end() - 1);
+    for (size_t f = 0; f < tris.size(); ++f)
+      for (int k = 0; k < 3; ++k) inc[size_t(fill[tris[f][k]]++)] = int32_t(f);
+  }
+  std::vector<uint8_t> bad(np, 0);
+  if (anyDegenerate) {
+    // Edges of more than two triangles, counted over the whole list (a repeated point gives
+    // edges like (a, a) and an edge used twice by one triangle).
+    std::vector<uint64_t> edges;
+    edges.reserve(3 * tris.size());
+    for (const auto& t : tris)
+      for (int e = 0; e < 3; ++e) {
+        const int32_t a = t[e], b = t[(e + 1) % 3];
+        edges.push_back(edgeKey(std::min(a, b), std::max(a, b)));
+      }
+    tbb::parallel_sort(edges.begin(), edges.end());
+    for (size_t i = 0; i < edges.size();) {
+      size_t j = i + 1;
+      while (j < edges.size() && edges[j] == edges[i]) ++j;
+      if (j - i > 2) {
+        bad[edges[i] >> 32] = 1;
+        bad[edges[i] & 0xffffffffu] = 1;
+      }
+      i = j;
+    }
+  }
+  // Per point (parallel; reads only its own triangles): without repeated points, edge (u, v) is
+  // used by as many triangles as v occurs among the other points of u's triangles, so u is an
+  // end of an edge of more than two triangles when some v occurs three times there (v's own
+  // test finds u likewise). Else pinch points: a point whose triangles form more than one fan
+  // (two sheets of the cavity touching at a point, e.g. at the end of a pinched box edge).
+  auto test = [&](const tbb::blocked_range<size_t>& r) {
     std::vector<std::pair<int32_t, int32_t>> next;  // (a, b) of each triangle (u, a, b)
+    std::vector<int32_t> others;
     for (size_t u = r.begin(); u != r.end(); ++u) {
       const int32_t n0 = start[u], n1 = start[u + 1];
+      if (!anyDegenerate && n1 - n0 >= 2) {
+        others.clear();
+        for (int32_t s = n0; s < n1; ++s) {
+          for (int32_t v : tris[size_t(inc[size_t(s)])])
+            if (v != int32_t(u)) others.push_back(v);
+        }
+        std::sort(others.begin(), others.end());
+        for (size_t k = 0; k + 2 < others.size(); ++k) {
+          if (others[k] == others[k + 2]) {
+            bad[u] = 1;
+            break;
+          }
+        }
+      }
       if (bad[u] || n1 - n0 < 3) continue;
       const bool ok = oneFan(int32_t(u), n1 - n0,
                              [&](int32_t s) -> const std::array<int32_t, 3>& {
-                               return tris[inc[n0 + s]];
+                               return tris[size_t(inc[size_t(n0 + s)])];
                              },
                              &next);
-      if (!ok) pinch[u] = 1;
+      if (!ok) bad[u] = 1;
     }
   };
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), fans);
-  for (size_t u = 0; u < np; ++u) bad[u] |= pinch[u];
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), test);
   return bad;
 }
 
@@ -779,21 +832,10 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
         for (int ax = 0; ax < 3; ++ax)
           if (sgn[ax] != 0 && std::abs(xs[w][ax] - xs[u][ax]) > plane_tol) inPlanes = false;
         if (!inPlanes) continue;
-        // Link condition: common neighbours are exactly the fan neighbours of w in the ring.
+        // The conditions below are independent: the cheap ones first, the link test (which
+        // reads w's triangles) only for a target that would be taken.
         const int32_t l = cycle[(ci + m - 1) % m], r = cycle[(ci + 1) % m];
         if (l == r) continue;
-        int common = 0;
-        bool linkOk = true;
-        ++stamp2;
-        for (int32_t f : inc[w])
-          for (int k = 0; k < 3; ++k) {
-            const int32_t v = t[f][k];
-            if (v == w || mark[v] != stamp || seen[v] == stamp2) continue;
-            seen[v] = stamp2;
-            ++common;
-            if (v != l && v != r) linkOk = false;
-          }
-        if (!linkOk || common != 2) continue;
         if (inc[l].size() <= 3 || inc[r].size() <= 3) continue;
         // Moved triangles keep orientation and shape.
         double q = std::numeric_limits<double>::infinity();
@@ -814,10 +856,22 @@ size_t simplifyPlanar(const std::vector<Eigen::Vector3d>& xs, TriangleList* tris
           q = std::min(q, minSine(xs[nt[0]], xs[nt[1]], xs[nt[2]], a2));
           if (q <= bestQ) break;
         }
-        if (q > bestQ) {
-          bestQ = q;
-          bestW = w;
-        }
+        if (!(q > bestQ)) continue;
+        // Link condition: common neighbours are exactly the fan neighbours of w in the ring.
+        int common = 0;
+        bool linkOk = true;
+        ++stamp2;
+        for (int32_t f : inc[w])
+          for (int k = 0; k < 3; ++k) {
+            const int32_t v = t[f][k];
+            if (v == w || mark[v] != stamp || seen[v] == stamp2) continue;
+            seen[v] = stamp2;
+            ++common;
+            if (v != l && v != r) linkOk = false;
+          }
+        if (!linkOk || common != 2) continue;
+        bestQ = q;
+        bestW = w;
       }
       if (bestW < 0) continue;
       // Collapse u -> bestW.

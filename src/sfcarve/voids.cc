@@ -181,12 +181,36 @@ TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simpl
   std::vector<Eigen::Vector3d>().swap(sm.unsnapped);
   repairCaps(xs, &tris);
   if (simplify) simplifyPlanar(xs, &tris);
-  TriMesh w;
-  w.vertices.resize(xs.size());
-  for (size_t i = 0; i < xs.size(); ++i) {
-    Eigen::Vector3d p = geom.toWorld(xs[i] / n);
+  auto toFloatWorld = [&](const Eigen::Vector3d& x) {
+    Eigen::Vector3d p = geom.toWorld(x / n);
     for (int a = 0; a < 3; ++a) p[a] = double(float(p[a]));
-    w.vertices[i] = p;
+    return p;
+  };
+  // The float32 weld and what follows see only the points the triangles use (after
+  // simplification a few percent of them), kept in index order. The same result as welding all
+  // points: equal nonzero coordinates have equal bits, so which point of a welded group comes
+  // first does not change the output; only a zero coordinate (-0 and +0 weld) could, so then
+  // all points are used as before.
+  TriMesh w;
+  {
+    std::vector<int32_t> newIndex(xs.size(), -1);
+    for (const auto& t : tris)
+      for (int k = 0; k < 3; ++k) newIndex[size_t(t[k])] = 0;
+    bool zero = false;
+    for (size_t i = 0; i < xs.size(); ++i) {
+      if (newIndex[i] < 0) continue;
+      newIndex[i] = int32_t(w.vertices.size());
+      w.vertices.push_back(toFloatWorld(xs[i]));
+      const Eigen::Vector3d& p = w.vertices.back();
+      zero = zero || p[0] == 0.0 || p[1] == 0.0 || p[2] == 0.0;
+    }
+    if (zero) {
+      w.vertices.resize(xs.size());
+      for (size_t i = 0; i < xs.size(); ++i) w.vertices[i] = toFloatWorld(xs[i]);
+    } else {
+      for (auto& t : tris)
+        for (int k = 0; k < 3; ++k) t[k] = newIndex[size_t(t[k])];
+    }
   }
   w.triangles = std::move(tris);
   w = weldVertices(w, 0.0);
