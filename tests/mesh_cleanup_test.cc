@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <set>
@@ -388,6 +390,281 @@ TEST(MeshCleanup, CompactPointsNumbersByFirstUse) {
   TriangleList tris = {{5, 2, 7}, {2, 7, 9}, {9, 7, 0}};
   EXPECT_EQ(compactPoints(&tris, 10), (std::vector<int32_t>{5, 2, 7, 9, 0}));
   EXPECT_EQ(tris, (TriangleList{{0, 1, 2}, {1, 2, 3}, {3, 2, 4}}));
+}
+
+}  // namespace
+}  // namespace sfcarve
+
+namespace sfcarve {
+namespace {
+
+// Parity of the permutation that sorts t: +1 even (a rotation of the ascending order), -1 odd.
+int parity(const std::array<int32_t, 3>& t) {
+  int inv = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j) inv += t[i] > t[j];
+  return inv % 2 == 0 ? 1 : -1;
+}
+
+// Random triangle lists over a few points: many repeated, reversed and degenerate triangles.
+TriangleList randomTriangles(std::mt19937* rng, int points, int count, bool degenerate) {
+  std::uniform_int_distribution<int32_t> pick(0, points - 1);
+  TriangleList tris;
+  while (int(tris.size()) < count) {
+    std::array<int32_t, 3> t = {pick(*rng), pick(*rng), pick(*rng)};
+    if (!degenerate && (t[0] == t[1] || t[1] == t[2] || t[2] == t[0])) continue;
+    tris.push_back(t);
+    if ((*rng)() % 3 == 0) tris.push_back({t[2], t[1], t[0]});  // its reverse
+    if ((*rng)() % 5 == 0) tris.push_back({t[1], t[2], t[0]});  // the same, rotated
+  }
+  return tris;
+}
+
+TEST(MeshCleanup, DropDegenerateAndCancellingMatchesTheRuleOnRandomLists) {
+  std::mt19937 rng(7);
+  for (int round = 0; round < 300; ++round) {
+    const int points = 3 + int(rng() % 40);
+    const TriangleList in = randomTriangles(&rng, points, 1 + int(rng() % 200), round % 2);
+    // The rule: per set of three points, the k-th triangle of one orientation cancels the k-th
+    // of the other (input order); triangles with a repeated point go.
+    std::map<std::array<int32_t, 3>, std::pair<std::vector<size_t>, std::vector<size_t>>> groups;
+    std::vector<bool> keep(in.size(), true);
+    for (size_t f = 0; f < in.size(); ++f) {
+      std::array<int32_t, 3> s = in[f];
+      if (s[0] == s[1] || s[1] == s[2] || s[2] == s[0]) {
+        keep[f] = false;
+        continue;
+      }
+      std::sort(s.begin(), s.end());
+      auto& g = groups[s];
+      (parity(in[f]) > 0 ? g.first : g.second).push_back(f);
+    }
+    for (const auto& [key, g] : groups) {
+      for (size_t k = 0; k < std::min(g.first.size(), g.second.size()); ++k) {
+        keep[g.first[k]] = keep[g.second[k]] = false;
+      }
+    }
+    TriangleList expected;
+    for (size_t f = 0; f < in.size(); ++f)
+      if (keep[f]) expected.push_back(in[f]);
+    ASSERT_EQ(dropDegenerateAndCancelling(in), expected) << round;
+  }
+}
+
+TEST(MeshCleanup, NonManifoldPointsMatchTheRuleOnRandomLists) {
+  std::mt19937 rng(11);
+  for (int round = 0; round < 300; ++round) {
+    const int points = 3 + int(rng() % 30);
+    TriangleList in = randomTriangles(&rng, points, 1 + int(rng() % 60), round % 3 == 0);
+    if (round % 2) in = dropDegenerateAndCancelling(in);  // the form the void mesher tests
+    // Edges counted over all triangles (a repeated point gives edges like (a, a)).
+    std::map<std::pair<int32_t, int32_t>, int> uses;
+    for (const auto& t : in)
+      for (int e = 0; e < 3; ++e) {
+        const int32_t a = t[e], b = t[(e + 1) % 3];
+        ++uses[{std::min(a, b), std::max(a, b)}];
+      }
+    std::vector<uint8_t> expected(size_t(points) + 2, 0);  // two points without triangles
+    for (const auto& [e, n] : uses) {
+      if (n > 2) expected[e.first] = expected[e.second] = 1;
+    }
+    for (int32_t u = 0; u < points; ++u) {
+      if (expected[u]) continue;
+      // One fan: (u, a, b) at u's first corner in each triangle (one entry per corner of u).
+      std::vector<std::pair<int32_t, int32_t>> ab;
+      for (const auto& t : in)
+        for (int k = 0; k < 3; ++k) {
+          if (t[k] != u) continue;
+          int first = 0;
+          while (t[first] != u) ++first;
+          ab.emplace_back(t[(first + 1) % 3], t[(first + 2) % 3]);
+        }
+      if (ab.size() < 3) continue;
+      std::map<int32_t, int32_t> next;
+      bool ok = true;
+      for (const auto& [a, b] : ab) ok = ok && next.emplace(a, b).second;
+      if (ok) {
+        int32_t v = ab[0].first;
+        size_t steps = 0;
+        do {
+          const auto it = next.find(v);
+          if (it == next.end()) break;
+          v = it->second;
+          ++steps;
+        } while (v != ab[0].first && steps <= ab.size());
+        ok = steps == ab.size() && v == ab[0].first;
+      }
+      expected[u] = !ok;
+    }
+    ASSERT_EQ(nonManifoldPoints(in, size_t(points) + 2), expected) << round;
+  }
+}
+
+// simplifyPlanar's rule written out plainly (the conditions checked in the order of the
+// header, common neighbours from sets; triangle lists of points kept like std::vector lists
+// with the same appends and erases): the reference for the implementation's shortcuts.
+size_t referenceSimplify(const Points& xs, TriangleList* tris, double tol) {
+  TriangleList& t = *tris;
+  std::vector<std::vector<int32_t>> inc(xs.size());
+  for (size_t f = 0; f < t.size(); ++f)
+    for (int k = 0; k < 3; ++k) inc[t[f][k]].push_back(int32_t(f));
+  std::vector<bool> alive(t.size(), true);
+  auto axisOf = [&](const std::array<int32_t, 3>& f) {
+    for (int ax = 0; ax < 3; ++ax)
+      if (std::abs(xs[f[0]][ax] - xs[f[1]][ax]) <= tol &&
+          std::abs(xs[f[0]][ax] - xs[f[2]][ax]) <= tol)
+        return ax;
+    return -1;
+  };
+  auto area2 = [&](const std::array<int32_t, 3>& f, int ax) {
+    const int i = (ax + 1) % 3, j = (ax + 2) % 3;
+    const Eigen::Vector3d &a = xs[f[0]], &b = xs[f[1]], &c = xs[f[2]];
+    return (b[i] - a[i]) * (c[j] - a[j]) - (b[j] - a[j]) * (c[i] - a[i]);
+  };
+  std::vector<int> axis0(t.size()), sign0(t.size());  // of the input triangles
+  for (size_t f = 0; f < t.size(); ++f) {
+    axis0[f] = axisOf(t[f]);
+    sign0[f] = axis0[f] < 0 ? 0 : (area2(t[f], axis0[f]) > 0 ? 1 : -1);
+  }
+  auto neighbours = [&](int32_t v) {
+    std::set<int32_t> s;
+    for (int32_t f : inc[v])
+      for (int32_t p : t[f])
+        if (p != v) s.insert(p);
+    return s;
+  };
+  size_t collapses = 0;
+  for (int pass = 0; pass < 16; ++pass) {
+    const size_t before = collapses;
+    for (int32_t u = 0; u < int32_t(xs.size()); ++u) {
+      const std::vector<int32_t> fu = inc[u];
+      if (fu.size() < 3) continue;
+      int sgn[3] = {0, 0, 0};
+      bool ok = true;
+      for (int32_t f : fu) {
+        const int ax = axis0[f];
+        if (ax < 0 || (sgn[ax] != 0 && sgn[ax] != sign0[f])) ok = false;
+        if (ax >= 0) sgn[ax] = sign0[f];
+      }
+      if (!ok || (sgn[0] != 0) + (sgn[1] != 0) + (sgn[2] != 0) > 2) continue;
+      std::map<int32_t, int32_t> next;  // (u, a, b): a -> b
+      for (int32_t f : fu) {
+        int k = 0;
+        while (t[f][k] != u) ++k;
+        ok = ok && next.emplace(t[f][(k + 1) % 3], t[f][(k + 2) % 3]).second;
+      }
+      if (!ok) continue;
+      std::vector<int32_t> cycle;  // fan order from the first triangle's a
+      int k0 = 0;
+      while (t[fu[0]][k0] != u) ++k0;
+      int32_t v = t[fu[0]][(k0 + 1) % 3];
+      for (size_t s = 0; s < fu.size() && next.count(v); ++s) {
+        cycle.push_back(v);
+        v = next[v];
+      }
+      if (cycle.size() != fu.size() || v != cycle[0]) continue;
+      const std::set<int32_t> nu = neighbours(u);
+      int32_t bestW = -1;
+      double bestQ = 1e-3;
+      const size_t m = cycle.size();
+      for (size_t ci = 0; ci < m; ++ci) {
+        const int32_t w = cycle[ci];
+        bool inPlanes = true;
+        for (int ax = 0; ax < 3; ++ax)
+          if (sgn[ax] != 0 && std::abs(xs[w][ax] - xs[u][ax]) > tol) inPlanes = false;
+        if (!inPlanes) continue;
+        const int32_t l = cycle[(ci + m - 1) % m], r = cycle[(ci + 1) % m];
+        if (l == r) continue;
+        std::set<int32_t> common;
+        for (int32_t p : neighbours(w))
+          if (nu.count(p)) common.insert(p);
+        if (common != std::set<int32_t>{l, r}) continue;
+        if (inc[l].size() <= 3 || inc[r].size() <= 3) continue;
+        double q = std::numeric_limits<double>::infinity();
+        for (int32_t f : fu) {
+          std::array<int32_t, 3> nt = t[f];
+          if (std::count(nt.begin(), nt.end(), w)) continue;
+          for (auto& p : nt)
+            if (p == u) p = w;
+          const double a2 = area2(nt, axis0[f]);
+          if ((a2 > 0 ? 1 : -1) != sign0[f] || a2 == 0.0) {
+            q = 0.0;
+            break;
+          }
+          const double ab = (xs[nt[1]] - xs[nt[0]]).norm(), bc = (xs[nt[2]] - xs[nt[1]]).norm(),
+                       ca = (xs[nt[0]] - xs[nt[2]]).norm();
+          const double mx = std::max({ab * ca, ab * bc, bc * ca});
+          q = std::min(q, mx > 0.0 ? std::abs(a2) / mx : 0.0);
+        }
+        if (q > bestQ) {
+          bestQ = q;
+          bestW = w;
+        }
+      }
+      if (bestW < 0) continue;
+      std::vector<int32_t> moved;
+      for (int32_t f : fu) {
+        if (std::count(t[f].begin(), t[f].end(), bestW)) {
+          alive[f] = false;
+          for (int32_t p : t[f])
+            if (p != u) inc[p].erase(std::find(inc[p].begin(), inc[p].end(), f));
+        } else {
+          for (auto& p : t[f])
+            if (p == u) p = bestW;
+          moved.push_back(f);
+        }
+      }
+      inc[u].clear();
+      inc[bestW].insert(inc[bestW].end(), moved.begin(), moved.end());
+      ++collapses;
+    }
+    if (collapses == before) break;
+  }
+  TriangleList out;
+  for (size_t f = 0; f < t.size(); ++f)
+    if (alive[f]) out.push_back(t[f]);
+  t = out;
+  return collapses;
+}
+
+TEST(MeshCleanup, SimplifyPlanarMatchesTheRuleOnRandomVoxelSurfaces) {
+  std::mt19937 rng(5);
+  size_t total = 0;
+  for (int round = 0; round < 150; ++round) {
+    // Blobs of random density, and thin columns and slabs (where the link condition and the
+    // neighbour counts decide).
+    std::set<std::array<int, 3>> cells;
+    const int n = 2 + int(rng() % 4), keep = 1 + int(rng() % 3);
+    for (int x = 0; x < n; ++x)
+      for (int y = 0; y < n; ++y)
+        for (int z = 0; z < 3; ++z)
+          if (int(rng() % 4) < keep) cells.insert({x, y, z});
+    if (round % 3 == 1) addBlock(n + 1, 0, 1, 1, 2 + int(rng() % 4), &cells);
+    if (round % 3 == 2) addBlock(0, n + 1, 1 + int(rng() % 3), 2 + int(rng() % 3), 1, &cells);
+    Points xs0;
+    TriangleList tris0;
+    voxelSurface(cells, &xs0, &tris0);
+    // Random point numbering, triangle order and first corners: other visiting orders, fans
+    // and ties.
+    std::vector<int32_t> perm(xs0.size());
+    for (size_t i = 0; i < perm.size(); ++i) perm[i] = int32_t(i);
+    std::shuffle(perm.begin(), perm.end(), rng);
+    Points xs(xs0.size());
+    for (size_t i = 0; i < perm.size(); ++i) xs[perm[i]] = xs0[i];
+    TriangleList tris;
+    for (const auto& t : tris0) {
+      std::array<int32_t, 3> p = {perm[t[0]], perm[t[1]], perm[t[2]]};
+      std::rotate(p.begin(), p.begin() + rng() % 3, p.end());
+      tris.push_back(p);
+    }
+    std::shuffle(tris.begin(), tris.end(), rng);
+    TriangleList expected = tris;
+    const size_t want = referenceSimplify(xs, &expected, 1e-7);
+    EXPECT_EQ(simplifyPlanar(xs, &tris), want) << round;
+    EXPECT_EQ(tris, expected) << round;
+    total += want;
+  }
+  EXPECT_GT(total, 1000u);  // the meshes do collapse
 }
 
 }  // namespace

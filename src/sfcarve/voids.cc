@@ -3,9 +3,11 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -571,15 +573,32 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   if (!options.build_mesh) return res;
 
   // Colours are independent: meshed in parallel (each also uses TBB inside), merged in colour
-  // order, so the result does not depend on the thread count.
+  // order, so the result does not depend on the thread count or the order they are meshed in.
+  // They are started largest first (most hollow cells; ties: lower colour), each task taking
+  // the next colour of that order, so the largest ones do not wait behind small ones.
   std::vector<ColourOut> outs(size_t(std::max(ncol, 0)));
-  WorkMeter meter("voids", "colours", ncol);  // progress.h
-  tbb::parallel_for(tbb::blocked_range<int>(0, ncol, 1), [&](const tbb::blocked_range<int>& cr) {
-    for (int col = cr.begin(); col != cr.end(); ++col) {
-      outs[size_t(col)] = meshColour(ctx, col, grid.geom, options);
-      meter.add(1);
+  std::vector<int> order(outs.size());
+  {
+    std::vector<size_t> cells(outs.size(), 0);
+    for (size_t id = 0; id < grid.size(); ++id) {
+      if (ctx.hollow[id]) ++cells[size_t(ctx.colour[id])];
     }
-  });
+    for (size_t c = 0; c < order.size(); ++c) order[c] = int(c);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return cells[size_t(a)] > cells[size_t(b)]; });
+  }
+  std::atomic<int> nextColour{0};
+  WorkMeter meter("voids", "colours", ncol);  // progress.h
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, ncol, 1),
+      [&](const tbb::blocked_range<int>& cr) {
+        for (int k = cr.begin(); k != cr.end(); ++k) {
+          const int col = order[size_t(nextColour++)];
+          outs[size_t(col)] = meshColour(ctx, col, grid.geom, options);
+          meter.add(1);
+        }
+      },
+      tbb::simple_partitioner());
   bool allClosed = true;
   for (const ColourOut& out : outs) {  // fill / mesh seconds: summed over colours (CPU-like)
     res.fill_seconds += out.fill_seconds;
