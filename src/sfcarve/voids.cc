@@ -3,9 +3,11 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -181,12 +183,36 @@ TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simpl
   std::vector<Eigen::Vector3d>().swap(sm.unsnapped);
   repairCaps(xs, &tris);
   if (simplify) simplifyPlanar(xs, &tris);
-  TriMesh w;
-  w.vertices.resize(xs.size());
-  for (size_t i = 0; i < xs.size(); ++i) {
-    Eigen::Vector3d p = geom.toWorld(xs[i] / n);
+  auto toFloatWorld = [&](const Eigen::Vector3d& x) {
+    Eigen::Vector3d p = geom.toWorld(x / n);
     for (int a = 0; a < 3; ++a) p[a] = double(float(p[a]));
-    w.vertices[i] = p;
+    return p;
+  };
+  // The float32 weld and what follows see only the points the triangles use (after
+  // simplification a few percent of them), kept in index order. The same result as welding all
+  // points: equal nonzero coordinates have equal bits, so which point of a welded group comes
+  // first does not change the output; only a zero coordinate (-0 and +0 weld) could, so then
+  // all points are used as before.
+  TriMesh w;
+  {
+    std::vector<int32_t> newIndex(xs.size(), -1);
+    for (const auto& t : tris)
+      for (int k = 0; k < 3; ++k) newIndex[size_t(t[k])] = 0;
+    bool zero = false;
+    for (size_t i = 0; i < xs.size(); ++i) {
+      if (newIndex[i] < 0) continue;
+      newIndex[i] = int32_t(w.vertices.size());
+      w.vertices.push_back(toFloatWorld(xs[i]));
+      const Eigen::Vector3d& p = w.vertices.back();
+      zero = zero || p[0] == 0.0 || p[1] == 0.0 || p[2] == 0.0;
+    }
+    if (zero) {
+      w.vertices.resize(xs.size());
+      for (size_t i = 0; i < xs.size(); ++i) w.vertices[i] = toFloatWorld(xs[i]);
+    } else {
+      for (auto& t : tris)
+        for (int k = 0; k < 3; ++k) t[k] = newIndex[size_t(t[k])];
+    }
   }
   w.triangles = std::move(tris);
   w = weldVertices(w, 0.0);
@@ -547,15 +573,32 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   if (!options.build_mesh) return res;
 
   // Colours are independent: meshed in parallel (each also uses TBB inside), merged in colour
-  // order, so the result does not depend on the thread count.
+  // order, so the result does not depend on the thread count or the order they are meshed in.
+  // They are started largest first (most hollow cells; ties: lower colour), each task taking
+  // the next colour of that order, so the largest ones do not wait behind small ones.
   std::vector<ColourOut> outs(size_t(std::max(ncol, 0)));
-  WorkMeter meter("voids", "colours", ncol);  // progress.h
-  tbb::parallel_for(tbb::blocked_range<int>(0, ncol, 1), [&](const tbb::blocked_range<int>& cr) {
-    for (int col = cr.begin(); col != cr.end(); ++col) {
-      outs[size_t(col)] = meshColour(ctx, col, grid.geom, options);
-      meter.add(1);
+  std::vector<int> order(outs.size());
+  {
+    std::vector<size_t> cells(outs.size(), 0);
+    for (size_t id = 0; id < grid.size(); ++id) {
+      if (ctx.hollow[id]) ++cells[size_t(ctx.colour[id])];
     }
-  });
+    for (size_t c = 0; c < order.size(); ++c) order[c] = int(c);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return cells[size_t(a)] > cells[size_t(b)]; });
+  }
+  std::atomic<int> nextColour{0};
+  WorkMeter meter("voids", "colours", ncol);  // progress.h
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, ncol, 1),
+      [&](const tbb::blocked_range<int>& cr) {
+        for (int k = cr.begin(); k != cr.end(); ++k) {
+          const int col = order[size_t(nextColour++)];
+          outs[size_t(col)] = meshColour(ctx, col, grid.geom, options);
+          meter.add(1);
+        }
+      },
+      tbb::simple_partitioner());
   bool allClosed = true;
   for (const ColourOut& out : outs) {  // fill / mesh seconds: summed over colours (CPU-like)
     res.fill_seconds += out.fill_seconds;
