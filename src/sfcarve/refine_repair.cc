@@ -179,30 +179,47 @@ uint8_t Refiner::heightOf(int32_t sl) const {
 void Refiner::computeHeights() {
   height_.assign(rstate_.size(), kNoHeight);  // unused slots are never read
   hqueued_.assign(rstate_.size(), 0);
-  hheap_.clear();
+  hbucket_.clear();
+  hlow_ = std::numeric_limits<int32_t>::max();
   for (const int32_t sl : st_.byLevel()) height_[size_t(sl)] = heightOf(sl);  // holders first
 }
 
 void Refiner::queueHeight(int32_t x) {
   if (x < 0 || hqueued_[size_t(x)]) return;
   hqueued_[size_t(x)] = 1;
-  hheap_.emplace_back(st_.level(x), x);
-  std::push_heap(hheap_.begin(), hheap_.end(), std::greater<>());
+  const int32_t level = st_.level(x);
+  if (hbucket_.empty()) hbase_ = level;
+  if (level < hbase_) {  // buckets for the levels below the lowest one so far
+    hbucket_.insert(hbucket_.begin(), size_t(hbase_ - level), std::vector<int32_t>());
+    hbase_ = level;
+  }
+  const size_t b = size_t(level - hbase_);
+  if (b >= hbucket_.size()) hbucket_.resize(b + 1);
+  hbucket_[b].push_back(x);
+  hlow_ = std::min(hlow_, level);
 }
 
 void Refiner::updateHeights(int32_t max_level) {
   // Level order: every face is recomputed after all queued faces below it, so a face's height
   // is final once nothing at or below its level is queued. Faces above max_level wait (the
   // closings of several repairs below them are then taken into account in one recomputation).
-  while (!hheap_.empty() && hheap_.front().first <= max_level) {
-    std::pop_heap(hheap_.begin(), hheap_.end(), std::greater<>());
-    const int32_t x = hheap_.back().second;
-    hheap_.pop_back();
-    hqueued_[size_t(x)] = 0;
-    const uint8_t h = heightOf(x);
-    if (h == height_[size_t(x)]) continue;
-    height_[size_t(x)] = h;
-    for (const int32_t y : st_.dependents(x)) queueHeight(y);
+  // A face's height reads its holders only, all one level below it: within a level the order
+  // does not matter, and recomputing a face queues only faces one level above.
+  for (; hlow_ <= max_level; ++hlow_) {
+    const int64_t b = int64_t(hlow_) - hbase_;
+    if (b >= int64_t(hbucket_.size())) {
+      hlow_ = std::numeric_limits<int32_t>::max();  // nothing is queued
+      return;
+    }
+    for (size_t i = 0; i < hbucket_[size_t(b)].size(); ++i) {
+      const int32_t x = hbucket_[size_t(b)][i];  // by index: queueing may grow hbucket_
+      hqueued_[size_t(x)] = 0;
+      const uint8_t h = heightOf(x);
+      if (h == height_[size_t(x)]) continue;
+      height_[size_t(x)] = h;
+      for (const int32_t y : st_.dependents(x)) queueHeight(y);
+    }
+    hbucket_[size_t(b)].clear();
   }
 }
 

@@ -191,7 +191,9 @@ class Refiner {
   std::vector<int32_t> changed_;  // scratch of closeFace()
   std::vector<uint8_t> height_;   // per tracked slot, see heightOf()
   std::vector<uint8_t> hqueued_;  // per tracked slot: queued (queueHeight())
-  std::vector<std::pair<int32_t, int32_t>> hheap_;  // (level, slot) min-heap of queued slots
+  // Queued slots by level: hbucket_[level - hbase_]; none below level hlow_.
+  std::vector<std::vector<int32_t>> hbucket_;
+  int32_t hbase_ = 0, hlow_ = 0;
 };
 
 }  // namespace refine_internal
