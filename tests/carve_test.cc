@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -139,6 +140,20 @@ TEST(Carve, SameInputSameOutputBytes) {
   EXPECT_TRUE(vr.passed()) << vr.summary();
 }
 
+// Runs f and expects it to throw Error kBadOptions naming `option`; returns the message ("" and
+// a failure when nothing is thrown).
+std::string expectBadOption(const std::function<void()>& f, const std::string& option) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadOptions);
+    EXPECT_EQ(e.option(), option);
+    return e.what();
+  }
+  ADD_FAILURE() << "expected an error";
+  return "";
+}
+
 // A wall thicker than half a cell is refused, naming the option field (not a CLI flag).
 TEST(Carve, TminThickerThanHalfACellIsABadOption) {
   PrepareOptions po;
@@ -146,14 +161,8 @@ TEST(Carve, TminThickerThanHalfACellIsABadOption) {
   const PrepareResult model = prepare(writeLean("thick", 10, 30).string(), po);
   CarveOptions co;
   co.t_min_mm = 2.0;
-  try {
-    carve(model, co);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kBadOptions);
-    EXPECT_EQ(e.option(), "CarveOptions::t_min_mm");
-    EXPECT_EQ(std::string(e.what()).find("--"), std::string::npos) << e.what();
-  }
+  const std::string what = expectBadOption([&] { carve(model, co); }, "CarveOptions::t_min_mm");
+  EXPECT_EQ(what.find("--"), std::string::npos) << what;
 }
 
 // A model prepared without the surface level set (ShellOptions::keep_surface = false) carves
@@ -174,13 +183,7 @@ TEST(Carve, WithoutTheSurfaceSameSolidCarveAndThePrintModelIsRefused) {
   EXPECT_EQ(a.structure.off, b.structure.off);
   EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
   co.print.infill_fraction = 0.2;
-  try {
-    carve(drop, co);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kBadOptions);
-    EXPECT_EQ(e.option(), "ShellOptions::keep_surface");
-  }
+  expectBadOption([&] { carve(drop, co); }, "ShellOptions::keep_surface");
 }
 
 // CLI: exit 3 with a clear message for a model that cannot stand, best result still written;
