@@ -110,7 +110,7 @@ openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s, const Eigen::Vector3d&
 static void makeUuidDeterministic(const std::string& file) {
   std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
   if (!f) return;
-  // One read of the whole file (an istreambuf_iterator copy cost about 1 s at 170 MB).
+  // One read of the whole file (an istreambuf_iterator copy cost about 0.8 s at 167 MB).
   f.seekg(0, std::ios::end);
   const std::streamoff size = f.tellg();
   if (size <= 0) return;
