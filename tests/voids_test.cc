@@ -365,9 +365,11 @@ Structure ditheredBlock(int nx, int ny, int nz, unsigned seed, double tau_min,
 }
 
 TEST(Voids, RandomBlockIsClosedAndCompact) {
-  for (unsigned seed : {1u, 2u}) {
+  for (unsigned seed : {1u, 2u}) for (double ad : {0.0, 1.0}) {
     const Structure s = randomBlock(6, seed, seed == 1 ? 0.0 : 0.15);
-    const Checked c = run(s);
+    VoidMeshOptions o;
+    o.adaptivity = ad;
+    const Checked c = run(s, o);
     expectGoodShells(c);
     EXPECT_GT(c.r.carved_cells, 150u);
     EXPECT_EQ(c.topo.shells.size(), c.r.cavities);
@@ -379,9 +381,9 @@ TEST(Voids, RandomBlockIsClosedAndCompact) {
     volumeBounds(s, 4, &vmin, &vmax);
     EXPECT_GT(c.volume, vmin);
     EXPECT_LT(c.volume, vmax);
-    std::printf("seed %u: cells %zu cavities %zu colours %zu shells %zu tris %zu (%.1f/cell) "
-                "fallbacks %zu dev %.3f vol %.4f pred %.4f\n",
-                seed, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.shells, c.r.triangles,
+    std::printf("seed %u adaptivity %.0f: cells %zu cavities %zu colours %zu shells %zu tris %zu "
+                "(%.1f/cell) fallbacks %zu dev %.3f vol %.4f pred %.4f\n",
+                seed, ad, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.shells, c.r.triangles,
                 double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
                 c.r.max_deviation_samples, c.volume, c.r.predicted.v);
   }
@@ -443,11 +445,14 @@ TriMesh float32Welded(const TriMesh& m) {
 
 TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
   for (int n : {4, 8}) {
-    for (double gf : {0.3, 0.6}) {
+    for (double gf : {0.3, 0.6}) for (double ad : {0.0, 1.0}) {
+      SCOPED_TRACE("N " + std::to_string(n) + " ghosts " + std::to_string(gf) + " adaptivity " +
+                   std::to_string(ad));
       Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
       snapSmallVoids(&s, 0.127, 2.0 / n);  // as carve does (min_void_samples = 2)
       VoidMeshOptions o;
       o.samples_per_cell = n;
+      o.adaptivity = ad;
       const Checked c = run(s, o);
       EXPECT_TRUE(c.r.closed);
       EXPECT_EQ(c.topo.boundary_edges + c.topo.nonmanifold_edges + c.topo.misoriented_edges, 0u);
@@ -458,11 +463,43 @@ TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
       EXPECT_LE(t.degenerate_triangles, c.topo.degenerate_triangles);
       for (const auto& sh : t.shells) EXPECT_TRUE(sh.is_void);
       EXPECT_EQ(t.shells.size(), c.r.cavities);
-      std::printf("N %d ghosts %.1f: cells %zu cavities %zu colours %zu tris %zu (%.1f/cell) "
-                  "fallbacks %zu dev %.3f\n",
-                  n, gf, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.triangles,
+      std::printf("N %d ghosts %.1f adaptivity %.0f: cells %zu cavities %zu colours %zu tris %zu "
+                  "(%.1f/cell) fallbacks %zu dev %.3f\n",
+                  n, gf, ad, c.r.carved_cells, c.r.cavities, c.r.colours, c.r.triangles,
                   double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
                   c.r.max_deviation_samples);
+    }
+  }
+}
+
+TEST(Voids, DefaultAdaptivityZeroNeedsNoFallbackAndStaysCompact) {
+  // The default (adaptivity 0) meshes dithered structures in its first try, its volume is the
+  // predicted one at least as closely as adaptivity 1's, its vertices lie no farther from the
+  // boxes, and after the planar simplification it has at most 5 % more triangles (measured
+  // here: -2 % to +1.4 %; on the shipped samples it has fewer, docs/method.md section 13).
+  EXPECT_EQ(VoidMeshOptions().adaptivity, 0.0);
+  for (int n : {4, 8}) {
+    for (double gf : {0.3, 0.6}) {
+      SCOPED_TRACE("N " + std::to_string(n) + " ghosts " + std::to_string(gf));
+      Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
+      snapSmallVoids(&s, 0.127, 2.0 / n);
+      VoidMeshOptions zero;
+      zero.samples_per_cell = n;
+      zero.build_grid = false;
+      VoidMeshOptions one = zero;
+      one.adaptivity = 1.0;
+      const Checked a = run(s, zero), b = run(s, one);
+      expectGoodShells(a);
+      EXPECT_EQ(a.r.fallbacks, 0u);
+      EXPECT_EQ(a.r.cavities, b.r.cavities);
+      EXPECT_LE(double(a.r.triangles), 1.05 * double(b.r.triangles));
+      EXPECT_LE(std::abs(a.volume - a.r.predicted.v),
+                std::abs(b.volume - b.r.predicted.v) + 1e-6 * a.r.predicted.v);
+      EXPECT_LE(maxVertexDeviation(s, a.r.mesh, n), maxVertexDeviation(s, b.r.mesh, n) + 1e-9);
+      std::printf("N %d ghosts %.1f: triangles %zu at adaptivity 0, %zu at 1; fallbacks %zu, "
+                  "%zu; volume %.4f, %.4f (predicted %.4f)\n", n, gf, a.r.triangles,
+                  b.r.triangles, a.r.fallbacks, b.r.fallbacks, a.volume, b.volume,
+                  a.r.predicted.v);
     }
   }
 }
@@ -508,7 +545,8 @@ TEST(Voids, CombFinsAreIntactAtTauMin) {
   // opened to each other, so fins of thickness 2 tau_min stand at x = 1, 2, 3 inside the one
   // cavity (2 tau_min N = 2.03 samples at N = 8).
   const double tau = 0.127;
-  for (int n : {8, 16}) {
+  for (int n : {8, 16}) for (double ad : {0.0, 1.0}) {
+    SCOPED_TRACE("N " + std::to_string(n) + " adaptivity " + std::to_string(ad));
     Structure s = Structure::uniform(makeGrid(block(4, 2, 1)), tau);
     for (int i = 0; i < 4; ++i) {
       if (i < 3) openFace(&s, Ijk(i, 0, 0), 0);
@@ -516,6 +554,7 @@ TEST(Voids, CombFinsAreIntactAtTauMin) {
     }
     VoidMeshOptions o;
     o.samples_per_cell = n;
+    o.adaptivity = ad;
     const Checked c = run(s, o);
     expectGoodShells(c);
     EXPECT_EQ(c.r.cavities, 1u);
@@ -555,8 +594,8 @@ TEST(Voids, CombFinsAreIntactAtTauMin) {
     // Float32 form closed too.
     const MeshTopology t = analyzeTopology(float32Welded(c.r.mesh));
     EXPECT_TRUE(t.closed() && t.oriented());
-    std::printf("comb N %d: tris %zu (%.1f/cell) fallbacks %zu dev %.3f vol %.4f pred %.4f\n", n,
-                c.r.triangles, double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
+    std::printf("comb N %d adaptivity %.0f: tris %zu (%.1f/cell) fallbacks %zu dev %.3f vol %.4f "
+                "pred %.4f\n", n, ad, c.r.triangles, double(c.r.triangles) / c.r.carved_cells, c.r.fallbacks,
                 c.r.max_deviation_samples, c.volume, c.r.predicted.v);
   }
 }

@@ -29,7 +29,8 @@
 //     is re-meshed down a ladder of (adaptivity, snap block): (adaptivity, 8); the same with a
 //     no-merge mask on the regions whose crossings lie on two parallel planes (steps and fins;
 //     up to 3 re-meshing rounds); (adaptivity, no snap); (0, per-voxel snap); (0, no snap).
-//     (Adaptivity 0 starts at per-voxel snap; snap off leaves out the snapping tries.) If no
+//     (Adaptivity 0, the default, starts at per-voxel snap: two tries; snap off leaves out the
+//     snapping tries.) If no
 //     try passes: the first closed, oriented, inward one within the deviation limit; else
 //     (features thinner than a sample, e.g. tau_min N < 1) the closed, oriented, inward,
 //     non-degenerate one with the smallest deviation; else the closed, oriented, inward one
@@ -56,8 +57,11 @@ struct VoidMeshOptions {
                                 // [2, 8]
   // volumeToMesh adaptivity in [0, 1]. 1.0 merges a flat box face into one quad (6 quads per
   // isolated box, docs/method.md section 13); 0 gives one quad per sample square (24 for a tau = 0.2
-  // box at N = 4, two samples across).
-  double adaptivity = 1.0;
+  // box at N = 4, two samples across). Default 0: after snapping and planar simplification
+  // (`simplify`) adaptivity 0 ends with fewer triangles than 1 on every shipped sample, its
+  // first try passes (no fallback), and the vertices sit on the boxes (docs/method.md
+  // section 13, "Why adaptivity 0").
+  double adaptivity = 0.0;
   // A colour is re-meshed down the ladder when a vertex lies farther than this from the
   // surface of its union of boxes (index units), in (0, 2].
   double max_deviation_samples = 0.5;
