@@ -472,6 +472,60 @@ TEST(Voids, DitheredStructuresStayManifoldInFloat32) {
   }
 }
 
+// Every value and active state (tiles included) and the same tree layout.
+void expectSameGrid(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
+  EXPECT_EQ(a.background(), b.background());
+  EXPECT_EQ(a.tree().leafCount(), b.tree().leafCount());
+  EXPECT_EQ(a.activeVoxelCount(), b.activeVoxelCount());
+  EXPECT_EQ(a.tree().activeTileCount(), b.tree().activeTileCount());
+  size_t n = 0, diff = 0;
+  auto bacc = b.getConstAccessor();
+  for (auto it = a.cbeginValueAll(); it; ++it, ++n) {
+    const openvdb::Coord c = it.getCoord();
+    if (*it != bacc.getValue(c) || it.isValueOn() != bacc.isValueOn(c) ||
+        (it.isVoxelValue() != (bacc.getValueDepth(c) == int(openvdb::FloatTree::DEPTH) - 1)))
+      ++diff;
+  }
+  size_t nb = 0;
+  for (auto it = b.cbeginValueAll(); it; ++it) ++nb;
+  EXPECT_EQ(n, nb);
+  EXPECT_EQ(diff, 0u);
+}
+
+TEST(Voids, ViewingGridFromTheColoursEqualsOneFillOfAllVoids) {
+  // The viewing grid is merged from the colours' fills while they are meshed; with
+  // build_mesh = false it is one fill of all voids. Dithered blocks have many colours of
+  // cavities a few samples apart (the case where a wall of one colour is a void of another).
+  int cases = 0;
+  for (int n : {4, 8}) {
+    for (double gf : {0.3, 0.6}) {
+      Structure s = ditheredBlock(10, 10, 10, 7, 0.127, gf);
+      snapSmallVoids(&s, 0.127, 2.0 / n);
+      VoidMeshOptions o;
+      o.samples_per_cell = n;
+      VoidMeshOptions direct = o;
+      direct.build_mesh = false;
+      const VoidMeshResult a = meshVoids(s, o), b = meshVoids(s, direct);
+      ASSERT_TRUE(a.grid && b.grid);
+      ASSERT_GT(a.colours, 5u);
+      SCOPED_TRACE("N " + std::to_string(n) + " ghosts " + std::to_string(gf));
+      expectSameGrid(*a.grid, *b.grid);
+      ++cases;
+    }
+  }
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const Structure s = randomBlock(6, seed, 0.1 * seed);
+    VoidMeshOptions direct;
+    direct.build_mesh = false;
+    const VoidMeshResult a = meshVoids(s), b = meshVoids(s, direct);
+    ASSERT_TRUE(a.grid && b.grid);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    expectSameGrid(*a.grid, *b.grid);
+    ++cases;
+  }
+  EXPECT_EQ(cases, 7);
+}
+
 TEST(Voids, DefaultAdaptivityZeroNeedsNoFallbackAndStaysCompact) {
   // The default (adaptivity 0) meshes dithered structures in its first try, its volume is the
   // predicted one at least as closely as adaptivity 1's, its vertices lie no farther from the

@@ -335,7 +335,7 @@ constexpr int kSub = 4;
 
 }  // namespace
 
-openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter) {
+openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter, bool prune) {
   using openvdb::Coord;
   using LeafT = openvdb::FloatTree::LeafNodeType;
   const float bg = float(ctx.band);
@@ -439,8 +439,26 @@ openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter) {
           }
     }
   });
-  openvdb::tools::pruneLevelSet(tree);
+  if (prune) openvdb::tools::pruneLevelSet(tree);
   return grid;
+}
+
+void mergeVoidGridMin(openvdb::FloatGrid* dst, const openvdb::FloatGrid& src) {
+  using LeafT = openvdb::FloatTree::LeafNodeType;
+  auto& tree = dst->tree();
+  for (auto it = src.tree().cbeginLeaf(); it; ++it) {
+    const LeafT& s = *it;
+    LeafT* d = tree.touchLeaf(s.origin());
+    for (openvdb::Index i = 0; i < LeafT::SIZE; ++i) {
+      const float sv = s.getValue(i), dv = d->getValue(i);
+      if (sv < dv) {
+        d->setValueOnly(i, sv);
+        d->setActiveState(i, s.isValueOn(i));
+      } else if (sv == dv && s.isValueOn(i)) {
+        d->setActiveState(i, true);
+      }
+    }
+  }
 }
 
 IndexMesh extractIndexMesh(const openvdb::FloatGrid& grid, double adaptivity,

@@ -142,8 +142,19 @@ double voidSurfaceDistance(const VoidContext& ctx, int filter, const Eigen::Vect
 // (pruned). Classed GRID_LEVEL_SET because volumeToMesh then faces polygons into the negative
 // region (the void); its values are samples on a sheared map, so a grid written for viewing
 // should be re-classed (voids.cc does). Parallel over 8^3 leaf nodes (TBB), each written by one
-// task: identical for any thread count.
-openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter);
+// task: identical for any thread count. prune = false: leaves all voxels in the touched leaves
+// (for mergeVoidGridMin; prune with openvdb::tools::pruneLevelSet afterwards).
+openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter, bool prune = true);
+
+// Adds the unpruned fill `src` of one colour into `dst` (an unpruned union of other colours'
+// fills, background +band): per voxel the smaller value, active when the smaller one is (on a
+// tie, when either is). Outside the voids the union's distance is the smallest colour's;
+// inside a void of colour k only colour k is negative, and its distance to the complement of
+// its own colour equals the distance to the complement of all voids (the nearest point of a
+// cell of another colour, which would be a wall for colour k, always lies on a wall of the
+// union too: two cavities do not touch). So merging every colour's fill gives the bytes of
+// fillVoidGrid(ctx, -1, false) (tests/voids_test.cc checks this), in any order.
+void mergeVoidGridMin(openvdb::FloatGrid* dst, const openvdb::FloatGrid& src);
 
 // A mesh in index space.
 struct IndexMesh {

@@ -1,6 +1,7 @@
 // Voids to mesh: cavities, colouring, per-colour meshing down a fallback ladder, output form.
 #include "sfcarve/voids.h"
 
+#include <openvdb/tools/Prune.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -381,14 +383,25 @@ struct ColourOut {
   double dev = 0.0, fill_seconds = 0.0, mesh_seconds = 0.0;
 };
 
-// Fills colour `col`'s grid and meshes it down the ladder: the first try that is closed,
-// oriented, inward, non-degenerate and within the deviation limit (all checked on the float32
-// form) is taken; if none is, the choice of voids.h.
+// The all-voids viewing grid built from the colours' fills (mergeVoidGridMin), one at a time.
+struct ViewingUnion {
+  openvdb::FloatGrid::Ptr grid;
+  std::mutex mutex;
+};
+
+// Fills colour `col`'s grid (merged into *view when not null) and meshes it down the ladder:
+// the first try that is closed, oriented, inward, non-degenerate and within the deviation limit
+// (all checked on the float32 form) is taken; if none is, the choice of voids.h.
 ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geom,
-                     const VoidMeshOptions& options) {
+                     const VoidMeshOptions& options, ViewingUnion* view) {
   ColourOut out;
   const Clock::time_point tf = Clock::now();
-  const openvdb::FloatGrid::Ptr cg = fillVoidGrid(ctx, col);
+  const openvdb::FloatGrid::Ptr cg = fillVoidGrid(ctx, col, false);
+  if (view) {
+    std::lock_guard<std::mutex> lock(view->mutex);
+    mergeVoidGridMin(view->grid.get(), *cg);
+  }
+  openvdb::tools::pruneLevelSet(cg->tree());
   out.fill_seconds = secondsSince(tf);
   const Clock::time_point tm = Clock::now();
   const std::vector<LadderStep> ladder = fallbackLadder(options);
@@ -475,9 +488,10 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
   return out;
 }
 
-// The all-voids viewing grid with its transform and the metadata that says what it holds.
-openvdb::FloatGrid::Ptr viewingGrid(const VoidContext& ctx, const LatticeGeometry& geom) {
-  openvdb::FloatGrid::Ptr g = fillVoidGrid(ctx, -1);
+// Makes the all-voids SDF `g` the viewing grid: its name, transform and the metadata that says
+// what it holds.
+void finishViewingGrid(const VoidContext& ctx, const LatticeGeometry& geom,
+                       const openvdb::FloatGrid::Ptr& g) {
   g->setName("voids");
   g->setTransform(shearedTransform(geom, ctx.n));
   g->setGridClass(openvdb::GRID_UNKNOWN);
@@ -501,7 +515,6 @@ openvdb::FloatGrid::Ptr viewingGrid(const VoidContext& ctx, const LatticeGeometr
     g->insertMeta("lattice_a" + std::to_string(k + 1) + "_mm",
                   openvdb::Vec3DMetadata(vec(geom.A.col(k))));
   }
-  return g;
 }
 
 }  // namespace
@@ -568,7 +581,18 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   res.cavities = cavityCells.size();
   const int ncol = colourCavities(cavity, cavityCells, &ctx);
   res.colours = size_t(ncol);
-  if (options.build_grid) res.grid = viewingGrid(ctx, grid.geom);
+  // The viewing grid: the union of the colours' fills as they are meshed (the same bytes as
+  // one fill of all voids, without computing every distance twice), or one fill when there is
+  // nothing to mesh.
+  ViewingUnion view;
+  if (options.build_grid) {
+    view.grid = openvdb::FloatGrid::create(float(ctx.band));
+    if (!options.build_mesh || ncol <= 0) {
+      view.grid = fillVoidGrid(ctx, -1);
+      finishViewingGrid(ctx, grid.geom, view.grid);
+      res.grid = view.grid;
+    }
+  }
   res.fill_seconds = secondsSince(t0);
   if (!options.build_mesh) return res;
 
@@ -594,11 +618,19 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       [&](const tbb::blocked_range<int>& cr) {
         for (int k = cr.begin(); k != cr.end(); ++k) {
           const int col = order[size_t(nextColour++)];
-          outs[size_t(col)] = meshColour(ctx, col, grid.geom, options);
+          outs[size_t(col)] = meshColour(ctx, col, grid.geom, options,
+                                         options.build_grid && !res.grid ? &view : nullptr);
           meter.add(1);
         }
       },
       tbb::simple_partitioner());
+  if (options.build_grid && !res.grid) {
+    const Clock::time_point tp = Clock::now();
+    openvdb::tools::pruneLevelSet(view.grid->tree());
+    finishViewingGrid(ctx, grid.geom, view.grid);
+    res.grid = view.grid;
+    res.fill_seconds += secondsSince(tp);
+  }
   bool allClosed = true;
   for (const ColourOut& out : outs) {  // fill / mesh seconds: summed over colours (CPU-like)
     res.fill_seconds += out.fill_seconds;
