@@ -227,6 +227,39 @@ TEST(VoidSdf, FillSamplesTheUnionSdf) {
   EXPECT_NEAR(bacc.getValue(openvdb::Coord(2, 8, 8)), -1.7, 1e-6);  // 2.5 - 0.8
 }
 
+TEST(VoidSdf, FillOfFarApartBoxesEqualsTheFillOfEach) {
+  // Two boxes 300 cells apart on each axis: the fill finds its leaves by sorting (box, leaf)
+  // pairs rather than marking the 150^3-leaf range between them; a block of 27 cells uses the
+  // dense marking. Either way every leaf of each box's fill is there with the same values.
+  const double tau = 0.2;
+  const Ijk far(300, 300, 300);
+  const Structure pair = Structure::uniform(makeGrid({Ijk(0, 0, 0), far}), tau);
+  const Structure one = Structure::uniform(makeGrid({Ijk(0, 0, 0)}), tau);
+  const Structure other = Structure::uniform(makeGrid({far}), tau);
+  const openvdb::FloatGrid::Ptr gp = fillVoidGrid(makeVoidContext(pair, 4, 3), -1);
+  const openvdb::FloatGrid::Ptr g1 = fillVoidGrid(makeVoidContext(one, 4, 3), -1);
+  const openvdb::FloatGrid::Ptr g2 = fillVoidGrid(makeVoidContext(other, 4, 3), -1);
+  ASSERT_GT(g1->activeVoxelCount(), 0u);
+  EXPECT_EQ(gp->activeVoxelCount(), g1->activeVoxelCount() + g2->activeVoxelCount());
+  EXPECT_EQ(gp->tree().leafCount(), g1->tree().leafCount() + g2->tree().leafCount());
+  auto acc = gp->getConstAccessor();
+  for (const auto* g : {&g1, &g2}) {
+    for (auto it = (*g)->cbeginValueOn(); it; ++it) {
+      ASSERT_EQ(acc.getValue(it.getCoord()), *it) << it.getCoord();
+      ASSERT_TRUE(acc.isValueOn(it.getCoord()));
+    }
+  }
+  std::vector<Ijk> cells;
+  for (int i = 0; i < 27; ++i) cells.push_back(Ijk(i % 3, i / 3 % 3, i / 9));
+  const Structure block = Structure::uniform(makeGrid(cells), tau);
+  const openvdb::FloatGrid::Ptr gb = fillVoidGrid(makeVoidContext(block, 4, 3), -1);
+  auto bacc = gb->getConstAccessor();
+  EXPECT_NEAR(bacc.getValue(openvdb::Coord(1, 1, 1)), -0.7, 1e-6);   // cell (0,0,0)'s box
+  EXPECT_NEAR(bacc.getValue(openvdb::Coord(9, 9, 9)), -0.7, 1e-6);   // cell (2,2,2)'s box
+  EXPECT_NEAR(bacc.getValue(openvdb::Coord(11, 9, 9)), 0.3, 1e-6);   // 0.3 beyond its +x side
+  EXPECT_FLOAT_EQ(bacc.getValue(openvdb::Coord(40, 9, 9)), 3.0f);    // background
+}
+
 TEST(VoidSdf, ExtractedMeshIsClosedAndFacesIntoTheVoid) {
   const Structure s = Structure::uniform(makeGrid({Ijk(0, 0, 0)}), 0.2);
   const VoidContext ctx = makeVoidContext(s, 4, 3);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -342,21 +343,64 @@ openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter, bool pr
   auto grid = openvdb::FloatGrid::create(bg);
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
 
-  // Leaves touched by the band of some box.
-  std::vector<std::array<int, 3>> origins;
-  for (size_t id = 0; id < ctx.box.size(); ++id) {
-    if (!ctx.hollow[id] || (filter >= 0 && ctx.colour[id] != filter)) continue;
-    int lo[3], hi[3];
+  // Leaves touched by the band of some box, in increasing (x, y, z): marked in a dense array
+  // over their bounding range (a few bytes per leaf of the box's range) instead of sorting
+  // one entry per box and leaf.
+  const auto leafRange = [&](size_t id, int lo[3], int hi[3]) {
     for (int a = 0; a < 3; ++a) {
       lo[a] = floorDiv(int(std::ceil(ctx.box[id].lo[a] - ctx.band - kSampleShift)), 8);
       hi[a] = floorDiv(int(std::floor(ctx.box[id].hi[a] + ctx.band - kSampleShift)), 8);
     }
-    for (int z = lo[2]; z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int x = lo[0]; x <= hi[0]; ++x) origins.push_back({8 * x, 8 * y, 8 * z});
+  };
+  const auto wanted = [&](size_t id) {
+    return ctx.hollow[id] && (filter < 0 || ctx.colour[id] == filter);
+  };
+  int rlo[3] = {INT_MAX, INT_MAX, INT_MAX}, rhi[3] = {INT_MIN, INT_MIN, INT_MIN};
+  size_t entries = 0;  // (box, leaf) pairs
+  for (size_t id = 0; id < ctx.box.size(); ++id) {
+    if (!wanted(id)) continue;
+    int lo[3], hi[3];
+    leafRange(id, lo, hi);
+    size_t e = 1;
+    for (int a = 0; a < 3; ++a) {
+      rlo[a] = std::min(rlo[a], lo[a]);
+      rhi[a] = std::max(rhi[a], hi[a]);
+      e *= size_t(hi[a] - lo[a] + 1);
+    }
+    entries += e;
   }
-  std::sort(origins.begin(), origins.end());
-  origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+  std::vector<std::array<int, 3>> origins;
+  const size_t nx = rlo[0] <= rhi[0] ? size_t(rhi[0] - rlo[0] + 1) : 0,
+               ny = nx ? size_t(rhi[1] - rlo[1] + 1) : 0, nz = nx ? size_t(rhi[2] - rlo[2] + 1) : 0;
+  if (nx && double(nx) * double(ny) * double(nz) > 16.0 * double(entries) + 65536.0) {
+    // Sparse over a large range (a few far-apart boxes): one entry per box and leaf, sorted.
+    for (size_t id = 0; id < ctx.box.size(); ++id) {
+      if (!wanted(id)) continue;
+      int lo[3], hi[3];
+      leafRange(id, lo, hi);
+      for (int x = lo[0]; x <= hi[0]; ++x)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          for (int z = lo[2]; z <= hi[2]; ++z) origins.push_back({8 * x, 8 * y, 8 * z});
+    }
+    std::sort(origins.begin(), origins.end());
+    origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+  } else if (nx) {
+    std::vector<uint8_t> mark(nx * ny * nz, 0);  // index (x, y, z) -> (x ny + y) nz + z
+    for (size_t id = 0; id < ctx.box.size(); ++id) {
+      if (!wanted(id)) continue;
+      int lo[3], hi[3];
+      leafRange(id, lo, hi);
+      for (int x = lo[0]; x <= hi[0]; ++x)
+        for (int y = lo[1]; y <= hi[1]; ++y)
+          for (int z = lo[2]; z <= hi[2]; ++z)
+            mark[(size_t(x - rlo[0]) * ny + size_t(y - rlo[1])) * nz + size_t(z - rlo[2])] = 1;
+    }
+    for (size_t i = 0; i < mark.size(); ++i) {
+      if (!mark[i]) continue;
+      const int z = int(i % nz) + rlo[2], y = int(i / nz % ny) + rlo[1], x = int(i / nz / ny) + rlo[0];
+      origins.push_back({8 * x, 8 * y, 8 * z});
+    }
+  }
   std::vector<LeafT*> leaves(origins.size());
   auto& tree = grid->tree();
   for (size_t i = 0; i < origins.size(); ++i) {
