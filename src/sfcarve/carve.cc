@@ -1,5 +1,7 @@
 #include "sfcarve/carve.h"
 
+#include <tbb/parallel_invoke.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -167,11 +169,21 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     if (have_prev)
       for (size_t c = 0; c < n; ++c)
         if (prev.cavity[c] >= 0) dtau[c] = 0.0;  // fixed cavity cells stay open
+    say("iteration " + std::to_string(it) + ": dithering");
+    // The first iteration also dithers naively (the paper's baseline, table 2): both dithers
+    // are serial region growing on the same tau, independent of each other, so they run side
+    // by side (the same results as one after the other).
+    DitherResult dr, nr;
     if (it == 1) {
-      r.idealized = rec.continuous;
       DitherOptions nopt = dopt;
       nopt.naive = true;
-      DitherResult nr = dither(grid, dtau, nopt);
+      tbb::parallel_invoke([&] { nr = dither(grid, dtau, nopt); },
+                           [&] { dr = dither(grid, dtau, dopt, nullptr); });
+    } else {
+      dr = dither(grid, dtau, dopt, &prev);
+    }
+    if (it == 1) {
+      r.idealized = rec.continuous;
       const size_t naive_snapped = snapSmallVoids(&nr.structure, tau_min, min_width);
       r.naive = evaluate(nr.structure);
       if (r.naive.energy < best_energy) {
@@ -181,9 +193,8 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
         r.snapped_small_voids = naive_snapped;
         r.used_naive = true;
       }
+      nr = DitherResult();  // evaluated (and kept in `best` when better)
     }
-    say("iteration " + std::to_string(it) + ": dithering");
-    DitherResult dr = dither(grid, dtau, dopt, have_prev ? &prev : nullptr);
     size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
     rec.dither_seconds = dr.seconds;
     r.dither_seconds += dr.seconds;
