@@ -479,6 +479,40 @@ TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
   EXPECT_GT(refused_boundary, 0);
 }
 
+// canOpen(slot) answers what tryOpen({slot}) does, without changing the state: on random
+// support-free states reached by accepted single openings, for every interior slot.
+TEST(Support, CanOpenAgreesWithTryOpen) {
+  int yes = 0, no = 0;
+  for (const unsigned seed : {21u, 22u, 23u}) {
+    std::mt19937 rng(seed);
+    const auto grid = seed % 2 ? randomGrid(&rng, 8, 0.85) : ballGrid(&rng, 4.7, 0.05);
+    SupportState st(Structure::uniform(grid, 0.1));
+    const std::vector<int32_t> slots = interiorSlots(st);
+    std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
+    for (int round = 0; round < 6; ++round) {
+      std::vector<uint8_t> before;
+      for (const int32_t sl : slots) before.push_back(st.present(sl));
+      for (size_t i = 0; i < slots.size(); ++i) {
+        const bool can = st.canOpen(slots[i]);
+        if (i % 16 == 0) {
+          std::vector<uint8_t> now;
+          for (const int32_t x : slots) now.push_back(st.present(x));
+          ASSERT_EQ(now, before) << "canOpen changed the state";
+        }
+        const bool did = st.tryOpen({slots[i]});
+        ASSERT_EQ(can, did) << "seed " << seed << " round " << round << " slot " << slots[i];
+        if (did) st.undo();  // back to the round's state
+        ASSERT_TRUE(st.allSupported());
+        (can ? yes : no)++;
+      }
+      // Move on: open a few random faces that can be opened.
+      for (int k = 0; k < 40; ++k) st.tryOpen({slots[pick(rng)]});
+    }
+  }
+  EXPECT_GT(yes, 100);
+  EXPECT_GT(no, 100);
+}
+
 // sortFacesByLevel() gives std::sort's faceLess order, both on faces listed in (i, j, k, axis)
 // order (its linear path) and on shuffled ones (its fallback).
 TEST(Support, SortFacesByLevelMatchesSortByFaceLess) {

@@ -147,7 +147,9 @@ int64_t Refiner::pass(RefineResult* r, bool full) {
     ++r->tried[kind];
     const double e = energyAfter(ch);
     if (!(e < energy_ - kRelTol * std::abs(energy_))) continue;
-    if (ch.open_slot >= 0 && !st_.tryOpen({ch.open_slot})) {
+    // canOpen first: the same answer as tryOpen without its log and undo on a refusal (most
+    // improving openings are refused).
+    if (ch.open_slot >= 0 && (!st_.canOpen(ch.open_slot) || !st_.tryOpen({ch.open_slot}))) {
       ++r->refused_support[kind];
       refused_[size_t(ch.open_slot)] = 1;
       continue;

@@ -436,6 +436,22 @@ bool SupportState::tryOpen(const std::vector<int32_t>& slots) {
   return false;
 }
 
+bool SupportState::canOpen(int32_t slot) {
+  const size_t u = size_t(slot);
+  // Absent (nothing changes) or present but unsupported (ok already false): tryOpen does not
+  // touch the dependents.
+  if (!present_[u] || !supported_[u]) return true;
+  const auto okWithout = [&](int32_t x) { return x < 0 || (x != slot && ok_[size_t(x)] != 0); };
+  for (const int32_t d : dependents_[u]) {
+    if (d < 0) continue;
+    ++evaluations_;
+    const auto& h = holders_[size_t(d)];
+    const bool now = (okWithout(h[0]) || okWithout(h[1])) && (okWithout(h[2]) || okWithout(h[3]));
+    if (!now && supported_[size_t(d)] && present_[size_t(d)]) return false;
+  }
+  return true;
+}
+
 void SupportState::undo() {
   for (auto it = log_.rbegin(); it != log_.rend(); ++it) {
     present_[size_t(it->slot)] = it->present;

@@ -130,6 +130,12 @@ class SupportState {
   // "no wall becomes floating" test of the dithering DFS.
   bool tryOpen(const std::vector<int32_t>& slots);
 
+  // What tryOpen({slot}) would return, without changing the state (only the work counter):
+  // opening one face changes the support of its dependents only, and a present one that loses
+  // its support is a refusal (tryOpen stops there), so the dependents of `slot` decide. Cheaper
+  // than a refused tryOpen (no log, heap or undo); an interior slot.
+  bool canOpen(int32_t slot);
+
   // Every absent interior face (the opened ones), sorted by faceLess (sortFacesByLevel; linear
   // for a grid whose cells are sorted as CellGrid documents).
   std::vector<Face> absentFaces() const;
