@@ -440,16 +440,33 @@ TEST(Support, MarksRestoreTheStateAndLevelsAreOrdered) {
   for (const int32_t sl : r.slots) EXPECT_EQ(seen[size_t(sl)], 1);
 }
 
+// A random grid (odd seeds) or ball (even seeds), its uniform structure's support state and
+// that state's interior slots.
+struct RandomSupportCase {
+  explicit RandomSupportCase(unsigned seed)
+      : rng(seed),
+        grid(seed % 2 ? randomGrid(&rng, 8, 0.85) : ballGrid(&rng, 4.7, 0.05)),
+        st(Structure::uniform(grid, 0.1)),
+        slots(interiorSlots(st)),
+        pick(0, slots.size() - 1) {}
+  std::mt19937 rng;
+  std::shared_ptr<CellGrid> grid;
+  SupportState st;
+  std::vector<int32_t> slots;
+  std::uniform_int_distribution<size_t> pick;
+};
+
 // From a solid state, random small openings through tryOpen: an opening is kept exactly when
 // the full checker says the opened structure is support-free.
 TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
   int accepted = 0, refused = 0, refused_boundary = 0;
   for (const unsigned seed : {11u, 12u, 13u, 14u}) {
-    std::mt19937 rng(seed);
-    const auto grid = seed % 2 ? randomGrid(&rng, 8, 0.85) : ballGrid(&rng, 4.7, 0.05);
-    SupportState st(Structure::uniform(grid, 0.1));
-    const std::vector<int32_t> slots = interiorSlots(st);
-    std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
+    RandomSupportCase rc(seed);
+    std::mt19937& rng = rc.rng;
+    const auto& grid = rc.grid;
+    SupportState& st = rc.st;
+    const std::vector<int32_t>& slots = rc.slots;
+    auto& pick = rc.pick;
     for (int step = 0; step < 400; ++step) {
       // A cell and up to three of its lower/upper interior faces, like a DFS merge.
       const int32_t first = slots[pick(rng)];
@@ -484,11 +501,11 @@ TEST(Support, TryOpenAcceptsExactlyWhatTheFullCheckerAccepts) {
 TEST(Support, CanOpenAgreesWithTryOpen) {
   int yes = 0, no = 0;
   for (const unsigned seed : {21u, 22u, 23u}) {
-    std::mt19937 rng(seed);
-    const auto grid = seed % 2 ? randomGrid(&rng, 8, 0.85) : ballGrid(&rng, 4.7, 0.05);
-    SupportState st(Structure::uniform(grid, 0.1));
-    const std::vector<int32_t> slots = interiorSlots(st);
-    std::uniform_int_distribution<size_t> pick(0, slots.size() - 1);
+    RandomSupportCase rc(seed);
+    std::mt19937& rng = rc.rng;
+    SupportState& st = rc.st;
+    const std::vector<int32_t>& slots = rc.slots;
+    auto& pick = rc.pick;
     for (int round = 0; round < 6; ++round) {
       std::vector<uint8_t> before;
       for (const int32_t sl : slots) before.push_back(st.present(sl));
