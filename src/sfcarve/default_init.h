@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <memory>
 #include <new>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -79,5 +80,47 @@ struct DefaultInitAllocator {
 // std::vector's.
 template <typename T>
 using DefaultInitVector = std::vector<T, DefaultInitAllocator<T>>;
+
+// A fixed-size table of T whose elements the caller constructs (placement new, see set()),
+// e.g. in parallel blocks: unlike a std::vector's resize(), no thread writes the whole table
+// first, for element types whose default constructor writes (Moments: zeros). T must be
+// trivially destructible (elements are never destroyed, only overwritten). Storage as
+// DefaultInitAllocator (huge pages for large tables).
+template <typename T>
+class FirstTouchArray {
+  static_assert(std::is_trivially_destructible<T>::value, "FirstTouchArray: T is not trivially destructible");
+
+ public:
+  FirstTouchArray() = default;
+  FirstTouchArray(const FirstTouchArray&) = delete;
+  FirstTouchArray& operator=(const FirstTouchArray&) = delete;
+  ~FirstTouchArray() { release(); }
+
+  // Storage for n elements, none of them constructed yet; a no-op when the size is n already
+  // (the elements stay).
+  void allocate(size_t n) {
+    if (n == n_) return;
+    release();
+    if (n > 0) p_ = DefaultInitAllocator<T>().allocate(n);
+    n_ = n;
+  }
+  // Constructs element i as a copy of v (over whatever was there).
+  void set(size_t i, const T& v) { ::new (static_cast<void*>(p_ + i)) T(v); }
+
+  size_t size() const { return n_; }
+  T& operator[](size_t i) { return p_[i]; }
+  const T& operator[](size_t i) const { return p_[i]; }
+  const T* begin() const { return p_; }
+  const T* end() const { return p_ + n_; }
+
+ private:
+  void release() {
+    if (p_) DefaultInitAllocator<T>().deallocate(p_, n_);
+    p_ = nullptr;
+    n_ = 0;
+  }
+  T* p_ = nullptr;
+  size_t n_ = 0;
+};
 
 }  // namespace sfcarve

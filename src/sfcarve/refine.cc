@@ -65,12 +65,12 @@ Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
 }
 
 void Refiner::computeBoxes() {
-  box_.resize(g_.size());
+  box_.allocate(g_.size());  // first touched by the blocks below (FirstTouchArray)
   tbb::parallel_for(tbb::blocked_range<size_t>(0, g_.size(), 4096),
                     [&](const tbb::blocked_range<size_t>& rg) {
     for (size_t c = rg.begin(); c != rg.end(); ++c)
-      box_[c] = opt_.print.solid() ? boxOf(int32_t(c), s_.off[c])
-                                   : cellRemoved(int32_t(c), nullptr);  // print_model.h
+      box_.set(c, opt_.print.solid() ? boxOf(int32_t(c), s_.off[c])
+                                     : cellRemoved(int32_t(c), nullptr));  // print_model.h
   });
 }
 

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "sfcarve/default_init.h"
 #include "sfcarve/refine.h"
 #include "sfcarve/support.h"
 
@@ -173,7 +174,7 @@ class Refiner {
   Eigen::Vector3d ref_ = Eigen::Vector3d::Zero();
   Moments body_ref_;
   double tau_min_ = 0.0, w_req_ = 0.0;
-  std::vector<Moments> box_;  // per cell: void box about ref_
+  FirstTouchArray<Moments> box_;  // per cell: void box about ref_ (computeBoxes)
   std::vector<Move> sorted_;  // scored candidate moves of the current pass, best first
   std::vector<Move> heap_;    // follow-up moves of the current pass (heap by `worse`)
   // Per interior slot: its opening was refused by the support rule and nothing that could
