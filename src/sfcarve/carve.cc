@@ -173,27 +173,25 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     // The first iteration also dithers naively (the paper's baseline, table 2): both dithers
     // are serial region growing on the same tau, independent of each other, so they run side
     // by side (the same results as one after the other).
-    DitherResult dr, nr;
+    DitherResult dr;
     if (it == 1) {
       DitherOptions nopt = dopt;
       nopt.naive = true;
+      DitherResult nr;
       tbb::parallel_invoke([&] { nr = dither(grid, dtau, nopt); },
                            [&] { dr = dither(grid, dtau, dopt, nullptr); });
-    } else {
-      dr = dither(grid, dtau, dopt, &prev);
-    }
-    if (it == 1) {
       r.idealized = rec.continuous;
       const size_t naive_snapped = snapSmallVoids(&nr.structure, tau_min, min_width);
       r.naive = evaluate(nr.structure);
       if (r.naive.energy < best_energy) {
         best_energy = r.naive.energy;
-        best = nr.structure;
+        best = std::move(nr.structure);  // nr is not used after this
         best_fig = r.naive;
         r.snapped_small_voids = naive_snapped;
         r.used_naive = true;
       }
-      nr = DitherResult();  // evaluated (and kept in `best` when better)
+    } else {
+      dr = dither(grid, dtau, dopt, &prev);
     }
     size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
     rec.dither_seconds = dr.seconds;

@@ -441,15 +441,19 @@ bool SupportState::canOpen(int32_t slot) {
   // Absent (nothing changes) or present but unsupported (ok already false): tryOpen does not
   // touch the dependents.
   if (!present_[u] || !supported_[u]) return true;
-  const auto okWithout = [&](int32_t x) { return x < 0 || (x != slot && ok_[size_t(x)] != 0); };
+  // Evaluated as tryOpen does, with the slot's ok flag cleared for the duration.
+  ok_[u] = 0;
+  bool can = true;
   for (const int32_t d : dependents_[u]) {
     if (d < 0) continue;
     ++evaluations_;
-    const auto& h = holders_[size_t(d)];
-    const bool now = (okWithout(h[0]) || okWithout(h[1])) && (okWithout(h[2]) || okWithout(h[3]));
-    if (!now && supported_[size_t(d)] && present_[size_t(d)]) return false;
+    if (!evalSupported(d) && supported_[size_t(d)] && present_[size_t(d)]) {
+      can = false;
+      break;
+    }
   }
-  return true;
+  ok_[u] = 1;  // present and supported
+  return can;
 }
 
 void SupportState::undo() {

@@ -372,29 +372,27 @@ openvdb::FloatGrid::Ptr fillVoidGrid(const VoidContext& ctx, int filter, bool pr
   std::vector<std::array<int, 3>> origins;
   const size_t nx = rlo[0] <= rhi[0] ? size_t(rhi[0] - rlo[0] + 1) : 0,
                ny = nx ? size_t(rhi[1] - rlo[1] + 1) : 0, nz = nx ? size_t(rhi[2] - rlo[2] + 1) : 0;
-  if (nx && double(nx) * double(ny) * double(nz) > 16.0 * double(entries) + 65536.0) {
-    // Sparse over a large range (a few far-apart boxes): one entry per box and leaf, sorted.
-    for (size_t id = 0; id < ctx.box.size(); ++id) {
-      if (!wanted(id)) continue;
-      int lo[3], hi[3];
-      leafRange(id, lo, hi);
-      for (int x = lo[0]; x <= hi[0]; ++x)
-        for (int y = lo[1]; y <= hi[1]; ++y)
-          for (int z = lo[2]; z <= hi[2]; ++z) origins.push_back({8 * x, 8 * y, 8 * z});
-    }
+  // Sparse over a large range (a few far-apart boxes): one entry per box and leaf, sorted;
+  // else marks, index (x, y, z) -> (x ny + y) nz + z.
+  const bool sparse = nx && double(nx) * double(ny) * double(nz) > 16.0 * double(entries) + 65536.0;
+  std::vector<uint8_t> mark(sparse ? 0 : nx * ny * nz, 0);
+  for (size_t id = 0; id < ctx.box.size(); ++id) {
+    if (!wanted(id)) continue;
+    int lo[3], hi[3];
+    leafRange(id, lo, hi);
+    for (int x = lo[0]; x <= hi[0]; ++x)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int z = lo[2]; z <= hi[2]; ++z) {
+          if (sparse)
+            origins.push_back({8 * x, 8 * y, 8 * z});
+          else
+            mark[(size_t(x - rlo[0]) * ny + size_t(y - rlo[1])) * nz + size_t(z - rlo[2])] = 1;
+        }
+  }
+  if (sparse) {
     std::sort(origins.begin(), origins.end());
     origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
-  } else if (nx) {
-    std::vector<uint8_t> mark(nx * ny * nz, 0);  // index (x, y, z) -> (x ny + y) nz + z
-    for (size_t id = 0; id < ctx.box.size(); ++id) {
-      if (!wanted(id)) continue;
-      int lo[3], hi[3];
-      leafRange(id, lo, hi);
-      for (int x = lo[0]; x <= hi[0]; ++x)
-        for (int y = lo[1]; y <= hi[1]; ++y)
-          for (int z = lo[2]; z <= hi[2]; ++z)
-            mark[(size_t(x - rlo[0]) * ny + size_t(y - rlo[1])) * nz + size_t(z - rlo[2])] = 1;
-    }
+  } else {
     for (size_t i = 0; i < mark.size(); ++i) {
       if (!mark[i]) continue;
       const int z = int(i % nz) + rlo[2], y = int(i / nz % ny) + rlo[1], x = int(i / nz / ny) + rlo[0];

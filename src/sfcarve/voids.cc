@@ -584,14 +584,13 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
   // The viewing grid: the union of the colours' fills as they are meshed (the same bytes as
   // one fill of all voids, without computing every distance twice), or one fill when there is
   // nothing to mesh.
+  const bool merge_view = options.build_grid && options.build_mesh && ncol > 0;
   ViewingUnion view;
-  if (options.build_grid) {
+  if (merge_view) {
     view.grid = openvdb::FloatGrid::create(float(ctx.band));
-    if (!options.build_mesh || ncol <= 0) {
-      view.grid = fillVoidGrid(ctx, -1);
-      finishViewingGrid(ctx, grid.geom, view.grid);
-      res.grid = view.grid;
-    }
+  } else if (options.build_grid) {
+    res.grid = fillVoidGrid(ctx, -1);
+    finishViewingGrid(ctx, grid.geom, res.grid);
   }
   res.fill_seconds = secondsSince(t0);
   if (!options.build_mesh) return res;
@@ -618,13 +617,13 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
       [&](const tbb::blocked_range<int>& cr) {
         for (int k = cr.begin(); k != cr.end(); ++k) {
           const int col = order[size_t(nextColour++)];
-          outs[size_t(col)] = meshColour(ctx, col, grid.geom, options,
-                                         options.build_grid && !res.grid ? &view : nullptr);
+          outs[size_t(col)] =
+              meshColour(ctx, col, grid.geom, options, merge_view ? &view : nullptr);
           meter.add(1);
         }
       },
       tbb::simple_partitioner());
-  if (options.build_grid && !res.grid) {
+  if (merge_view) {
     const Clock::time_point tp = Clock::now();
     openvdb::tools::pruneLevelSet(view.grid->tree());
     finishViewingGrid(ctx, grid.geom, view.grid);
