@@ -16,7 +16,7 @@ function(sfcarve_module name)
   set(SFCARVE_ALL_MODULES ${SFCARVE_ALL_MODULES} sfcarve_${name} CACHE INTERNAL "")
 endfunction()
 
-sfcarve_module(core      SOURCES error.cc cancel.cc progress.cc isolate.cc lattice_geometry.cc atomic_file.cc format_text.cc DEPS Eigen3::Eigen)
+sfcarve_module(core      SOURCES error.cc cancel.cc huge_pages.cc progress.cc isolate.cc lattice_geometry.cc atomic_file.cc format_text.cc DEPS Eigen3::Eigen)
 sfcarve_module(body      SOURCES body.cc DEPS sfcarve_core)
 sfcarve_module(mesh_cleanup SOURCES mesh_cleanup.cc DEPS sfcarve_core TBB::tbb)
 sfcarve_module(topology  SOURCES topology.cc DEPS sfcarve_core sfcarve_mesh_cleanup)

@@ -2,6 +2,7 @@
 // written mesh, which is closed, 2-manifold and passes the independent verifier.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <gnu/libc-version.h>
 
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "sfcarve/body.h"
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
+#include "sfcarve/huge_pages.h"
 #include "sfcarve/integrals.h"
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/objectives.h"
@@ -188,9 +190,9 @@ TEST(Carve, WithoutTheSurfaceSameSolidCarveAndThePrintModelIsRefused) {
 
 // CLI: exit 3 with a clear message for a model that cannot stand, best result still written;
 // bad options fail before any work.
-int runCli(const std::string& args, std::string* err) {
+int runCli(const std::string& args, std::string* err, const std::string& env = "") {
   const fs::path e = work() / "stderr.txt";
-  const std::string cmd = std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >/dev/null 2>" + e.string();
+  const std::string cmd = env + std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >/dev/null 2>" + e.string();
   const int st = std::system(cmd.c_str());
   std::ifstream f(e);
   std::stringstream ss;
@@ -236,12 +238,36 @@ TEST(CarveCli, OneAndTwoThreadsWriteTheSameBytes) {
     ASSERT_EQ(runCli("carve " + p.string() + " --cell 2 --min-margin 0.25 --threads " + std::to_string(t) + " -o " +
                          out.string(), &err), 0) << err;
   }
+  // And without malloc's huge pages (huge_pages.h): the same bytes; the report says which.
+  const fs::path small = work() / "threads_small_pages";
+  fs::remove_all(small);
+  ASSERT_EQ(runCli("carve " + p.string() + " --cell 2 --min-margin 0.25 --threads 2 -o " + small.string(),
+                   &err, "SFCARVE_HUGE_PAGES=0 "), 0) << err;
   for (const char* ext : {".stl", ".vdb"}) {
     const std::string a = fileBytes(work() / "threads_1" / (std::string("threads") + ext));
     const std::string b = fileBytes(work() / "threads_2" / (std::string("threads") + ext));
     EXPECT_FALSE(a.empty()) << ext;
     EXPECT_TRUE(a == b) << ext << " differs between 1 and 2 threads";
+    EXPECT_TRUE(a == fileBytes(small / (std::string("threads") + ext))) << ext << " differs without huge pages";
   }
+  // What the CLI should have chosen here, from the same inputs it reads.
+  std::string thp;
+  std::ifstream thp_file("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::getline(thp_file, thp);
+  const char* tun = std::getenv("GLIBC_TUNABLES");
+  const bool preset = tun && std::string(tun).find("glibc.malloc.hugetlb=1") != std::string::npos;
+#if defined(__SANITIZE_ADDRESS__)
+  const bool reexec = false;  // AddressSanitizer's allocator: no re-exec (huge_pages.h)
+#else
+  const bool reexec = !hugePagesTunables(tun, thp, nullptr, gnu_get_libc_version()).empty();
+#endif
+  const auto flag = [&](const fs::path& dir) {
+    const std::string j = fileBytes(dir / "threads.json");
+    if (j.find("\"malloc_huge_pages\": true") != std::string::npos) return 1;
+    return j.find("\"malloc_huge_pages\": false") != std::string::npos ? 0 : -1;
+  };
+  EXPECT_EQ(flag(work() / "threads_1"), preset || reexec ? 1 : 0) << thp;
+  EXPECT_EQ(flag(small), preset ? 1 : 0);
 }
 
 TEST(CarveCli, BadOptionsFailBeforeWork) {

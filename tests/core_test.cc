@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sfcarve/body.h"
+#include "sfcarve/huge_pages.h"
 #include "sfcarve/lattice_geometry.h"
 #include "sfcarve/progress.h"
 #include "test_meshes.h"
@@ -125,6 +126,27 @@ TEST(WorkProgress, MeterReportsEachUnitButTheLastToTheSink) {
   WorkMeter quiet("solve", "iterations", 5, true);  // no sink: nothing to call
   quiet.add(2);
   EXPECT_EQ(seen.size(), 2u);
+}
+
+// The re-exec decision of huge_pages.h: when, and with which GLIBC_TUNABLES.
+TEST(HugePages, TunablesOnlyWhenUsefulAndNotSetAlready) {
+  const std::string madvise = "always [madvise] never", always = "[always] madvise never";
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "2.36"), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(hugePagesTunables(nullptr, always, nullptr, "2.35"), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(hugePagesTunables("", madvise, nullptr, "2.36"), "glibc.malloc.hugetlb=1");
+  // The user's other tunables are kept, and theirs for this one wins (even "=0").
+  EXPECT_EQ(hugePagesTunables("glibc.malloc.arena_max=2", madvise, nullptr, "2.36"),
+            "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1");
+  EXPECT_EQ(hugePagesTunables("glibc.malloc.hugetlb=0", madvise, nullptr, "2.36"), "");
+  // Turned off, huge pages off or unknown, glibc without the tunable.
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, "0", "2.36"), "");
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, "1", "2.36"), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(hugePagesTunables(nullptr, "always madvise [never]", nullptr, "2.36"), "");
+  EXPECT_EQ(hugePagesTunables(nullptr, "", nullptr, "2.36"), "");
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "2.34"), "");
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "1.99"), "");
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "3.0"), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "unknown"), "");
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "sfcarve/atomic_file.h"
 #include "sfcarve/error.h"
+#include "sfcarve/huge_pages.h"
 #include "sfcarve/mesh_io.h"
 #include "sfcarve/print_model.h"
 #include "sfcarve/vdb_io.h"
@@ -185,6 +186,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                     {"lattice", model.lattice.seconds}, {"solve", r.solve_seconds},
                     {"dither", r.dither_seconds}, {"refine", r.refine_seconds}, {"voids_fill", r.voids.fill_seconds},
                     {"voids_mesh", r.voids.mesh_seconds}, {"carve_total", r.total_seconds}};
+  if (timings) j["malloc_huge_pages"] = mallocHugePages();  // huge_pages.h
   if (!r.print_model.solid()) j["print_model"] = printModelJson(opt, r, o);
   J warn = J::array();
   for (const auto& w : model.warnings) warn.push_back(w);

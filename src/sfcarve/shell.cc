@@ -2,10 +2,12 @@
 
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/VolumeToMesh.h>
+#include <openvdb/tree/LeafManager.h>
 
 #include <atomic>
 #include <chrono>
 #include <map>
+#include <vector>
 #include <cmath>
 
 #define SFCARVE_CANCEL_OPENVDB
@@ -97,18 +99,34 @@ void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
   r.interior->setName("shell");
   const float shift = float(o.shell_mm);
   const float deep = float(-depth_mm);
-  for (auto it = r.interior->beginValueAll(); it; ++it) {
-    float v = *it;
-    if (!it.isValueOn() && v < 0) v = deep;
-    it.setValue(v + shift);
+  // Leaf voxels in parallel (each leaf is written by one task), the few tiles serially; then
+  // the inside voxels are counted as integers (the same count as one serial loop).
+  openvdb::FloatTree& tree = r.interior->tree();
+  const auto deepen = [&](float v, bool on) { return (!on && v < 0 ? deep : v) + shift; };
+  openvdb::tree::LeafManager<openvdb::FloatTree> leaves(tree);
+  std::vector<int64_t> inside(leaves.leafCount(), 0);
+  leaves.foreach([&](openvdb::FloatTree::LeafNodeType& leaf, size_t i) {
+    float* v = leaf.buffer().data();
+    const auto& on = leaf.getValueMask();
+    int64_t k = 0;
+    for (openvdb::Index j = 0; j < openvdb::FloatTree::LeafNodeType::SIZE; ++j) {
+      v[j] = deepen(v[j], on.isOn(j));
+      k += v[j] < 0;
+    }
+    inside[i] = k;
+  });
+  int64_t n = 0;
+  for (const int64_t k : inside) n += k;
+  auto tiles = tree.beginValueAll();
+  tiles.setMaxDepth(openvdb::FloatTree::ValueAllIter::LEAF_DEPTH - 1);  // tiles only
+  for (; tiles; ++tiles) {
+    const float v = deepen(*tiles, tiles.isValueOn());
+    tiles.setValue(v);
+    if (v < 0) n += int64_t(tiles.getVoxelCount());
   }
-  r.interior->tree().root().setBackground(background + shift, false);
+  tree.root().setBackground(background + shift, false);
   // Voxel estimate of the interior volume (inside voxels and tiles).
-  double n = 0;
   const double vox = r.voxel_mm * r.voxel_mm * r.voxel_mm;
-  for (auto it = r.interior->cbeginValueAll(); it; ++it) {
-    if (*it < 0) n += double(it.getVoxelCount());
-  }
   r.interior_volume_mm3 = n * vox;
   if (n == 0)
     throwError(ErrorCode::kBadOptions,

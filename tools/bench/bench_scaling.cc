@@ -51,6 +51,7 @@
 
 #include "sfcarve/carve.h"
 #include "sfcarve/error.h"
+#include "sfcarve/huge_pages.h"
 #include "sfcarve/lattice.h"
 #include "sfcarve/prepare.h"
 #include "sfcarve/report.h"
@@ -220,6 +221,7 @@ void usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sfcarve::reexecWithHugePages(argv);  // as the CLI does (huge_pages.h)
   std::string model = "vdb_samples/tower.obj", csv, json;
   std::vector<double> targets = {5000, 16000, 40000, 200000, 1000000};
   std::vector<double> thread_list = {1, 2};
@@ -293,8 +295,9 @@ int main(int argc, char** argv) {
     n0 = static_cast<long long>(in[1]);
   }
   std::printf("model %s: calibration --cell %.4g mm -> %lld cells; %zu size(s) x %zu thread "
-              "count(s) x %d repeat(s), each run a fork()ed child\n",
-              model.c_str(), c0, n0, targets.size(), thread_list.size(), repeat);
+              "count(s) x %d repeat(s), each run a fork()ed child; malloc huge pages %s\n",
+              model.c_str(), c0, n0, targets.size(), thread_list.size(), repeat,
+              sfcarve::mallocHugePages() ? "on" : "off (SFCARVE_HUGE_PAGES=0 or not available)");
 
   std::vector<Row> rows;
   for (double target : targets) {

@@ -6,6 +6,7 @@
 #include "cli_run.h"
 #include "cli_signals.h"
 #include "sfcarve/error.h"
+#include "sfcarve/huge_pages.h"
 #include "sfcarve/version.h"
 
 namespace sfcarve::cli {
@@ -44,6 +45,7 @@ static int dispatch(const std::string& cmd, int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  sfcarve::reexecWithHugePages(argv);  // first: glibc reads its tunables at start (huge_pages.h)
   if (argc < 2) {
     usage(stderr);
     return sfcarve::kExitBadInput;
