@@ -259,7 +259,9 @@ TEST(CarveCli, OneAndTwoThreadsWriteTheSameBytes) {
 #if defined(__SANITIZE_ADDRESS__)
   const bool reexec = false;  // AddressSanitizer's allocator: no re-exec (huge_pages.h)
 #else
-  const bool reexec = !hugePagesTunables(tun, thp, nullptr, gnu_get_libc_version()).empty();
+  const bool reexec = !hugePagesTunables(tun, thp, std::getenv("SFCARVE_HUGE_PAGES"),
+                                         gnu_get_libc_version(), std::getenv("LD_PRELOAD"))
+                           .empty();
 #endif
   const auto flag = [&](const fs::path& dir) {
     const std::string j = fileBytes(dir / "threads.json");

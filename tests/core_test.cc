@@ -147,6 +147,9 @@ TEST(HugePages, TunablesOnlyWhenUsefulAndNotSetAlready) {
   EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "1.99"), "");
   EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "3.0"), "glibc.malloc.hugetlb=1");
   EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "unknown"), "");
+  // Another allocator or a tool preloaded (valgrind, heaptrack): left alone.
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "2.36", "libjemalloc.so.2"), "");
+  EXPECT_EQ(hugePagesTunables(nullptr, madvise, nullptr, "2.36", ""), "glibc.malloc.hugetlb=1");
 }
 
 }  // namespace

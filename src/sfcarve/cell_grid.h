@@ -37,14 +37,19 @@ struct CellGrid {
   }
   bool carvable(const Ijk& c) const { return find(c) >= 0; }
 
-  // (Re)builds box_lo/box_dims/lookup/level from `cells` (sorts cells first).
+  // (Re)builds box_lo/box_dims/lookup/level from `cells` (sorts cells first, by cellLess,
+  // unless they are sorted already).
   void rebuildLookup();
 };
 
+// The order of CellGrid::cells: lexicographic by (i, j, k).
+inline bool cellLess(const Ijk& a, const Ijk& b) {
+  return a.x() != b.x() ? a.x() < b.x() : a.y() != b.y() ? a.y() < b.y() : a.z() < b.z();
+}
+
 inline void CellGrid::rebuildLookup() {
-  std::sort(cells.begin(), cells.end(), [](const Ijk& a, const Ijk& b) {
-    return a.x() != b.x() ? a.x() < b.x() : a.y() != b.y() ? a.y() < b.y() : a.z() < b.z();
-  });
+  if (!std::is_sorted(cells.begin(), cells.end(), cellLess))
+    std::sort(cells.begin(), cells.end(), cellLess);
   level.assign(cells.size(), 0);
   if (cells.empty()) {
     box_lo = box_dims = Ijk::Zero();

@@ -24,8 +24,10 @@ constexpr const char* kMarker = "SFCARVE_HUGE_PAGES_EXEC";
 }  // namespace
 
 std::string hugePagesTunables(const char* tunables, const std::string& thp_enabled,
-                              const char* opt_out, const std::string& glibc_version) {
+                              const char* opt_out, const std::string& glibc_version,
+                              const char* ld_preload) {
   if (opt_out && std::strcmp(opt_out, "0") == 0) return "";
+  if (ld_preload && *ld_preload) return "";
   if (tunables && std::strstr(tunables, kTunable)) return "";  // the user's setting wins
   // "always [madvise] never": the bracketed word is the mode; madvise or always will do.
   if (thp_enabled.find("[always]") == std::string::npos &&
@@ -48,7 +50,7 @@ void reexecWithHugePages(char** argv) {
   const bool had = old != nullptr;
   const std::string before = had ? old : "";
   const std::string want = hugePagesTunables(old, thp, std::getenv("SFCARVE_HUGE_PAGES"),
-                                             gnu_get_libc_version());
+                                             gnu_get_libc_version(), std::getenv("LD_PRELOAD"));
   if (want.empty()) return;
   if (setenv("GLIBC_TUNABLES", want.c_str(), 1) != 0 || setenv(kMarker, "1", 1) != 0) return;
   execv("/proc/self/exe", argv);

@@ -15,11 +15,14 @@ namespace sfcarve {
 // The decision of reexecWithHugePages(), a pure function of its inputs (for tests).
 // `tunables`: the current GLIBC_TUNABLES (nullptr when unset); `thp_enabled`: the contents of
 // /sys/kernel/mm/transparent_hugepage/enabled ("" when unreadable); `opt_out`: the value of
-// SFCARVE_HUGE_PAGES (nullptr when unset; "0" turns this off); `glibc_version` such as "2.36".
+// SFCARVE_HUGE_PAGES (nullptr when unset; "0" turns this off); `glibc_version` such as "2.36";
+// `ld_preload`: LD_PRELOAD (nullptr when unset).
 // Returns the GLIBC_TUNABLES value to run with, or "" when the program should run as it is
-// (already set, turned off, huge pages "[never]" or unknown, glibc too old).
+// (already set, turned off, huge pages "[never]" or unknown, glibc too old, or a non-empty
+// LD_PRELOAD: another allocator or a tool such as valgrind or heaptrack, left alone).
 std::string hugePagesTunables(const char* tunables, const std::string& thp_enabled,
-                              const char* opt_out, const std::string& glibc_version);
+                              const char* opt_out, const std::string& glibc_version,
+                              const char* ld_preload = nullptr);
 
 // When hugePagesTunables() of this process asks for it, sets GLIBC_TUNABLES and the marker
 // SFCARVE_HUGE_PAGES_EXEC=1 and replaces the process by /proc/self/exe with the same argv (the

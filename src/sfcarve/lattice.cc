@@ -2,7 +2,9 @@
 
 #include <openvdb/tools/Interpolation.h>
 #include <tbb/blocked_range.h>
+#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <chrono>
 #include <cmath>
@@ -76,16 +78,30 @@ LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOpt
   if (o.cell_mm <= 0) throwError(ErrorCode::kBadOptions, "classifyCells needs a cell size");
   const auto t0 = std::chrono::steady_clock::now();
   LatticeResult res;
-  // World bounding box of the interior region (active voxels with value < 0 and inside tiles).
+  // World bounding box of the interior region (voxels and tiles with value < 0, active or
+  // not): the leaves' boxes in parallel, then the tiles (few); a union of boxes, so the order
+  // does not matter.
   openvdb::CoordBBox ibox;
-  bool any = false;
-  for (auto it = interior.cbeginValueAll(); it; ++it) {
-    if (*it >= 0) continue;
-    openvdb::CoordBBox b;
-    it.getBoundingBox(b);
-    if (!any) ibox = b; else ibox.expand(b);
-    any = true;
+  const openvdb::FloatTree& tree = interior.tree();
+  {
+    openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(tree);
+    std::vector<openvdb::CoordBBox> boxes(leaves.leafCount());  // default: empty
+    leaves.foreach([&](const openvdb::FloatTree::LeafNodeType& leaf, size_t i) {
+      for (auto v = leaf.cbeginValueAll(); v; ++v)
+        if (*v < 0) boxes[i].expand(v.getCoord());
+    });
+    for (const openvdb::CoordBBox& b : boxes)
+      if (!b.empty()) ibox.expand(b);
+    auto tiles = tree.cbeginValueAll();
+    tiles.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);  // tiles only
+    for (; tiles; ++tiles) {
+      if (*tiles >= 0) continue;
+      openvdb::CoordBBox b;
+      tiles.getBoundingBox(b);
+      ibox.expand(b);
+    }
   }
+  const bool any = !ibox.empty();
   auto grid = std::make_shared<CellGrid>();
   res.grid = grid;
   if (!any) {
@@ -127,6 +143,8 @@ LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOpt
     }
   });
   for (auto& sl : slabs) grid->cells.insert(grid->cells.end(), sl.begin(), sl.end());
+  // rebuildLookup()'s order, sorted in parallel (the cells are distinct: the same result).
+  tbb::parallel_sort(grid->cells.begin(), grid->cells.end(), cellLess);
   grid->rebuildLookup();
   res.carvable_volume_mm3 = double(grid->size()) * std::abs(g.det());
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
