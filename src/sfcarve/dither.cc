@@ -5,6 +5,7 @@
 #include <cmath>
 #include <utility>
 
+#include "sfcarve/blocks.h"
 #include "sfcarve/error.h"
 #include "sfcarve/union_find.h"
 
@@ -86,12 +87,16 @@ DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vect
   // The final structure with nothing opened (= naive): ghost walls tau_min, others tau.
   r.structure.grid = grid;
   r.structure.off.resize(n);
-  std::vector<uint8_t> ghost(n, 0);
-  for (size_t c = 0; c < n; ++c) {
-    ghost[c] = tau[c] <= tmin;
-    r.num_ghosts += ghost[c];
-    r.structure.off[c].fill(ghost[c] ? tmin : tau[c]);
-  }
+  constexpr size_t kBlock = 1 << 15;
+  std::vector<int64_t> ghosts(numBlocks(n, kBlock), 0);  // per block, added as integers
+  forEachBlock(n, kBlock, [&](size_t begin, size_t end, size_t b) {
+    for (size_t c = begin; c < end; ++c) {
+      const bool ghost = tau[c] <= tmin;
+      ghosts[b] += ghost;
+      r.structure.off[c].fill(ghost ? tmin : tau[c]);
+    }
+  });
+  for (const int64_t g : ghosts) r.num_ghosts += g;
   r.cavity.assign(n, -1);
   if (options.naive) {
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -475,10 +475,19 @@ std::vector<Face> SupportState::unsupportedFaces() const {
 }
 
 std::vector<Face> SupportState::absentFaces() const {
+  // Collected per block of slots in parallel and concatenated in block order: slot order.
+  constexpr size_t kBlock = 1 << 16;
   const size_t n3 = 3 * grid_->size();
+  std::vector<std::vector<Face>> part(numBlocks(n3, kBlock));
+  forEachBlock(n3, kBlock, [&](size_t begin, size_t end, size_t b) {
+    for (size_t sl = begin; sl < end; ++sl)
+      if (kind_[sl] == kInterior && !present_[sl]) part[b].push_back(face(int32_t(sl)));
+  });
+  size_t total = 0;
+  for (const auto& p : part) total += p.size();
   std::vector<Face> out;
-  for (size_t sl = 0; sl < n3; ++sl)
-    if (kind_[sl] == kInterior && !present_[sl]) out.push_back(face(int32_t(sl)));
+  out.reserve(total);
+  for (const auto& p : part) out.insert(out.end(), p.begin(), p.end());
   sortFacesByLevel(&out);  // slot order = (i, j, k, axis)
   return out;
 }
@@ -486,14 +495,18 @@ std::vector<Face> SupportState::absentFaces() const {
 void SupportState::applyOpenings(Structure* s) const {
   if (!s || s->grid.get() != grid_ || s->off.size() != grid_->size())
     throwError(ErrorCode::kInternal, "SupportState::applyOpenings: structure of another grid");
-  for (size_t sl = 0; sl < 3 * grid_->size(); ++sl) {
-    if (kind_[sl] != kInterior || present_[sl]) continue;
-    const size_t c = sl / 3;
-    const int a = int(sl % 3);
-    const int32_t below = nbr_[c][2 * a];
-    s->off[c][2 * a] = 0.0;
-    s->off[size_t(below)][2 * a + 1] = 0.0;
-  }
+  // In parallel: each (cell, side) entry is written by one slot only (its face), so blocks
+  // never write the same double.
+  forEachBlock(3 * grid_->size(), size_t(1) << 16, [&](size_t begin, size_t end, size_t) {
+    for (size_t sl = begin; sl < end; ++sl) {
+      if (kind_[sl] != kInterior || present_[sl]) continue;
+      const size_t c = sl / 3;
+      const int a = int(sl % 3);
+      const int32_t below = nbr_[c][2 * a];
+      s->off[c][2 * a] = 0.0;
+      s->off[size_t(below)][2 * a + 1] = 0.0;
+    }
+  });
 }
 
 }  // namespace sfcarve
