@@ -52,9 +52,9 @@ void reexecWithHugePages(char** argv) {
   const std::string want = hugePagesTunables(old, thp, std::getenv("SFCARVE_HUGE_PAGES"),
                                              gnu_get_libc_version(), std::getenv("LD_PRELOAD"));
   if (want.empty()) return;
-  if (setenv("GLIBC_TUNABLES", want.c_str(), 1) != 0 || setenv(kMarker, "1", 1) != 0) return;
-  execv("/proc/self/exe", argv);
-  // Not replaced (no /proc, say): go on as before.
+  if (setenv("GLIBC_TUNABLES", want.c_str(), 1) == 0 && setenv(kMarker, "1", 1) == 0)
+    execv("/proc/self/exe", argv);
+  // Not replaced (no /proc, say, or no memory for the environment): go on as before.
   if (had) setenv("GLIBC_TUNABLES", before.c_str(), 1);
   else unsetenv("GLIBC_TUNABLES");
   unsetenv(kMarker);

@@ -1,8 +1,8 @@
 #include "sfcarve/lattice.h"
 
 #include <openvdb/tools/Interpolation.h>
-#include <tbb/blocked_range.h>
 #include <openvdb/tree/LeafManager.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 

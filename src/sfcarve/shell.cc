@@ -6,9 +6,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <vector>
-#include <cmath>
 
 #define SFCARVE_CANCEL_OPENVDB
 #include "sfcarve/cancel_hooks.h"
