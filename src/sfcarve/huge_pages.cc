@@ -65,7 +65,7 @@ void reexecWithHugePages(char** argv) {
 
 bool mallocHugePages() {
   const char* t = std::getenv("GLIBC_TUNABLES");
-  return t && std::strstr(t, "glibc.malloc.hugetlb=1") != nullptr;
+  return t && std::strstr(t, (std::string(kTunable) + "=1").c_str()) != nullptr;
 }
 
 }  // namespace sfcarve

@@ -474,12 +474,14 @@ std::vector<Face> SupportState::unsupportedFaces() const {
   return out;
 }
 
+// Slots per parallel block of the whole-state scans below.
+constexpr size_t kSlotBlock = size_t(1) << 16;
+
 std::vector<Face> SupportState::absentFaces() const {
   // Collected per block of slots in parallel and concatenated in block order: slot order.
-  constexpr size_t kBlock = 1 << 16;
   const size_t n3 = 3 * grid_->size();
-  std::vector<std::vector<Face>> part(numBlocks(n3, kBlock));
-  forEachBlock(n3, kBlock, [&](size_t begin, size_t end, size_t b) {
+  std::vector<std::vector<Face>> part(numBlocks(n3, kSlotBlock));
+  forEachBlock(n3, kSlotBlock, [&](size_t begin, size_t end, size_t b) {
     for (size_t sl = begin; sl < end; ++sl)
       if (kind_[sl] == kInterior && !present_[sl]) part[b].push_back(face(int32_t(sl)));
   });
@@ -497,7 +499,7 @@ void SupportState::applyOpenings(Structure* s) const {
     throwError(ErrorCode::kInternal, "SupportState::applyOpenings: structure of another grid");
   // In parallel: each (cell, side) entry is written by one slot only (its face), so blocks
   // never write the same double.
-  forEachBlock(3 * grid_->size(), size_t(1) << 16, [&](size_t begin, size_t end, size_t) {
+  forEachBlock(3 * grid_->size(), kSlotBlock, [&](size_t begin, size_t end, size_t) {
     for (size_t sl = begin; sl < end; ++sl) {
       if (kind_[sl] != kInterior || present_[sl]) continue;
       const size_t c = sl / 3;
