@@ -3,7 +3,7 @@ include(GoogleTest)
 # One executable per module test file. A declared test whose file or sfcarve_* dependency is
 # missing is a configure error: a test must not disappear silently.
 function(sfcarve_test name)
-  cmake_parse_arguments(T "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(T "HEAVY_LOOPS" "" "DEPS" ${ARGN})
   if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}_test.cc)
     message(FATAL_ERROR "sfcarve: test ${name}: tests/${name}_test.cc does not exist")
   endif()
@@ -16,8 +16,18 @@ function(sfcarve_test name)
   add_dependencies(${name}_test sfcarve)  # tests that run the CLI need it built
   target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main sfcarve_warnings)
   # The test code itself at -O1 in a Release build (the library it tests stays at -O3): about a
-  # fifth less compile time for the 30-odd test files, which are most of the build.
-  target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1>)
+  # fifth less compile time for the 30-odd test files, which are most of the build. In the
+  # sanitizer build (still instrumented) at -O0, the library staying at -O1: an instrumented
+  # test file compiles in about 55 % of the time (reliability_test.cc 40 s instead of 70 s).
+  # HEAVY_LOOPS: test files whose own reference computations (brute-force sums, point probes)
+  # take most of their run time stay at -O1 there: at -O0 they ran 3-12x longer sanitized
+  # (Lattice.ClassificationIsConservative 22 -> 280 s, PrintModel.BoxBandMomentsMatchMidpointRule
+  # 13 -> 219 s, Voids.DefaultAdaptivityZeroNeedsNoFallbackAndStaysCompact 20 -> 208 s).
+  if(T_HEAVY_LOOPS)
+    target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1> $<$<CONFIG:Sanitize>:-O1>)
+  else()
+    target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1> $<$<CONFIG:Sanitize>:-O0>)
+  endif()
   target_compile_definitions(${name}_test PRIVATE
     SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SFCARVE_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -34,21 +44,21 @@ sfcarve_test(vdb_io    DEPS sfcarve_vdb_io)
 sfcarve_test(base_cut  DEPS sfcarve_base_cut sfcarve_body sfcarve_topology)
 sfcarve_test(base_cut_search DEPS sfcarve_carve sfcarve_mesh_io sfcarve_verify)
 sfcarve_test(shell     DEPS sfcarve_shell sfcarve_mesh_io)
-sfcarve_test(lattice   DEPS sfcarve_lattice sfcarve_shell)
-sfcarve_test(integrals DEPS sfcarve_integrals)
+sfcarve_test(lattice HEAVY_LOOPS DEPS sfcarve_lattice sfcarve_shell)
+sfcarve_test(integrals HEAVY_LOOPS DEPS sfcarve_integrals)
 sfcarve_test(objectives DEPS sfcarve_objectives)
-sfcarve_test(print_model DEPS sfcarve_objectives sfcarve_print_model)
+sfcarve_test(print_model HEAVY_LOOPS DEPS sfcarve_objectives sfcarve_print_model)
 sfcarve_test(print_body DEPS sfcarve_print_body sfcarve_shell sfcarve_body)
 sfcarve_test(print_carve DEPS sfcarve_carve)
 sfcarve_test(solve     DEPS sfcarve_solve)
-sfcarve_test(support   DEPS sfcarve_support)
+sfcarve_test(support HEAVY_LOOPS DEPS sfcarve_support)
 sfcarve_test(dither    DEPS sfcarve_dither)
-sfcarve_test(refine    DEPS sfcarve_refine sfcarve_integrals TBB::tbb)
-sfcarve_test(mesh_cleanup DEPS sfcarve_mesh_cleanup)
+sfcarve_test(refine HEAVY_LOOPS DEPS sfcarve_refine sfcarve_integrals TBB::tbb)
+sfcarve_test(mesh_cleanup HEAVY_LOOPS DEPS sfcarve_mesh_cleanup)
 sfcarve_test(void_sdf  DEPS sfcarve_voids)
-sfcarve_test(voids     DEPS sfcarve_voids sfcarve_body sfcarve_topology sfcarve_dither)
+sfcarve_test(voids HEAVY_LOOPS DEPS sfcarve_voids sfcarve_body sfcarve_topology sfcarve_dither)
 sfcarve_test(span_raster DEPS sfcarve_slicer)
-sfcarve_test(slicer    DEPS sfcarve_slicer)
+sfcarve_test(slicer HEAVY_LOOPS DEPS sfcarve_slicer)
 sfcarve_test(layer_check DEPS sfcarve_slicer)
 sfcarve_test(verify    DEPS sfcarve_verify)
 sfcarve_test(spin      DEPS sfcarve_spin)
@@ -58,7 +68,11 @@ sfcarve_test(gcode     DEPS sfcarve_gcode sfcarve_body)
 sfcarve_test(section   DEPS sfcarve_section OpenVDB::openvdb)
 sfcarve_test(reliability DEPS sfcarve_prepare sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb
              nlohmann_json::nlohmann_json)
-sfcarve_test(prusa_slicer DEPS sfcarve_gcode sfcarve_mesh_io sfcarve_body)
+# PrusaSlicer and Blender (below) run in the Release suite only (scripts/test.sh): not built in
+# the sanitizer build.
+if(NOT SFCARVE_SANITIZE)
+  sfcarve_test(prusa_slicer DEPS sfcarve_gcode sfcarve_mesh_io sfcarve_body)
+endif()
 
 # Costs of the longest tests, so a fresh build directory runs them first (test_costs.cmake).
 # Appended after every gtest_discover_tests include file, so it sees the discovered tests.
@@ -66,7 +80,7 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE
 
 # Blender (tools/blender/sfcarve_inspect.py) on a coarse tower carve; the assertions run inside
 # Blender (tests/blender/check_inspect.py). Fails, not skips, when blender is missing.
-if(TARGET sfcarve_vdb_io)
+if(TARGET sfcarve_vdb_io AND NOT SFCARVE_SANITIZE)
   add_executable(grid_facts blender/grid_facts.cc)
   target_link_libraries(grid_facts PRIVATE OpenVDB::openvdb Eigen3::Eigen nlohmann_json::nlohmann_json sfcarve_warnings)
   add_test(NAME Blender.inspect

@@ -2,6 +2,8 @@
 # the sanitizer build, scripts/test.sh). Longer runs: see the comment at the top of the file.
 add_executable(fuzz_readers fuzz_readers.cc)
 target_link_libraries(fuzz_readers PRIVATE sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb sfcarve_warnings)
+# The driver at -O0 in the sanitizer build (the readers it drives stay at -O1): faster to compile.
+target_compile_options(fuzz_readers PRIVATE $<$<CONFIG:Sanitize>:-O0>)
 target_compile_definitions(fuzz_readers PRIVATE SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Mutated inputs per mesh format in the bounded ctest run (scripts/test.sh sets fewer, to stay
 # within the test command's time budget; a longer run is `fuzz_readers --iterations N`).

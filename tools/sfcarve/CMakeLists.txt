@@ -8,4 +8,7 @@ add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc cmd_verify.cc cmd_se
 target_link_libraries(sfcarve PRIVATE sfcarve_cli sfcarve_prepare sfcarve_vdb_io sfcarve_carve
                       sfcarve_mesh_io sfcarve_verify sfcarve_gcode sfcarve_section Boost::program_options TBB::tbb glog::glog
                       sfcarve_warnings)
+# The sanitizer build compiles the CLI's own code at -O0 (still instrumented; the library stays
+# at -O1): the subcommand files are thin layers, and compile in about half the time.
+target_compile_options(sfcarve PRIVATE $<$<CONFIG:Sanitize>:-O0>)
 install(TARGETS sfcarve RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
