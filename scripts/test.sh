@@ -19,7 +19,8 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
   -DSFCARVE_FUZZ_ITERATIONS=500
 # Of the full-size sample carves (Samples/CarveSample.*) only the tower runs sanitized (31 s
 # there, and it covers the same code paths); spheres and ellipsoid (44 s and 40 s sanitized)
-# run in the Release suite above only, to keep the whole command within its budget (25 minutes on 2 cores; docs/build.md).
+# run in the Release suite above only, to keep the whole command within its budget (25 minutes
+# on 2 cores; docs/build.md).
 # The slicer tests (PrusaSlicer.*: a tower carve and two PrusaSlicer runs) run in the Release
 # suite only; the G-code reader they use is covered sanitized by gcode_test. Blender.inspect
 # (Blender headless on a coarse carve) runs in the Release suite only.
