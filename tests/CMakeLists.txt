@@ -18,16 +18,19 @@ function(sfcarve_test name)
   # The test code itself at -O1 in a Release build (the library it tests stays at -O3): about a
   # fifth less compile time for the 30-odd test files, which are most of the build. In the
   # sanitizer build (still instrumented) at -O0, the library staying at -O1: an instrumented
-  # test file compiles in about 55 % of the time (reliability_test.cc 40 s instead of 70 s).
-  # HEAVY_LOOPS: test files whose own reference computations (brute-force sums, point probes)
-  # take most of their run time stay at -O1 there: at -O0 they ran 3-12x longer sanitized
-  # (Lattice.ClassificationIsConservative 22 -> 280 s, PrintModel.BoxBandMomentsMatchMidpointRule
-  # 13 -> 219 s, Voids.DefaultAdaptivityZeroNeedsNoFallbackAndStaysCompact 20 -> 208 s).
+  # test file compiles in about 55 % of the time (reliability_test.cc 40 s instead of 70 s:
+  # g++ with the flags of build-asan/tests/CMakeFiles/reliability_test.dir/flags.make, -O1
+  # replaced by -O0). HEAVY_LOOPS: test files whose own reference computations (brute-force
+  # sums, point probes) take most of their run time stay at -O1 there: at -O0 they ran 3-12x
+  # longer sanitized (Lattice.ClassificationIsConservative 22 -> 280 s,
+  # PrintModel.BoxBandMomentsMatchMidpointRule 13 -> 219 s,
+  # Voids.DefaultAdaptivityZeroNeedsNoFallbackAndStaysCompact 20 -> 208 s).
+  set(sanitize_opt -O0)
   if(T_HEAVY_LOOPS)
-    target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1> $<$<CONFIG:Sanitize>:-O1>)
-  else()
-    target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1> $<$<CONFIG:Sanitize>:-O0>)
+    set(sanitize_opt -O1)
   endif()
+  target_compile_options(${name}_test PRIVATE $<$<CONFIG:Release>:-O1>
+                         $<$<CONFIG:Sanitize>:${sanitize_opt}>)
   target_compile_definitions(${name}_test PRIVATE
     SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SFCARVE_BINARY_DIR="${PROJECT_BINARY_DIR}")
