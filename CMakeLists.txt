@@ -12,7 +12,7 @@ include(GNUInstallDirs)
 
 # The version (project() above) reaches the code through one generated header.
 set(SFCARVE_GENERATED_DIR ${PROJECT_BINARY_DIR}/generated)
-configure_file(cmake/version.h.in ${SFCARVE_GENERATED_DIR}/sfcarve/version.h @ONLY)
+configure_file(cmake/version.h.in ${SFCARVE_GENERATED_DIR}/sfcarve/core/version.h @ONLY)
 
 option(SFCARVE_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(SFCARVE_BUILD_TESTS "Build GoogleTest tests" ON)

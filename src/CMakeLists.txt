@@ -1,45 +1,27 @@
-# One static library per module. A declared module whose source is missing is a configure
-# error (not a silently smaller build). The benches link every module (SFCARVE_ALL_MODULES).
+# The library: one folder per stage or concern under sfcarve/, one static library per folder
+# (sfcarve_<folder>), declared in that folder's CMakeLists.txt. The folders in the order of
+# SFCARVE_FOLDERS below form layers: a folder includes only headers of its own and of earlier
+# folders (checked by the test Layout.IncludesRunDownward, cmake/check_layers.cmake). A listed
+# source that does not exist is a configure error (not a silently smaller build).
+set(SFCARVE_FOLDERS core geometry lattice print io model goals optimize voids check carve
+    CACHE INTERNAL "")
 set(SFCARVE_ALL_MODULES "" CACHE INTERNAL "")
-function(sfcarve_module name)
+function(sfcarve_module)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
+  get_filename_component(name ${CMAKE_CURRENT_SOURCE_DIR} NAME)
   foreach(s ${M_SOURCES})
-    if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sfcarve/${s})
-      message(FATAL_ERROR "sfcarve: module ${name}: source sfcarve/${s} does not exist")
+    if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${s})
+      message(FATAL_ERROR "sfcarve: module ${name}: source ${s} does not exist")
     endif()
   endforeach()
-  list(TRANSFORM M_SOURCES PREPEND sfcarve/)
   add_library(sfcarve_${name} STATIC ${M_SOURCES})
-  # src/ for "sfcarve/x.h"; the generated dir for "sfcarve/version.h".
-  target_include_directories(sfcarve_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${SFCARVE_GENERATED_DIR})
+  # src/ for "sfcarve/<folder>/x.h"; the generated dir for "sfcarve/core/version.h".
+  target_include_directories(sfcarve_${name} PUBLIC ${SFCARVE_SOURCE_ROOT} ${SFCARVE_GENERATED_DIR})
   target_link_libraries(sfcarve_${name} PUBLIC ${M_DEPS} PRIVATE sfcarve_warnings)
   set(SFCARVE_ALL_MODULES ${SFCARVE_ALL_MODULES} sfcarve_${name} CACHE INTERNAL "")
 endfunction()
 
-sfcarve_module(core      SOURCES error.cc cancel.cc huge_pages.cc progress.cc isolate.cc lattice_geometry.cc atomic_file.cc format_text.cc DEPS Eigen3::Eigen)
-sfcarve_module(body      SOURCES body.cc DEPS sfcarve_core)
-sfcarve_module(mesh_cleanup SOURCES mesh_cleanup.cc DEPS sfcarve_core TBB::tbb)
-sfcarve_module(topology  SOURCES topology.cc DEPS sfcarve_core sfcarve_mesh_cleanup)
-find_package(ZLIB REQUIRED)  # 3MF zip entries (threemf.cc)
-sfcarve_module(mesh_io   SOURCES mesh_io.cc mesh_readers.cc threemf.cc DEPS sfcarve_core sfcarve_topology assimp::assimp ZLIB::ZLIB)
-sfcarve_module(vdb_io    SOURCES vdb_io.cc DEPS sfcarve_core OpenVDB::openvdb)
-sfcarve_module(shell     SOURCES shell.cc DEPS sfcarve_core sfcarve_body sfcarve_topology OpenVDB::openvdb TBB::tbb)
-sfcarve_module(lattice   SOURCES lattice.cc DEPS sfcarve_core OpenVDB::openvdb TBB::tbb)
-sfcarve_module(base_cut  SOURCES base_cut.cc DEPS sfcarve_core sfcarve_body)
-sfcarve_module(prepare   SOURCES prepare.cc estimate.cc DEPS sfcarve_base_cut sfcarve_mesh_io sfcarve_vdb_io sfcarve_shell sfcarve_lattice sfcarve_body)
-sfcarve_module(integrals SOURCES integrals.cc DEPS sfcarve_core)
-sfcarve_module(print_model SOURCES print_model.cc DEPS sfcarve_core sfcarve_integrals)
-sfcarve_module(print_body SOURCES print_body.cc DEPS sfcarve_print_model OpenVDB::openvdb TBB::tbb)
-sfcarve_module(objectives SOURCES objectives.cc DEPS sfcarve_core sfcarve_integrals sfcarve_body sfcarve_print_model TBB::tbb)
-sfcarve_module(solve     SOURCES solve.cc DEPS sfcarve_objectives Ceres::ceres TBB::tbb)
-sfcarve_module(support   SOURCES support.cc DEPS sfcarve_core TBB::tbb)
-sfcarve_module(dither    SOURCES dither.cc DEPS sfcarve_support)
-sfcarve_module(refine    SOURCES refine.cc refine_repair.cc DEPS sfcarve_dither sfcarve_objectives TBB::tbb)
-sfcarve_module(voids     SOURCES voids.cc void_sdf.cc DEPS sfcarve_core sfcarve_mesh_cleanup sfcarve_topology OpenVDB::openvdb TBB::tbb)
-sfcarve_module(slicer    SOURCES span_raster.cc slicer.cc layer_check.cc DEPS sfcarve_core)
-sfcarve_module(verify    SOURCES verify.cc verify_print.cc verify_report.cc DEPS sfcarve_core sfcarve_body sfcarve_topology sfcarve_slicer TBB::tbb nlohmann_json::nlohmann_json)
-sfcarve_module(spin      SOURCES spin.cc DEPS sfcarve_core sfcarve_body sfcarve_integrals nlohmann_json::nlohmann_json)
-sfcarve_module(carve     SOURCES carve.cc carve_spin.cc report.cc base_cut_search.cc DEPS sfcarve_spin sfcarve_prepare sfcarve_print_body sfcarve_solve sfcarve_dither sfcarve_refine sfcarve_voids sfcarve_vdb_io sfcarve_body nlohmann_json::nlohmann_json)
-sfcarve_module(gcode     SOURCES gcode.cc gcode_report.cc gcode_compare.cc DEPS sfcarve_core sfcarve_body nlohmann_json::nlohmann_json)
-find_package(PNG REQUIRED)  # section pictures (section.cc)
-sfcarve_module(section   SOURCES section.cc DEPS sfcarve_slicer sfcarve_mesh_io sfcarve_topology OpenVDB::openvdb PNG::PNG nlohmann_json::nlohmann_json)
+set(SFCARVE_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+foreach(folder ${SFCARVE_FOLDERS})
+  add_subdirectory(sfcarve/${folder})
+endforeach()

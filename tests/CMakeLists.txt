@@ -38,43 +38,43 @@ function(sfcarve_test name)
   gtest_discover_tests(${name}_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-sfcarve_test(core      DEPS sfcarve_core sfcarve_body)
-sfcarve_test(body      DEPS sfcarve_body)
-sfcarve_test(topology  DEPS sfcarve_topology)
-sfcarve_test(mesh_io   DEPS sfcarve_mesh_io sfcarve_body)
-sfcarve_test(threemf   DEPS sfcarve_mesh_io ZLIB::ZLIB)
-sfcarve_test(vdb_io    DEPS sfcarve_vdb_io)
-sfcarve_test(base_cut  DEPS sfcarve_base_cut sfcarve_body sfcarve_topology)
-sfcarve_test(base_cut_search DEPS sfcarve_carve sfcarve_mesh_io sfcarve_verify)
-sfcarve_test(shell     DEPS sfcarve_shell sfcarve_mesh_io)
-sfcarve_test(lattice HEAVY_LOOPS DEPS sfcarve_lattice sfcarve_shell)
-sfcarve_test(integrals HEAVY_LOOPS DEPS sfcarve_integrals)
-sfcarve_test(objectives DEPS sfcarve_objectives)
-sfcarve_test(print_model HEAVY_LOOPS DEPS sfcarve_objectives sfcarve_print_model)
-sfcarve_test(print_body DEPS sfcarve_print_body sfcarve_shell sfcarve_body)
+sfcarve_test(core      DEPS sfcarve_core sfcarve_geometry sfcarve_lattice)
+sfcarve_test(body      DEPS sfcarve_geometry)
+sfcarve_test(topology  DEPS sfcarve_geometry)
+sfcarve_test(mesh_io   DEPS sfcarve_io sfcarve_geometry)
+sfcarve_test(threemf   DEPS sfcarve_io ZLIB::ZLIB)
+sfcarve_test(vdb_io    DEPS sfcarve_io)
+sfcarve_test(base_cut  DEPS sfcarve_geometry)
+sfcarve_test(base_cut_search DEPS sfcarve_carve sfcarve_io sfcarve_check)
+sfcarve_test(shell     DEPS sfcarve_model sfcarve_io)
+sfcarve_test(lattice HEAVY_LOOPS DEPS sfcarve_lattice sfcarve_model)
+sfcarve_test(integrals HEAVY_LOOPS DEPS sfcarve_lattice)
+sfcarve_test(objectives DEPS sfcarve_goals)
+sfcarve_test(print_model HEAVY_LOOPS DEPS sfcarve_goals sfcarve_print)
+sfcarve_test(print_body DEPS sfcarve_print sfcarve_model sfcarve_geometry)
 sfcarve_test(print_carve DEPS sfcarve_carve)
-sfcarve_test(solve     DEPS sfcarve_solve)
-sfcarve_test(support HEAVY_LOOPS DEPS sfcarve_support)
-sfcarve_test(dither    DEPS sfcarve_dither)
-sfcarve_test(refine HEAVY_LOOPS DEPS sfcarve_refine sfcarve_integrals TBB::tbb)
-sfcarve_test(mesh_cleanup HEAVY_LOOPS DEPS sfcarve_mesh_cleanup)
+sfcarve_test(solve     DEPS sfcarve_optimize)
+sfcarve_test(support HEAVY_LOOPS DEPS sfcarve_lattice)
+sfcarve_test(dither    DEPS sfcarve_optimize)
+sfcarve_test(refine HEAVY_LOOPS DEPS sfcarve_optimize sfcarve_lattice TBB::tbb)
+sfcarve_test(mesh_cleanup HEAVY_LOOPS DEPS sfcarve_geometry)
 sfcarve_test(void_sdf  DEPS sfcarve_voids)
-sfcarve_test(voids HEAVY_LOOPS DEPS sfcarve_voids sfcarve_body sfcarve_topology sfcarve_dither)
-sfcarve_test(span_raster DEPS sfcarve_slicer)
-sfcarve_test(slicer HEAVY_LOOPS DEPS sfcarve_slicer)
-sfcarve_test(layer_check DEPS sfcarve_slicer)
-sfcarve_test(verify    DEPS sfcarve_verify)
-sfcarve_test(spin      DEPS sfcarve_spin)
-sfcarve_test(carve     DEPS sfcarve_carve sfcarve_mesh_io sfcarve_verify)
+sfcarve_test(voids HEAVY_LOOPS DEPS sfcarve_voids sfcarve_geometry sfcarve_optimize)
+sfcarve_test(span_raster DEPS sfcarve_check)
+sfcarve_test(slicer HEAVY_LOOPS DEPS sfcarve_check)
+sfcarve_test(layer_check DEPS sfcarve_check)
+sfcarve_test(verify    DEPS sfcarve_check)
+sfcarve_test(spin      DEPS sfcarve_goals)
+sfcarve_test(carve     DEPS sfcarve_carve sfcarve_io sfcarve_check)
 sfcarve_test(cli       DEPS sfcarve_core sfcarve_cli OpenVDB::openvdb)
-sfcarve_test(gcode     DEPS sfcarve_gcode sfcarve_body)
-sfcarve_test(section   DEPS sfcarve_section OpenVDB::openvdb)
-sfcarve_test(reliability DEPS sfcarve_prepare sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb
+sfcarve_test(gcode     DEPS sfcarve_check sfcarve_geometry)
+sfcarve_test(section   DEPS sfcarve_check OpenVDB::openvdb)
+sfcarve_test(reliability DEPS sfcarve_model sfcarve_io OpenVDB::openvdb
              nlohmann_json::nlohmann_json)
 # PrusaSlicer and Blender (below) run in the Release suite only (scripts/test.sh): not built in
 # the sanitizer build.
 if(NOT SFCARVE_SANITIZE)
-  sfcarve_test(prusa_slicer DEPS sfcarve_gcode sfcarve_mesh_io sfcarve_body)
+  sfcarve_test(prusa_slicer DEPS sfcarve_check sfcarve_io sfcarve_geometry)
 endif()
 
 # Costs of the longest tests, so a fresh build directory runs them first (test_costs.cmake).
@@ -83,7 +83,7 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE
 
 # Blender (tools/blender/sfcarve_inspect.py) on a coarse tower carve; the assertions run inside
 # Blender (tests/blender/check_inspect.py). Fails, not skips, when blender is missing.
-if(TARGET sfcarve_vdb_io AND NOT SFCARVE_SANITIZE)
+if(TARGET sfcarve_io AND NOT SFCARVE_SANITIZE)
   add_executable(grid_facts blender/grid_facts.cc)
   target_link_libraries(grid_facts PRIVATE OpenVDB::openvdb Eigen3::Eigen nlohmann_json::nlohmann_json sfcarve_warnings)
   add_test(NAME Blender.inspect
@@ -91,3 +91,9 @@ if(TARGET sfcarve_vdb_io AND NOT SFCARVE_SANITIZE)
                    $<TARGET_FILE:grid_facts> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
   set_tests_properties(Blender.inspect PROPERTIES TIMEOUT 900 COST 7)  # COST: test_costs.cmake
 endif()
+
+# The library's includes name their folder and run from later folders to earlier ones only
+# (src/CMakeLists.txt, cmake/check_layers.cmake).
+add_test(NAME Layout.IncludesRunDownward
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src "-DFOLDERS=${SFCARVE_FOLDERS}"
+                 -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake)

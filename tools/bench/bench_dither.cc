@@ -7,8 +7,8 @@
 #include <memory>
 #include <vector>
 
-#include "sfcarve/dither.h"
-#include "sfcarve/support.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/lattice/support.h"
 
 namespace {
 

@@ -12,9 +12,9 @@
 #include <memory>
 #include <vector>
 
-#include "sfcarve/dither.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/refine.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/optimize/refine.h"
 
 namespace {
 

@@ -49,12 +49,12 @@
 
 #include <glog/logging.h>
 
-#include "sfcarve/carve.h"
-#include "sfcarve/error.h"
-#include "sfcarve/huge_pages.h"
-#include "sfcarve/lattice.h"
-#include "sfcarve/prepare.h"
-#include "sfcarve/report.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/huge_pages.h"
+#include "sfcarve/lattice/lattice.h"
+#include "sfcarve/model/prepare.h"
+#include "sfcarve/carve/report.h"
 
 namespace {
 

@@ -12,8 +12,8 @@
 
 #include <memory>
 
-#include "sfcarve/integrals.h"
-#include "sfcarve/solve.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/optimize/solve.h"
 
 namespace {
 

@@ -9,9 +9,9 @@
 #include <cmath>
 #include <vector>
 
-#include "sfcarve/lattice_geometry.h"
-#include "sfcarve/mesh.h"
-#include "sfcarve/verify.h"
+#include "sfcarve/lattice/lattice_geometry.h"
+#include "sfcarve/core/mesh.h"
+#include "sfcarve/check/verify.h"
 
 namespace {
 

@@ -12,8 +12,8 @@
 #include <random>
 #include <vector>
 
-#include "sfcarve/dither.h"
-#include "sfcarve/voids.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/voids/voids.h"
 
 namespace {
 

@@ -1,7 +1,7 @@
 # The reader fuzzer (fuzz_readers.cc): built with the project, a bounded run is a ctest (also in
 # the sanitizer build, scripts/test.sh). Longer runs: see the comment at the top of the file.
 add_executable(fuzz_readers fuzz_readers.cc)
-target_link_libraries(fuzz_readers PRIVATE sfcarve_mesh_io sfcarve_vdb_io OpenVDB::openvdb sfcarve_warnings)
+target_link_libraries(fuzz_readers PRIVATE sfcarve_io OpenVDB::openvdb sfcarve_warnings)
 # The driver at -O0 in the sanitizer build (the readers it drives stay at -O1): faster to compile.
 target_compile_options(fuzz_readers PRIVATE $<$<CONFIG:Sanitize>:-O0>)
 target_compile_definitions(fuzz_readers PRIVATE SFCARVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

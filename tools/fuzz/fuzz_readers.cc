@@ -32,9 +32,9 @@
 #include <string>
 #include <vector>
 
-#include "sfcarve/error.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/vdb_io.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/io/vdb_io.h"
 
 namespace fs = std::filesystem;
 using sfcarve::TriMesh;

@@ -25,11 +25,11 @@
 #include <string>
 #include <vector>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/spin.h"
-#include "sfcarve/topology.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/goals/spin.h"
+#include "sfcarve/geometry/topology.h"
 
 namespace {
 

@@ -5,8 +5,8 @@ target_include_directories(sfcarve_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sfcarve_cli PUBLIC sfcarve_core PRIVATE sfcarve_warnings)
 
 add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc cmd_verify.cc cmd_section.cc)
-target_link_libraries(sfcarve PRIVATE sfcarve_cli sfcarve_prepare sfcarve_vdb_io sfcarve_carve
-                      sfcarve_mesh_io sfcarve_verify sfcarve_gcode sfcarve_section Boost::program_options TBB::tbb glog::glog
+target_link_libraries(sfcarve PRIVATE sfcarve_cli sfcarve_model sfcarve_io sfcarve_carve
+                      sfcarve_check Boost::program_options TBB::tbb glog::glog
                       sfcarve_warnings)
 # The sanitizer build compiles the CLI's own code at -O0 (still instrumented; the library stays
 # at -O1): the subcommand files are thin layers, and compile in about half the time.

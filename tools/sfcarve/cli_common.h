@@ -13,7 +13,7 @@
 #include <string>
 #include <thread>
 
-#include "sfcarve/progress.h"
+#include "sfcarve/core/progress.h"
 
 namespace sfcarve::cli {
 

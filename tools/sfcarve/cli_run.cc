@@ -4,7 +4,7 @@
 #include <exception>
 #include <new>
 
-#include "sfcarve/cancel.h"
+#include "sfcarve/core/cancel.h"
 
 namespace sfcarve::cli {
 

@@ -4,7 +4,7 @@
 #include <functional>
 #include <string>
 
-#include "sfcarve/error.h"
+#include "sfcarve/core/error.h"
 
 namespace sfcarve::cli {
 

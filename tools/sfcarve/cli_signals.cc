@@ -8,8 +8,8 @@
 #include <ctime>
 #include <thread>
 
-#include "sfcarve/atomic_file.h"
-#include "sfcarve/cancel.h"
+#include "sfcarve/core/atomic_file.h"
+#include "sfcarve/core/cancel.h"
 
 namespace sfcarve::cli {
 namespace {

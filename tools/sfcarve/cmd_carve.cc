@@ -12,14 +12,14 @@
 #include "cli_run.h"
 #include "model_options.h"
 #include "print_options.h"
-#include "sfcarve/atomic_file.h"
-#include "sfcarve/base_cut_search.h"
-#include "sfcarve/carve.h"
-#include "sfcarve/error.h"
-#include "sfcarve/format_text.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/print_model.h"
-#include "sfcarve/report.h"
+#include "sfcarve/core/atomic_file.h"
+#include "sfcarve/carve/base_cut_search.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/format_text.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/print/print_model.h"
+#include "sfcarve/carve/report.h"
 
 namespace sfcarve::cli {
 

@@ -6,9 +6,9 @@
 #include "cli_common.h"
 #include "cli_run.h"
 #include "model_options.h"
-#include "sfcarve/atomic_file.h"
-#include "sfcarve/error.h"
-#include "sfcarve/section.h"
+#include "sfcarve/core/atomic_file.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/check/section.h"
 
 namespace sfcarve::cli {
 

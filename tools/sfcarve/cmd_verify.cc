@@ -8,12 +8,12 @@
 
 #include "cli_common.h"
 #include "cli_run.h"
-#include "sfcarve/atomic_file.h"
-#include "sfcarve/error.h"
-#include "sfcarve/gcode.h"
-#include "sfcarve/gcode_compare.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/verify.h"
+#include "sfcarve/core/atomic_file.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/check/gcode.h"
+#include "sfcarve/check/gcode_compare.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/check/verify.h"
 
 namespace sfcarve::cli {
 

@@ -5,10 +5,10 @@
 #include "cli_common.h"
 #include "cli_run.h"
 #include "model_options.h"
-#include "sfcarve/atomic_file.h"
-#include "sfcarve/error.h"
-#include "sfcarve/structure.h"
-#include "sfcarve/vdb_io.h"
+#include "sfcarve/core/atomic_file.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/structure.h"
+#include "sfcarve/io/vdb_io.h"
 
 namespace sfcarve::cli {
 

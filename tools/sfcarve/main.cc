@@ -5,9 +5,9 @@
 
 #include "cli_run.h"
 #include "cli_signals.h"
-#include "sfcarve/error.h"
-#include "sfcarve/huge_pages.h"
-#include "sfcarve/version.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/huge_pages.h"
+#include "sfcarve/core/version.h"
 
 namespace sfcarve::cli {
 int runVoxelize(int argc, char** argv);

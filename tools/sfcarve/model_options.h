@@ -6,8 +6,8 @@
 #include <string>
 
 #include "cli_common.h"
-#include "sfcarve/error.h"
-#include "sfcarve/prepare.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/model/prepare.h"
 
 namespace sfcarve::cli {
 namespace po = boost::program_options;

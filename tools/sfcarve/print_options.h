@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "cli_common.h"
-#include "sfcarve/error.h"
-#include "sfcarve/prepare.h"
-#include "sfcarve/print_model.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/model/prepare.h"
+#include "sfcarve/print/print_model.h"
 
 namespace sfcarve::cli {
 namespace po = boost::program_options;

@@ -1,0 +1,53 @@
+# Checks that the library's includes run one way (cmake -P, run by the test
+# Layout.IncludesRunDownward). Arguments: -DSRC=<repository>/src -DFOLDERS="core;geometry;...".
+# Rules:
+#  1. Every include of our own headers names its folder: "sfcarve/<folder>/x.h".
+#  2. A file in src/sfcarve/<folder>/ includes only headers of its own folder and of folders
+#     listed before it in FOLDERS (the layers of src/CMakeLists.txt).
+#  3. The CLI (tools/sfcarve/) includes no detail/ header: those are internal to the library.
+# Prints every violation and fails when there is one.
+if(NOT SRC OR NOT FOLDERS)
+  message(FATAL_ERROR "usage: cmake -DSRC=... -DFOLDERS=a;b;c -P check_layers.cmake")
+endif()
+set(violations 0)
+file(GLOB_RECURSE files ${SRC}/sfcarve/*.h ${SRC}/sfcarve/*.cc ${SRC}/../tools/*.h
+     ${SRC}/../tools/*.cc ${SRC}/../tests/*.h ${SRC}/../tests/*.cc)
+foreach(f ${files})
+  file(RELATIVE_PATH rel ${SRC}/.. ${f})
+  set(own "")
+  set(own_rank -1)
+  if(rel MATCHES "^src/sfcarve/([a-z_]+)/")
+    set(own ${CMAKE_MATCH_1})
+    list(FIND FOLDERS ${own} own_rank)
+    if(own_rank LESS 0)
+      message("${rel}: folder '${own}' is not one of the layers (src/CMakeLists.txt)")
+      math(EXPR violations "${violations} + 1")
+    endif()
+  endif()
+  file(STRINGS ${f} lines REGEX "^#include \"sfcarve/")
+  foreach(line ${lines})
+    if(NOT line MATCHES "^#include \"sfcarve/([a-z_]+)/[a-z_/]+\\.h\"")
+      message("${rel}: include without a folder: ${line}")
+      math(EXPR violations "${violations} + 1")
+      continue()
+    endif()
+    set(folder ${CMAKE_MATCH_1})
+    list(FIND FOLDERS ${folder} rank)
+    if(rank LESS 0)
+      message("${rel}: includes from an unknown folder: ${line}")
+      math(EXPR violations "${violations} + 1")
+    elseif(own_rank GREATER_EQUAL 0 AND rank GREATER own_rank)
+      message("${rel}: '${own}' includes from the later folder '${folder}': ${line}")
+      math(EXPR violations "${violations} + 1")
+    endif()
+    if(rel MATCHES "^tools/sfcarve/" AND line MATCHES "/detail/")
+      message("${rel}: the CLI includes an internal header: ${line}")
+      math(EXPR violations "${violations} + 1")
+    endif()
+  endforeach()
+endforeach()
+if(violations GREATER 0)
+  message(FATAL_ERROR "${violations} include(s) break the layering")
+endif()
+list(LENGTH files n)
+message("checked ${n} files: every include names its folder and runs downward")

@@ -1,0 +1,286 @@
+#include "sfcarve/carve/carve.h"
+
+#include <tbb/parallel_invoke.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "sfcarve/core/cancel.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/print/print_body.h"
+#include "sfcarve/print/print_model.h"
+#include "sfcarve/optimize/solve.h"
+#include "sfcarve/lattice/support.h"
+
+namespace sfcarve {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+StageFigure figureOf(const Moments& m, const ObjectiveSpec& spec, const Eigen::Vector2d& target) {
+  StageFigure f;
+  f.com = m.centreOfMass();
+  f.distance_mm = (f.com.head<2>() - target).norm();
+  f.energy = energy(m, spec);
+  if (isSpinGoal(spec.goal)) {
+    f.spin = spinFigures(m, spec.spin_point, spec.spin_axis);
+    f.distance_mm = f.spin.com_offset_mm;
+  }
+  return f;
+}
+
+size_t countChanged(const Structure& a, const Structure& b) {
+  if (a.off.size() != b.off.size()) return a.off.size();
+  size_t n = 0;
+  for (size_t c = 0; c < a.off.size(); ++c) n += a.off[c] != b.off[c];
+  return n;
+}
+
+}  // namespace
+
+bool CarveOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(t_min_mm > 0) || !std::isfinite(t_min_mm)) return fail("CarveOptions::t_min_mm must be > 0 mm");
+  if (!(contact_eps_mm >= 0) || !std::isfinite(contact_eps_mm)) return fail("CarveOptions::contact_eps_mm must be >= 0 mm");
+  if (!(min_margin_mm >= 0) || !std::isfinite(min_margin_mm)) return fail("CarveOptions::min_margin_mm must be >= 0 mm");
+  if (max_iterations < 1) return fail("CarveOptions::max_iterations must be >= 1");
+  if (!(tau_start > 0 && tau_start < 0.5)) return fail("tau_start must be in (0, 0.5)");
+  if (solver_iterations < 1) return fail("solver iterations must be >= 1");
+  if (refine_max_passes < 1) return fail("refine_max_passes must be >= 1");
+  if (num_threads < 1) return fail("threads must be >= 1");
+  if (!(min_void_samples >= 0)) return fail("min_void_samples must be >= 0");
+  if (!print.IsValid(error)) return false;
+  if (target && !(std::isfinite(target->x()) && std::isfinite(target->y())))
+    return fail("CarveOptions::target must be two finite numbers X,Y in mm");
+  if (!spinOptionsValid(*this, error)) return false;
+  if (voids.samples_per_cell == 0) {
+    VoidMeshOptions v = voids;
+    v.samples_per_cell = 4;
+    return v.IsValid(error);
+  }
+  return voids.IsValid(error);
+}
+
+CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const ProgressCallback& progress) {
+  std::string err;
+  if (!opt.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
+  const auto t_total = Clock::now();
+  auto say = [&](const std::string& m) {
+    throwIfCancelled();
+    if (progress) progress(m);
+  };
+  CarveResult r;
+  const auto grid = std::const_pointer_cast<const CellGrid>(model.lattice.grid);
+  const size_t n = grid->size();
+  r.contact = contactRegion(model.outer, ContactOptions{opt.contact_eps_mm});
+  // The options' points are in the input frame, the result's in the model frame (prepare.h).
+  r.target = opt.target ? Eigen::Vector2d(*opt.target - model.origin_mm.head<2>())
+                        : r.contact.centroid;
+  r.spin_point = Eigen::Vector3d(r.target.x(), r.target.y(), r.contact.ground_z);
+  if (isSpinGoal(opt.goal)) {
+    r.spin_point = opt.spin_point ? Eigen::Vector3d(*opt.spin_point - model.origin_mm)
+                                  : defaultSpinPoint(model.outer, r.contact, opt.spin_axis);
+    r.target = r.spin_point.head<2>();
+  }
+
+  SolveOptions so;
+  so.goal = opt.goal;
+  so.target = r.target;
+  so.spin_point = r.spin_point;
+  so.spin_axis = opt.goal == Goal::kStand ? 2 : opt.spin_axis;
+  so.w_spin = opt.w_spin;
+  so.w_com = opt.w_com;
+  so.w_axis = opt.w_axis;
+  so.tau_start = opt.tau_start;
+  so.max_iterations = opt.solver_iterations;
+  so.num_threads = opt.num_threads;
+  const ObjectiveSpec spec = so.objective();
+
+  const double tau_min = tauMinFromMm(grid->geom, opt.t_min_mm);
+  if (!(tau_min < 0.5))
+    throwError(ErrorCode::kBadOptions,
+               "CarveOptions::t_min_mm is thicker than half a cell: use a larger LatticeOptions::cell_mm",
+               "CarveOptions::t_min_mm");
+  DitherOptions dopt;
+  dopt.tau_min = tau_min;
+  VoidMeshOptions vopt = opt.voids;
+  if (vopt.samples_per_cell <= 0) vopt.samples_per_cell = autoSamplesPerCell(tau_min);
+  r.samples_per_cell = vopt.samples_per_cell;
+  const double min_width = opt.min_void_samples / vopt.samples_per_cell;
+  // Mass model: solid (the body, minus voids) or the print as sliced (print_model.h).
+  const PrintModel pm = PrintModel::make(opt.print, grid->geom);
+  r.print_model = pm;
+  r.print = opt.print;
+  Moments body = model.body;
+  if (!pm.solid()) {
+    if (!model.shell.surface)
+      throwError(ErrorCode::kBadOptions,
+                 "a print model needs the surface level set: prepare with ShellOptions::keep_surface",
+                 "ShellOptions::keep_surface");
+    PrintBodyOptions pbo;
+    pbo.print = opt.print;
+    pbo.ground_z = r.contact.ground_z;
+    say("print model: outer perimeters and skins");
+    r.print_body = printBody(model.body, *model.shell.surface, pbo);
+    body = r.print_body.base;
+  }
+  auto evaluate = [&](const Structure& s) { return figureOf(body - removedMoments(s, pm), spec, r.target); };
+
+  r.input = figureOf(body, spec, r.target);
+  std::vector<double> tau;
+  DitherResult prev;
+  bool have_prev = false;
+  Structure best;
+  double best_energy = std::numeric_limits<double>::infinity();
+  StageFigure best_fig;
+  RefineHistory refine_history;  // skips a compound round an earlier iteration rejected
+  for (int it = 1; it <= opt.max_iterations; ++it) {
+    IterationRecord rec;
+    rec.iteration = it;
+    SolveInput in;
+    in.body = body;
+    in.grid = grid;
+    in.print = pm;
+    if (have_prev) {
+      in.free.assign(n, 1);
+      for (size_t c = 0; c < n; ++c) in.free[c] = prev.cavity[c] < 0;
+      in.fixed = prev.structure;
+      // Warm start; a cell at exactly 1/2 sits on a stationary point and would never move.
+      in.tau_init = tau;
+      for (double& t : in.tau_init)
+        if (t >= 0.5 - 1e-12) t = opt.tau_start;
+    }
+    rec.free_cells = have_prev ? size_t(std::count(in.free.begin(), in.free.end(), 1)) : n;
+    say("iteration " + std::to_string(it) + ": solving " + std::to_string(rec.free_cells) + " cells");
+    const SolveResult sr = solveContinuous(in, so);
+    rec.solve_seconds = sr.seconds;
+    rec.solver_iterations = sr.iterations;
+    r.solve_seconds += sr.seconds;
+    rec.continuous = evaluate(sr.structure);
+    tau = sr.tau;
+    std::vector<double> dtau = sr.tau;
+    if (have_prev)
+      for (size_t c = 0; c < n; ++c)
+        if (prev.cavity[c] >= 0) dtau[c] = 0.0;  // fixed cavity cells stay open
+    say("iteration " + std::to_string(it) + ": dithering");
+    // The first iteration also dithers naively (the paper's baseline, table 2): both dithers
+    // are serial region growing on the same tau, independent of each other, so they run side
+    // by side (the same results as one after the other).
+    DitherResult dr;
+    if (it == 1) {
+      DitherOptions nopt = dopt;
+      nopt.naive = true;
+      DitherResult nr;
+      tbb::parallel_invoke([&] { nr = dither(grid, dtau, nopt); },
+                           [&] { dr = dither(grid, dtau, dopt, nullptr); });
+      r.idealized = rec.continuous;
+      const size_t naive_snapped = snapSmallVoids(&nr.structure, tau_min, min_width);
+      r.naive = evaluate(nr.structure);
+      if (r.naive.energy < best_energy) {
+        best_energy = r.naive.energy;
+        best = std::move(nr.structure);  // nr is not used after this
+        best_fig = r.naive;
+        r.snapped_small_voids = naive_snapped;
+        r.used_naive = true;
+      }
+    } else {
+      dr = dither(grid, dtau, dopt, &prev);
+    }
+    size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
+    rec.dither_seconds = dr.seconds;
+    r.dither_seconds += dr.seconds;
+    rec.unrefined = evaluate(dr.structure);
+    if (opt.refine) {
+      say("iteration " + std::to_string(it) + ": refining");
+      RefineOptions ro;
+      ro.tau_min = tau_min;
+      ro.min_void_width = min_width;
+      ro.max_passes = opt.refine_max_passes;
+      ro.print = pm;
+      rec.refine = refine(body, spec, &dr, ro, &refine_history);  // also recomputes dr.cavity
+      rec.refined = true;
+      rec.refine_seconds = rec.refine.seconds;
+      r.refine_seconds += rec.refine.seconds;
+      // Refined boxes are kept meshable by refine itself; this only rounds what it left alone.
+      snapped += snapSmallVoids(&dr.structure, tau_min, min_width);
+    }
+    rec.dithered = evaluate(dr.structure);
+    rec.ghosts = dr.num_ghosts;
+    rec.cavities = dr.num_cavities;
+    rec.opened_faces = dr.num_opened_faces;
+    rec.refused = dr.num_refused;
+    rec.changed_cells = have_prev ? countChanged(dr.structure, prev.structure) : n;
+    // Prefer a dithered structure over the naive one on ties.
+    if (rec.dithered.energy <= best_energy) {
+      best_energy = rec.dithered.energy;
+      best = dr.structure;
+      best_fig = rec.dithered;
+      r.snapped_small_voids = snapped;
+      r.used_naive = false;
+    }
+    r.iterations.push_back(rec);
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "iteration %d: continuous %.4g mm, dithered %.4g mm, %zu cells changed",
+                  it, rec.continuous.distance_mm, rec.dithered.distance_mm, rec.changed_cells);
+    say(buf);
+    const bool unchanged = have_prev && rec.changed_cells == 0;
+    prev = std::move(dr);
+    have_prev = true;
+    if (unchanged) break;
+  }
+  refine_history = RefineHistory();  // its copies of the structure are not needed any more
+  if (isSpinGoal(opt.goal) && opt.refine) {
+    say("goal polish");
+    RefineOptions ro;
+    ro.tau_min = tau_min;
+    ro.min_void_width = min_width;
+    ro.max_passes = opt.refine_max_passes;
+    ro.print = pm;
+    r.polish = polishSpinGoal(body, spec, opt.spin_tol, ro, &best);
+    r.refine_seconds += r.polish.refine.seconds;
+    if (r.polish.kept) {
+      best_fig = evaluate(best);
+      r.used_naive = false;
+    }
+  }
+  r.structure = std::move(best);
+  r.dithered = best_fig;
+  r.support_free = isSupportFree(r.structure);
+  if (!r.support_free) throwError(ErrorCode::kInternal, "internal error: the carved structure is not support-free");
+  const Moments voids = voidMoments(r.structure);
+  r.solid_predicted = model.body - voids;
+  r.predicted = pm.solid() ? r.solid_predicted : body - removedMoments(r.structure, pm);
+  r.void_volume_mm3 = voids.v;
+  r.mass_saved = pm.solid() ? voids.v / model.body.v : 1.0 - r.predicted.v / body.v;
+  r.margin_mm = signedMargin(r.contact.hull, r.predicted.centreOfMass().head<2>());
+  r.goal_reached = opt.goal == Goal::kStand ? r.margin_mm >= opt.min_margin_mm : true;
+
+  say("meshing voids");
+  const auto t_mesh = Clock::now();
+  r.voids = meshVoids(r.structure, vopt);
+  r.mesh = model.outer;
+  r.mesh.append(r.voids.mesh);
+  r.measured = meshMoments(r.mesh);
+  r.com_difference_mm = (r.measured.centreOfMass() - r.solid_predicted.centreOfMass()).norm();
+  r.measured_margin_mm = signedMargin(r.contact.hull, r.measured.centreOfMass().head<2>());
+  if (isSpinGoal(opt.goal)) {
+    r.measured_spin = spinFigures(r.measured, r.spin_point, so.spin_axis);
+    // The mesh is solid: with sparse infill the print model's prediction is what spins.
+    const SpinGoalCheck check =
+        checkSpinGoal(pm.solid() ? r.measured_spin : r.dithered.spin, opt.spin_tol);
+    r.goal_reached = check.reached;
+    r.goal_message = check.message;
+  }
+  r.mesh_seconds = since(t_mesh);
+  r.total_seconds = since(t_total);
+  return r;
+}
+
+}  // namespace sfcarve

@@ -1,0 +1,201 @@
+// The carve loop (docs/method.md section 12): continuous solve <-> ghost dithering, then void
+// meshing. The outputs (one printable mesh, a .vdb of grids, a JSON report) are written by report.h.
+//
+// Iteration scheme (a deliberate, documented variant of the paper's compensation term):
+//   iteration 1: every carvable cell is a variable (uniform tau, start tau_start). The result is
+//     the "idealized" optimum (not printable); "naive" assigns tau_min to every ghost wall.
+//   dither: ghost cells are dithered (dither.h) with the memory of the previous cavities.
+//   iteration n > 1: cells inside a cavity are FIXED with their exact per-face walls (so the
+//     solve sees the exact contribution of already-dithered cells); every other cell is free
+//     again, warm-started from its previous tau. Fixed cavity cells enter the next dithering
+//     with tau = 0, so their cavities are kept and may grow.
+//   stop: when the dithered structure does not change, or after max_iterations.
+//   The printable result is the dithered structure of lowest energy over all iterations, and
+//   never worse than the naive one (the naive structure is printable too and is used, with a
+//   note, in the unlikely case it is better).
+//   Voids too small to mesh (box narrower than min_void_samples samples on some axis) are made
+//   solid before the energy of a dithered structure is evaluated, so every reported figure is
+//   that of the structure that is meshed.
+//   refine (refine.h, on by default): after dithering and snapping, a deterministic local search
+//   opens/closes faces, solidifies/hollows cells and thins walls while the exact energy
+//   decreases and the support rule holds; it keeps every box it touches at least min_void_samples
+//   wide (then snapping runs again and is a no-op on refined cells). The cavity bookkeeping for
+//   the next iteration is recomputed from the refined structure. So the "dithered" figure of
+//   table 2 is that of the dithered + refined structure (IterationRecord::unrefined keeps the
+//   figure before refining).
+#pragma once
+#include <algorithm>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/goals/objectives.h"
+#include "sfcarve/model/prepare.h"
+#include "sfcarve/print/print_body.h"
+#include "sfcarve/print/print_model.h"
+#include "sfcarve/print/print_settings.h"
+#include "sfcarve/optimize/refine.h"
+#include "sfcarve/goals/spin.h"
+#include "sfcarve/lattice/structure.h"
+#include "sfcarve/voids/voids.h"
+
+namespace sfcarve {
+
+// Void options with samples_per_cell 0: carve picks autoSamplesPerCell(tau_min) (voids.h).
+inline VoidMeshOptions autoVoidOptions() {
+  VoidMeshOptions v;
+  v.samples_per_cell = 0;
+  return v;
+}
+
+// Default spin weights (per mm^2 and dimensionless): large against w_spin = 1, so the com and
+// axis terms, which the goal check measures, dominate E_spin (see CarveOptions).
+constexpr double kDefaultWCom = 100.0;
+constexpr double kDefaultWAxis = 1000.0;
+
+struct CarveOptions {
+  Goal goal = Goal::kStand;
+  // Stand: xy, mm, in the input frame (prepare.h); default the contact centroid.
+  std::optional<Eigen::Vector2d> target;
+  double contact_eps_mm = 0.1;            // height band above the lowest z that touches ground
+  // Stand goal: reached only when the centre of mass is at least this far inside the support
+  // polygon, mm (a centre of mass 0.1 mm inside tips over on a real printed base).
+  double min_margin_mm = 1.0;
+  double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm
+  int max_iterations = 5;                 // carve iterations (solve + dither), >= 1
+  double tau_start = 0.45;                // solver start, lattice units, in (0, 0.5)
+  int solver_iterations = 200;            // Ceres iterations per solve
+  int num_threads = 1;                    // Ceres threads (TBB is set by the caller)
+  // Spin / yoyo (spin.h): the spin axis (2 = z for spin; 0 = x or 1 = y for yoyo), the spin
+  // point (mm, input frame; default defaultSpinPoint()), the weights of E_spin, E_com (1/mm^2) and
+  // E_axis (objectives.h) and the goal tolerances (checked on the written mesh's moments).
+  int spin_axis = 2;
+  std::optional<Eigen::Vector3d> spin_point;
+  double w_spin = 1.0, w_com = kDefaultWCom, w_axis = kDefaultWAxis;
+  SpinTolerance spin_tol;
+  double min_void_samples = 2.0;          // voids narrower than this many samples are rounded
+  VoidMeshOptions voids = autoVoidOptions();  // samples_per_cell 0 = autoSamplesPerCell()
+  bool refine = true;                     // post-dither refinement (refine.h); --no-refine
+  int refine_max_passes = 30;             // RefineOptions::max_passes
+  // How the model will be printed (print_model.h). infill_fraction 1 (default) = solid: the
+  // model of the paper, outputs as before. < 1: every moment, energy and reported prediction is
+  // that of the print as sliced (perimeters around every void, skins, sparse infill); the
+  // prepared model's shell should be >= minShellForPrintMm (the CLI raises it).
+  PrintSettings print;
+  std::vector<std::string> print_notes;   // adjustments made for the print model (report)
+  bool IsValid(std::string* error) const;
+};
+
+// The spin / yoyo "goal polish" (carve_spin.cc): the carve loop minimises
+// w_spin E_spin + w_com E_com + w_axis E_axis, so its best printable structure can trade a
+// little axis or com error for E_spin. When that structure misses HALF the goal tolerances
+// (predicted by the exact model), one more refine() runs on it with the goal terms alone,
+// normalised to the tolerances: w_spin = 0, w_com = 1 / (tol_mm / 2)^2 and
+// w_axis = 1 / (g sin(tol_deg / 2))^2, where g = (I_3 - I_2) / I_3 of the structure (the
+// relative gap between the two largest principal moments: a rotation of the principal frame by
+// theta gives E_axis ~ (g sin theta)^2). The polished structure is kept when its goal score
+// max(axis_deg / tol_deg, com_mm / tol_mm) is lower; CarveResult::dithered (table 2 and 3) is
+// then the figure of the polished structure.
+struct SpinPolish {
+  bool ran = false;       // the structure missed half the tolerances: refine ran
+  bool kept = false;      // ... and its result was kept
+  double w_com = 0.0, w_axis = 0.0;  // the normalised weights used
+  SpinFigures before, after;         // predicted figures before / after the polish
+  RefineResult refine;
+};
+
+// One row of the paper's table 2: distance (mm) from the target to the centre of mass, and
+// the Ceres-convention energy 0.5 |r|^2, for each stage.
+// Spin / yoyo: distance_mm is the distance of the com from the spin axis, and `spin` holds the
+// table-3 figures.
+struct StageFigure {
+  double distance_mm = 0.0;
+  double energy = 0.0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  SpinFigures spin;  // spin / yoyo only
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  size_t free_cells = 0;
+  StageFigure continuous;  // after the solve (idealized for iteration 1)
+  StageFigure dithered;    // after dithering (+ small-void snapping) and refining
+  StageFigure unrefined;   // after dithering (+ small-void snapping), before refining
+  bool refined = false;    // refine ran (CarveOptions::refine)
+  RefineResult refine;     // moves tried/accepted per kind, energies, seconds
+  int64_t ghosts = 0, cavities = 0, opened_faces = 0, refused = 0;
+  size_t changed_cells = 0;  // cells whose offsets differ from the previous dithered result
+  int solver_iterations = 0;
+  double solve_seconds = 0.0, dither_seconds = 0.0, refine_seconds = 0.0;
+};
+
+// Every position in CarveResult (contact, target, spin point, coms, moments, mesh, grids) is in
+// the model frame of the prepared model (prepare.h): add PrepareResult::origin_mm for the
+// input frame (report.h does).
+struct CarveResult {
+  ContactRegion contact;
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();    // stand target / spin point xy, mm
+  Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();  // spin / yoyo, world mm
+  std::vector<IterationRecord> iterations;
+  StageFigure input, idealized, naive, dithered;  // table 2 (dithered = the final result)
+  bool used_naive = false;       // the naive structure was better and is the result
+  Structure structure;           // the final printable structure
+  size_t snapped_small_voids = 0;
+  int samples_per_cell = 0;      // N used for the voids
+  bool support_free = false;     // isSupportFree(structure), checked independently
+  Moments predicted;             // exact model: body - hollow boxes, world mm (print model:
+                                 // uncarved print - removed moments, print_model.h)
+  PrintSettings print;           // options.print: what the prediction assumes (3MF carries it)
+  PrintModel print_model;        // the model used (solid unless options.print is sparse)
+  PrintBodyResult print_body;    // uncarved print (only when the model is not solid)
+  Moments solid_predicted;       // body - hollow boxes (= predicted when solid), world mm
+  double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon
+  // stand: margin >= CarveOptions::min_margin_mm; spin / yoyo:
+  // checkSpinGoal(measured_spin, spin_tol).reached (with a
+  // sparse-infill print model: of dithered.spin, the predicted print; the mesh is solid).
+  bool goal_reached = false;
+  std::string goal_message;      // why the goal was missed (empty when reached)
+  SpinFigures measured_spin;     // spin / yoyo: the figures of `measured`
+  SpinPolish polish;             // spin / yoyo: the goal polish of the best structure
+  VoidMeshResult voids;          // grid + inward void surfaces
+  TriMesh mesh;                  // outer surface + void surfaces: the printable mesh
+  Moments measured;              // moments of `mesh` (divergence theorem)
+  double com_difference_mm = 0.0;   // |solid_predicted com - measured com| (the mesh is solid)
+  double measured_margin_mm = 0.0;  // margin of the measured com
+  double void_volume_mm3 = 0.0;     // predicted
+  double mass_saved = 0.0;          // void volume / body volume (print model: printed volume
+                                    // saved / uncarved print volume)
+  double solve_seconds = 0.0, dither_seconds = 0.0, mesh_seconds = 0.0, total_seconds = 0.0;
+  double refine_seconds = 0.0;  // all refine() calls
+};
+
+using ProgressCallback = std::function<void(const std::string& message)>;
+
+// Runs the loop and the void meshing on a prepared model. Throws Error(kBadOptions).
+CarveResult carve(const PrepareResult& model, const CarveOptions& options,
+                  const ProgressCallback& progress = nullptr);
+
+// Runs the goal polish (see SpinPolish) on *s (support-free, refined with `spec`). `spec` is
+// the carve's spin / yoyo objective, `refine_options` those of the carve's refine calls (its
+// print model too); `body` the moments the carve scores against (the body, or the uncarved
+// print for sparse infill): the figures are those of body - removedMoments(*s, print).
+SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
+                          const SpinTolerance& tol, const RefineOptions& refine_options,
+                          Structure* s);
+
+// The spin / yoyo part of CarveOptions::IsValid (axis per goal, spin point, weights,
+// tolerances); true for the stand goal. carve_spin.cc.
+bool spinOptionsValid(const CarveOptions& options, std::string* error);
+
+// The "spin" object of the JSON report (spin / yoyo goals): axis, spin point, weights,
+// tolerances, the table-3 figures (spinFiguresJson) of input, idealized, naive and dithered
+// (predicted by the exact model) and measured on the written mesh, and the goal check.
+// carve_spin.cc.
+// Positions are shifted by `origin_mm` (model frame -> input frame).
+nlohmann::ordered_json spinReportJson(const CarveOptions& options, const CarveResult& result,
+                                      const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
+
+}  // namespace sfcarve

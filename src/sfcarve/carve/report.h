@@ -1,0 +1,28 @@
+// The outputs of `sfcarve carve` (carve.h): the JSON report and the three files written
+// together (printable mesh, .vdb of grids, report).
+#pragma once
+#include <string>
+
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/model/prepare.h"
+
+namespace sfcarve {
+
+// Output files of `sfcarve carve`.
+struct CarveOutputs {
+  std::string mesh_path, vdb_path, json_path;
+};
+// Writes DIR/NAME.{stl|obj|3mf}, DIR/NAME.vdb (grids shell, cells, voids) and DIR/NAME.json.
+// All three are written to temporary names first and renamed only when all are complete.
+// `report` is the JSON text (see carveReportJson).
+CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name,
+                               const PrepareResult& model, const CarveResult& result,
+                               const std::string& mesh_format, const std::string& report_json);
+
+// The JSON report (deterministic key order). `timings` false leaves out wall-clock fields
+// (used by determinism tests).
+std::string carveReportJson(const PrepareResult& model, const CarveOptions& options,
+                            const CarveResult& result, const std::string& input_path,
+                            bool timings = true);
+
+}  // namespace sfcarve

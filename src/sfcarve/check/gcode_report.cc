@@ -1,0 +1,87 @@
+// The JSON and text forms of a GcodeResult (see gcode.h).
+#include <cstdio>
+
+#include "sfcarve/core/format_text.h"
+#include "sfcarve/check/gcode.h"
+
+namespace sfcarve {
+namespace {
+
+nlohmann::json vec(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }
+nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+nlohmann::json mat(const Eigen::Matrix3d& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) j.push_back({m(r, 0), m(r, 1), m(r, 2)});
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json GcodeResult::toJson() const {
+  nlohmann::json j;
+  j["filament_mm"] = filament_mm;
+  j["filament_diameter_mm"] = filament_diameter_mm;
+  j["volume_mm3"] = volume_mm3;
+  j["centre_of_mass_mm"] = vec(centre_of_mass);
+  j["inertia_mm5"] = mat(inertia);
+  j["principal_moments_mm5"] = vec(principal_moments);
+  j["principal_axes"] = mat(principal_axes);
+  j["bounds_mm"] = {vec(lo), vec(hi)};
+  j["stats"] = {{"lines", stats.lines},
+                {"moves", stats.moves},
+                {"arcs", stats.arcs},
+                {"extrusions", stats.extrusions},
+                {"excluded_extrusions", stats.excluded_extrusions},
+                {"excluded_filament_mm", stats.excluded_filament_mm},
+                {"retractions", stats.retractions},
+                {"retracted_filament_mm", stats.retracted_filament_mm},
+                {"layers", stats.layers}};
+  nlohmann::json poly = nlohmann::json::array();
+  for (const auto& q : footprint) poly.push_back(vec(q));
+  j["first_layer"] = {{"nozzle_z_mm", first_layer_nozzle_z_mm},
+                      {"segments", first_layer_segments},
+                      {"footprint_mm", poly},
+                      {"footprint_area_mm2", footprint_area_mm2},
+                      {"footprint_centroid_mm", vec(footprint_centroid)}};
+  if (has_stand) j["stand"] = {{"margin_mm", margin_mm}, {"stands", stands},
+                               {"min_margin_mm", options.min_margin_mm}};
+  if (has_spin)
+    j["spin"] = {{"pointed_bottom", pointed},        {"spin_point_mm", vec(spin_point)},
+                 {"axis_angle_deg", axis_angle_deg}, {"com_offset_mm", com_offset_mm},
+                 {"e_spin", e_spin},                 {"e_axis", e_axis}};
+  j["passed"] = passed();
+  j["failures"] = failures;
+  return j;
+}
+
+std::string GcodeResult::summary() const {
+  std::string s;
+  s += formatText("filament: %.2f mm (%.6g mm^3 at %.3g mm diameter), %zu extrusions in %zu layers; "
+           "left out %zu extrusions (%.2f mm: skirt/brim/wipe/custom), %zu retractions\n",
+           filament_mm, volume_mm3, filament_diameter_mm, stats.extrusions, stats.layers,
+           stats.excluded_extrusions, stats.excluded_filament_mm, stats.retractions);
+  s += formatText("mass: centre of mass (%.4f, %.4f, %.4f) mm, principal moments %.6g %.6g %.6g mm^5\n",
+           centre_of_mass.x(), centre_of_mass.y(), centre_of_mass.z(), principal_moments.x(),
+           principal_moments.y(), principal_moments.z());
+  s += formatText("first layer: nozzle z %.3f mm, %zu extrusions, footprint %zu points, %.4g mm^2, "
+           "centroid (%.3f, %.3f)\n",
+           first_layer_nozzle_z_mm, first_layer_segments, footprint.size(), footprint_area_mm2,
+           footprint_centroid.x(), footprint_centroid.y());
+  if (has_stand)
+    s += formatText("stand: com (%.3f, %.3f), margin %.3f mm: %s\n", centre_of_mass.x(),
+             centre_of_mass.y(), margin_mm, stands ? "stands" : "FALLS");
+  if (has_spin)
+    s += formatText("spin: spin point (%.3f, %.3f)%s, axis %.3f deg from z, com offset %.4f mm, "
+             "E_spin %.5f, E_axis %.3g\n",
+             spin_point.x(), spin_point.y(), pointed ? " (pointed)" : "", axis_angle_deg,
+             com_offset_mm, e_spin, e_axis);
+  if (passed()) {
+    s += "verdict: PASS\n";
+  } else {
+    s += "verdict: FAIL\n";
+    for (const auto& f : failures) s += "  - " + f + "\n";
+  }
+  return s;
+}
+
+}  // namespace sfcarve

@@ -1,0 +1,71 @@
+// The first stages shared by `voxelize` and `carve`: read the model (mesh or .vdb level set),
+// build the shell level set and classify the lattice.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sfcarve/geometry/base_cut.h"
+#include "sfcarve/model/estimate.h"
+#include "sfcarve/lattice/lattice.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/core/moments.h"
+#include "sfcarve/model/shell.h"
+
+namespace sfcarve {
+
+struct PrepareOptions {
+  MeshReadOptions read;    // --up --scale --units (meshes and .vdb level sets alike)
+  std::string grid_name;   // --grid: level set to use from a .vdb input ("" = first)
+  ShellOptions shell;      // --voxel --shell
+  LatticeOptions lattice;  // --cell --alpha
+  double target_cells = 30000;  // used when lattice.cell_mm == 0
+  double min_auto_cell_mm = 0;  // the automatic cell is at least this, mm (0 = no bound)
+  BaseCutOptions base_cut;      // --base-cut: cut flat at lowest z + depth first (0 = none)
+  WorkLimits limits;       // --max-cells --max-voxels: refused before any allocation
+  bool IsValid(std::string* error) const;
+};
+
+// Frames. The "input frame" is that of the input file (after --units --scale --up), mm. A
+// model far from the origin is carved in a recentred "model frame": model = input - origin_mm,
+// where origin_mm is a round number of mm near the bounding-box centre (so the translation of
+// every input vertex is exact in double, and the same model shifted by a round amount carves
+// exactly alike). origin_mm is zero for a model within
+// kRecentreVoxels voxels of the origin, so such models carve exactly as without the recentring.
+// Every figure of PrepareResult and CarveResult (carve.h) is in the model frame; the outputs
+// (report.h: mesh, .vdb transforms, JSON) add origin_mm back.
+struct PrepareResult {
+  std::string name;           // input file stem, for output names
+  Eigen::Vector3d origin_mm = Eigen::Vector3d::Zero();  // input frame = model frame + this
+  TriMesh outer;              // outer surface, model frame mm (input mesh, or rebuilt)
+  bool outer_rebuilt = false;
+  Moments body;               // exact moments of `outer`
+  ShellResult shell;
+  LatticeResult lattice;
+  double cell_mm = 0.0;
+  std::vector<std::string> warnings;
+  bool base_cut_applied = false;  // base_cut holds the cut figures (its mesh is `outer`)
+  BaseCutResult base_cut;         // mesh left empty; see base_cut.h
+  double read_seconds = 0.0;
+};
+
+// A model whose bounding box reaches farther than this many voxels from the origin is
+// recentred (PrepareResult::origin_mm); float coordinates of the level set resolve ~1e-3
+// voxel there.
+constexpr double kRecentreVoxels = 16384;
+
+// The recentring translation of a model with bounds [lo, hi] (input frame, mm) and level-set
+// voxel `voxel_mm`: zero when the box lies within kRecentreVoxels voxels of the origin;
+// otherwise, per axis, c (the box centre) rounded to a multiple of p, the power of ten >= 1 mm
+// and >= 4 E (E the largest extent), or zero when |c| <= 4 p. vertex - origin is then exact.
+Eigen::Vector3d recentringOrigin(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                 double voxel_mm);
+
+using StageCallback = std::function<void(const std::string& stage, double seconds)>;
+
+// Throws Error(kBadInput) for unreadable/degenerate input and for a model with no carvable
+// cell (smaller than one cell after the shell); Error(kBadOptions) for bad options.
+PrepareResult prepare(const std::string& path, const PrepareOptions& options,
+                      const StageCallback& on_stage = nullptr);
+
+}  // namespace sfcarve
