@@ -10,17 +10,18 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "sfcarve/body.h"
-#include "sfcarve/carve.h"
-#include "sfcarve/error.h"
-#include "sfcarve/huge_pages.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/objectives.h"
-#include "sfcarve/report.h"
-#include "sfcarve/support.h"
-#include "sfcarve/topology.h"
-#include "sfcarve/verify.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/huge_pages.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/goals/objective.h"
+#include "sfcarve/goals/stand.h"
+#include "sfcarve/carve/report.h"
+#include "sfcarve/lattice/support.h"
+#include "sfcarve/geometry/topology.h"
+#include "sfcarve/check/verify.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -53,7 +54,9 @@ Carved carveFile(const fs::path& p, double cell, double min_margin_mm = 1.0) {
   Carved c;
   c.model = prepare(p.string(), po);
   CarveOptions co;
-  co.min_margin_mm = min_margin_mm;
+  StandGoal::Options so;
+  so.min_margin_mm = min_margin_mm;
+  co.goal = std::make_shared<StandGoal>(so);
   c.result = carve(c.model, co);
   return c;
 }
@@ -84,8 +87,7 @@ void checkPrintableAndStanding(const Carved& c, const std::string& what) {
   EXPECT_NEAR(r.dithered.distance_mm, d, 1e-9) << what;
   EXPECT_NEAR((r.dithered.com - carved.centreOfMass()).norm(), 0.0, 1e-9) << what;
   EXPECT_NEAR(r.dithered.energy, 0.5 * d * d, 1e-9 * (1 + d * d)) << what;
-  ObjectiveSpec spec;
-  spec.target = r.target;
+  const StandObjective spec(r.target);
   EXPECT_NEAR(energy(c.model.body, r.structure, spec), r.dithered.energy, 1e-9 * (1 + d * d)) << what;
   EXPECT_NEAR((r.predicted.centreOfMass() - carved.centreOfMass()).norm(), 0.0, 1e-9) << what;
   // It is no worse than the naive assignment or any iteration's dithered structure, and the
@@ -102,7 +104,7 @@ void checkPrintableAndStanding(const Carved& c, const std::string& what) {
 
 TEST(Carve, LeaningBlockStandsAfterCarving) {
   // This 20 mm block at cell 2 reaches +0.52 mm, short of the default 1 mm margin
-  // (CarveOptions::min_margin_mm): the goal is checked at 0.25 mm here.
+  // (StandGoal::min_margin_mm): the goal is checked at 0.25 mm here.
   const Carved c = carveFile(writeLean("lean", 22, 50), 2.0, 0.25);
   ASSERT_GT(c.model.lattice.grid->size(), 500u);
   EXPECT_TRUE(c.result.goal_reached);

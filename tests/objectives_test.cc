@@ -1,4 +1,4 @@
-#include "sfcarve/objectives.h"
+#include "sfcarve/goals/objective.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -9,10 +9,13 @@
 #include <memory>
 #include <random>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/mesh.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/core/mesh.h"
+#include "sfcarve/goals/spin.h"
+#include "sfcarve/goals/stand.h"
+#include "sfcarve/goals/yoyo.h"
 
 namespace sfcarve {
 namespace {
@@ -93,33 +96,19 @@ Problem makeProblem(int n, unsigned seed) {
   return pr;
 }
 
-ObjectiveSpec standSpec() {
-  ObjectiveSpec s;
-  s.goal = Goal::kStand;
-  s.target = Eigen::Vector2d(16.0, -6.5);
-  return s;
+std::shared_ptr<const StandObjective> standSpec() {
+  return std::make_shared<StandObjective>(Eigen::Vector2d(16.0, -6.5));
 }
 
-ObjectiveSpec spinSpec() {
-  ObjectiveSpec s;
-  s.goal = Goal::kSpin;
-  s.spin_point = Eigen::Vector3d(16.0, -7.0, 2.0);
-  s.w_spin = 1.3;
-  s.w_com = 0.7;
-  s.w_axis = 2.1;
-  return s;
+std::shared_ptr<const SpinObjective> spinSpec() {
+  return std::make_shared<SpinObjective>("spin", Eigen::Vector3d(16.0, -7.0, 2.0), 2,
+                                         SpinWeights{1.3, 0.7, 2.1});
 }
 
 // Yo-yo about world x (axis 0) or y (axis 1).
-ObjectiveSpec yoyoSpec(int axis) {
-  ObjectiveSpec s;
-  s.goal = Goal::kYoyo;
-  s.spin_axis = axis;
-  s.spin_point = Eigen::Vector3d(15.5, -6.0, 4.0);
-  s.w_spin = 0.9;
-  s.w_com = 1.6;
-  s.w_axis = 2.7;
-  return s;
+std::shared_ptr<const SpinObjective> yoyoSpec(int axis) {
+  return std::make_shared<SpinObjective>("yoyo", Eigen::Vector3d(15.5, -6.0, 4.0), axis,
+                                         SpinWeights{0.9, 1.6, 2.7});
 }
 
 // Moments of the carved object computed independently through integrals.
@@ -129,13 +118,13 @@ Moments carved(const Problem& pr, const std::vector<double>& tau) {
   return m;
 }
 
-void checkAgainstMoments(const ObjectiveSpec& spec) {
+void checkAgainstMoments(const ObjectivePtr& spec) {
   const Problem pr = makeProblem(3, 11);
   const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
-  ASSERT_EQ(obj.numResiduals(), numResiduals(spec.goal));
+  ASSERT_EQ(obj.numResiduals(), spec->numResiduals());
   Eigen::VectorXd r(obj.numResiduals());
   ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), nullptr));
-  const Eigen::VectorXd ref = residualsFromMoments(carved(pr, pr.tau), spec);
+  const Eigen::VectorXd ref = residualsFromMoments(carved(pr, pr.tau), *spec);
   EXPECT_LT((r - ref).norm(), 1e-9 * std::max(1.0, ref.norm()))
       << r.transpose() << " vs " << ref.transpose();
   EXPECT_LT(relErr(obj.moments(pr.tau.data()), carved(pr, pr.tau)), 1e-11);
@@ -146,7 +135,7 @@ void checkAgainstMoments(const ObjectiveSpec& spec) {
 TEST(Objectives, BlockedSumsAreThreadIndependent) {
   const Problem pr = makeProblem(22, 3);  // 10,648 cells: 3 blocks
   ASSERT_GT(pr.cells.size(), 2 * UniformTauObjective::kEvalBlock);
-  for (const ObjectiveSpec& spec : {standSpec(), spinSpec()}) {
+  for (const ObjectivePtr& spec : {ObjectivePtr(standSpec()), ObjectivePtr(spinSpec())}) {
     UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
     const int m = obj.numResiduals();
     const size_t n = obj.numCells();
@@ -179,7 +168,7 @@ TEST(Objectives, BlockedSumsAreThreadIndependent) {
 // pointer are left alone.
 TEST(Objectives, CeresBlockLayoutMatchesContiguous) {
   const Problem pr = makeProblem(5, 7);  // 125 cells: the last block is short for B = 8, 16
-  for (const ObjectiveSpec& spec : {standSpec(), spinSpec()}) {
+  for (const ObjectivePtr& spec : {ObjectivePtr(standSpec()), ObjectivePtr(spinSpec())}) {
     UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
     obj.setSumBlock(0);
     const size_t k = size_t(obj.numResiduals()), n = obj.numCells();
@@ -223,7 +212,7 @@ TEST(Objectives, YoyoResidualsMatchMoments) {
   checkAgainstMoments(yoyoSpec(1));
 }
 
-void checkJacobian(const ObjectiveSpec& spec) {
+void checkJacobian(const ObjectivePtr& spec) {
   const Problem pr = makeProblem(3, 5);
   const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
   const int m = obj.numResiduals();
@@ -296,7 +285,8 @@ TEST(Objectives, StandJacobianIsZeroForSolidCells) {
 TEST(Objectives, SpinEnergyIsWeightedSumOfPaperTerms) {
   const Problem pr = makeProblem(3, 9);
   const Moments m = carved(pr, pr.tau);
-  const ObjectiveSpec spec = spinSpec();
+  const auto spec = spinSpec();
+  const SpinWeights& w = spec->weights();
   // Independent: principal moments of the xy block (eigen-solve), com, axis terms.
   const Eigen::Matrix3d inertia = m.inertia();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(inertia.topLeftCorner<2, 2>());
@@ -304,21 +294,22 @@ TEST(Objectives, SpinEnergyIsWeightedSumOfPaperTerms) {
   const double e_spin = (es.eigenvalues().squaredNorm()) / (ic * ic);
   const Eigen::Vector3d c = m.centreOfMass();
   const double e_com =
-      std::pow(c.x() - spec.spin_point.x(), 2) + std::pow(c.y() - spec.spin_point.y(), 2);
+      std::pow(c.x() - spec->spinPoint().x(), 2) + std::pow(c.y() - spec->spinPoint().y(), 2);
   const double e_axis = (std::pow(inertia(0, 2), 2) + std::pow(inertia(1, 2), 2)) / (ic * ic);
-  const double expect = 0.5 * (spec.w_spin * e_spin + spec.w_com * e_com + spec.w_axis * e_axis);
-  EXPECT_NEAR(energy(m, spec), expect, 1e-10 * expect);
+  const double expect = 0.5 * (w.w_spin * e_spin + w.w_com * e_com + w.w_axis * e_axis);
+  EXPECT_NEAR(energy(m, *spec), expect, 1e-10 * expect);
 }
 
-// Yo-yo: the spin terms with the axes permuted, written out per axis (not through SpinAxes).
+// Yo-yo: the spin terms with the axes permuted, written out per axis.
 TEST(Objectives, YoyoEnergyIsWeightedSumOfPermutedTerms) {
   const Problem pr = makeProblem(3, 13);
   const Moments m = carved(pr, pr.tau);
   const Eigen::Matrix3d I = m.inertia();
   const Eigen::Vector3d c = m.centreOfMass();
   for (int axis : {0, 1}) {
-    const ObjectiveSpec spec = yoyoSpec(axis);
-    const Eigen::Vector3d d = c - spec.spin_point;
+    const auto spec = yoyoSpec(axis);
+    const SpinWeights& w = spec->weights();
+    const Eigen::Vector3d d = c - spec->spinPoint();
     double e_spin, e_com, e_axis;
     if (axis == 0) {  // about x: the (y, z) block, com offset in y and z
       e_spin = (I(1, 1) * I(1, 1) + I(2, 2) * I(2, 2) + 2 * I(1, 2) * I(1, 2)) / (I(0, 0) * I(0, 0));
@@ -329,8 +320,8 @@ TEST(Objectives, YoyoEnergyIsWeightedSumOfPermutedTerms) {
       e_com = d.z() * d.z() + d.x() * d.x();
       e_axis = (I(1, 0) * I(1, 0) + I(1, 2) * I(1, 2)) / (I(1, 1) * I(1, 1));
     }
-    const double expect = 0.5 * (spec.w_spin * e_spin + spec.w_com * e_com + spec.w_axis * e_axis);
-    EXPECT_NEAR(energy(m, spec), expect, 1e-10 * expect) << "axis " << axis;
+    const double expect = 0.5 * (w.w_spin * e_spin + w.w_com * e_com + w.w_axis * e_axis);
+    EXPECT_NEAR(energy(m, *spec), expect, 1e-10 * expect) << "axis " << axis;
   }
 }
 
@@ -372,13 +363,7 @@ TEST(Objectives, SpinClosedFormEqualsEigenForm) {
     const Eigen::Vector3d c(u(rng) * 10, u(rng) * 10, u(rng) * 10);
     const Moments m = momentsWithInertia(5000.0, c, I);
     for (int axis = 0; axis < 3; ++axis) {
-      ObjectiveSpec spec;
-      spec.goal = axis == 2 ? Goal::kSpin : Goal::kYoyo;
-      spec.spin_axis = axis;
-      spec.spin_point = c;
-      spec.w_spin = 1.0;
-      spec.w_com = 0.0;
-      spec.w_axis = 0.0;
+      const SpinObjective spec(axis == 2 ? "spin" : "yoyo", c, axis, SpinWeights{1.0, 0.0, 0.0});
       const Eigen::VectorXd r = residualsFromMoments(m, spec);
       const double closed = r.head<3>().squaredNorm();
       // (1) Rotate about the spin axis so that the block across it is diagonal.
@@ -402,8 +387,7 @@ TEST(Objectives, SpinClosedFormEqualsEigenForm) {
       const Eigen::VectorXd rp = residualsFromMoments(momentsWithInertia(5000.0, c, P), spec);
       const double expect = (pm[b] * pm[b] + pm[cc] * pm[cc]) / (pm[axis] * pm[axis]);
       EXPECT_NEAR(rp.head<3>().squaredNorm(), expect, 1e-10 * expect);
-      ObjectiveSpec with_axis = spec;
-      with_axis.w_axis = 1.0;
+      const SpinObjective with_axis(spec.name(), c, axis, SpinWeights{1.0, 0.0, 1.0});
       const Eigen::VectorXd ra = residualsFromMoments(momentsWithInertia(5000.0, c, P), with_axis);
       EXPECT_NEAR(ra.tail<2>().norm(), 0.0, 1e-9);  // E_axis = 0: the spin axis is principal
       // ... while the random frame is not (E_axis > 0 there).
@@ -421,42 +405,71 @@ TEST(Objectives, EnergyOfStructure) {
   ASSERT_EQ(grid->cells, pr.cells);
   Structure s = Structure::uniform(grid, 0.5);
   for (size_t i = 0; i < pr.tau.size(); ++i) s.setUniform(i, pr.tau[i]);
-  for (const ObjectiveSpec& spec : {standSpec(), spinSpec()}) {
+  for (const ObjectivePtr& spec : {ObjectivePtr(standSpec()), ObjectivePtr(spinSpec())}) {
     const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
     Eigen::VectorXd r(obj.numResiduals());
     ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), nullptr));
-    const double e = energy(pr.body, s, spec);
+    const double e = energy(pr.body, s, *spec);
     EXPECT_NEAR(e, 0.5 * r.squaredNorm(), 1e-9 * std::max(1.0, e));
   }
   // Stand energy is half the squared com distance.
   const Moments m = carved(pr, pr.tau);
-  const double d = comDistance(m, standSpec().target);
-  EXPECT_NEAR(energy(pr.body, s, standSpec()), 0.5 * d * d, 1e-9 * std::max(1.0, d * d));
+  const double d = comDistance(m, standSpec()->target());
+  EXPECT_NEAR(energy(pr.body, s, *standSpec()), 0.5 * d * d, 1e-9 * std::max(1.0, d * d));
 }
 
-TEST(Objectives, OptionsValidation) {
+TEST(Objectives, GoalOptionsValidation) {
   std::string why;
-  EXPECT_TRUE(standSpec().IsValid(&why)) << why;
-  EXPECT_TRUE(spinSpec().IsValid(&why)) << why;
-  ObjectiveSpec bad = spinSpec();
-  bad.w_com = -1.0;
-  EXPECT_FALSE(bad.IsValid(&why));
-  EXPECT_FALSE(why.empty());
-  bad = spinSpec();
-  bad.w_spin = bad.w_com = bad.w_axis = 0.0;
-  EXPECT_FALSE(bad.IsValid(&why));
-  bad = spinSpec();
-  bad.spin_axis = 0;  // a top spins about z
-  EXPECT_FALSE(bad.IsValid(&why));
-  bad = yoyoSpec(0);
-  EXPECT_TRUE(bad.IsValid(&why)) << why;
-  bad.spin_axis = 2;  // a yo-yo spins about x or y
-  EXPECT_FALSE(bad.IsValid(&why));
-  bad = standSpec();
-  bad.target.x() = std::nan("");
-  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_TRUE(StandGoal().IsValid(&why)) << why;
+  EXPECT_TRUE(SpinGoal().IsValid(&why)) << why;
+  EXPECT_TRUE(YoyoGoal(0).IsValid(&why)) << why;
+  SpinningGoal::Options o;
+  o.weights.w_com = -1.0;
+  EXPECT_FALSE(SpinGoal(o).IsValid(&why));
+  EXPECT_NE(why.find("SpinWeights::w_com"), std::string::npos) << why;
+  o = SpinningGoal::Options();
+  o.weights = SpinWeights{0.0, 0.0, 0.0};
+  EXPECT_FALSE(SpinGoal(o).IsValid(&why));
+  o = SpinningGoal::Options();
+  o.spin_point = Eigen::Vector3d(0.0, std::nan(""), 0.0);
+  EXPECT_FALSE(YoyoGoal(1, o).IsValid(&why));
+  EXPECT_FALSE(YoyoGoal(2).IsValid(&why));  // a yo-yo spins about x or y
+  EXPECT_NE(why.find("YoyoGoal::axis"), std::string::npos) << why;
+  StandGoal::Options s;
+  s.target = Eigen::Vector2d(std::nan(""), 0.0);
+  EXPECT_FALSE(StandGoal(s).IsValid(&why));
+  s = StandGoal::Options();
+  s.min_margin_mm = -1.0;
+  EXPECT_FALSE(StandGoal(s).IsValid(&why));
+  EXPECT_NE(why.find("StandGoal::min_margin_mm"), std::string::npos) << why;
   const Problem pr = makeProblem(2, 1);
-  EXPECT_THROW(UniformTauObjective(bad, pr.geom, pr.body, pr.cells), Error);
+  EXPECT_THROW(UniformTauObjective(nullptr, pr.geom, pr.body, pr.cells), Error);
+}
+
+// A goal resolves its defaults on the model: the stand target is the contact centroid, the
+// top's spin point the contact centre at ground height, and a given point is moved from the
+// input frame into the model frame.
+TEST(Objectives, GoalsResolveTheirDefaultsOnTheModel) {
+  TriMesh box;  // any mesh: only the yo-yo reads it (its bounding box)
+  box.vertices = {{0, 0, 0}, {10, 0, 0}, {0, 20, 0}, {0, 0, 30}};
+  box.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  GoalModel gm;
+  gm.outer = &box;
+  gm.contact.centroid = Eigen::Vector2d(3.0, 4.0);
+  gm.contact.ground_z = 0.0;
+  gm.contact.hull = {{0, 0}, {10, 0}, {0, 20}};
+  gm.origin_mm = Eigen::Vector3d(100.0, 200.0, 0.0);
+  const ObjectivePtr stand = StandGoal().resolve(gm);
+  EXPECT_EQ(stand->name(), "stand");
+  EXPECT_NEAR((stand->anchor().head<2>() - Eigen::Vector2d(3.0, 4.0)).norm(), 0.0, 1e-12);
+  StandGoal::Options s;
+  s.target = Eigen::Vector2d(101.0, 202.0);  // input frame
+  EXPECT_NEAR((StandGoal(s).resolve(gm)->anchor().head<2>() - Eigen::Vector2d(1.0, 2.0)).norm(),
+              0.0, 1e-12);
+  const ObjectivePtr yoyo = YoyoGoal(1).resolve(gm);
+  EXPECT_EQ(yoyo->name(), "yoyo");
+  EXPECT_NEAR((yoyo->anchor() - Eigen::Vector3d(5.0, 10.0, 15.0)).norm(), 0.0, 1e-12);
+  EXPECT_EQ(dynamic_cast<const SpinObjective&>(*yoyo).axis(), 1);
 }
 
 TEST(Objectives, DegenerateVolumeIsReported) {
@@ -471,7 +484,7 @@ TEST(Objectives, DegenerateVolumeIsReported) {
   std::vector<double> tau(obj.numCells(), 0.0);
   Eigen::VectorXd r(2);
   EXPECT_FALSE(obj.Evaluate(tau.data(), r.data(), nullptr));
-  EXPECT_THROW(residualsFromMoments(Moments{}, standSpec()), Error);
+  EXPECT_THROW(residualsFromMoments(Moments{}, *standSpec()), Error);
 }
 
 }  // namespace

@@ -8,10 +8,12 @@
 #include <fstream>
 #include <random>
 
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/objectives.h"
-#include "sfcarve/print_model.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/goals/objective.h"
+#include "sfcarve/goals/spin_objective.h"
+#include "sfcarve/goals/stand.h"
+#include "sfcarve/print/print_model.h"
 
 namespace sfcarve {
 namespace {
@@ -356,11 +358,11 @@ TEST(PrintModel, ObjectiveJacobianMatchesFiniteDifferences) {
   for (auto& t : tau) t = u(rng);
   tau[0] = pm.wall_lat + 0.01;
   tau[1] = pm.wall_lat - 0.01;
-  for (Goal goal : {Goal::kStand, Goal::kSpin}) {
-    ObjectiveSpec spec;
-    spec.goal = goal;
-    spec.target = Eigen::Vector2d(1.0, 2.0);
-    spec.spin_point = Eigen::Vector3d(1.0, 2.0, -3.0);
+  const ObjectivePtr goals[] = {
+      std::make_shared<StandObjective>(Eigen::Vector2d(1.0, 2.0)),
+      std::make_shared<SpinObjective>("spin", Eigen::Vector3d(1.0, 2.0, -3.0), 2,
+                                      SpinWeights{1.0, 1.0, 1.0})};
+  for (const ObjectivePtr& spec : goals) {
     const UniformTauObjective obj(spec, g, base, cells, pm);
     const int m = obj.numResiduals();
     std::vector<double> r(m), jac(size_t(m) * cells.size());
@@ -381,7 +383,7 @@ TEST(PrintModel, ObjectiveJacobianMatchesFiniteDifferences) {
       for (int k = 0; k < m; ++k) {
         const double fd = (rp[size_t(k)] - rm[size_t(k)]) / (2 * h);
         EXPECT_NEAR(jac[i * size_t(m) + size_t(k)], fd, 1e-5 * std::max(1.0, std::abs(fd)))
-            << "goal " << int(goal) << " cell " << i << " residual " << k;
+            << "goal " << spec->name() << " cell " << i << " residual " << k;
       }
     }
   }
@@ -416,13 +418,14 @@ TEST(PrintModel, SolidInfillReproducesTheSolidModelExactly) {
     EXPECT_TRUE(x.pp == y.pp);
   }
   const Moments body = boxMoments(g, Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(4, 4, 3));
-  ObjectiveSpec spec;
-  spec.target = Eigen::Vector2d(0.5, 0.5);
-  EXPECT_EQ(energy(body, s, spec), energy(body, s, spec, pm));
+  const ObjectivePtr stand = std::make_shared<StandObjective>(Eigen::Vector2d(0.5, 0.5));
+  EXPECT_EQ(energy(body, s, *stand), energy(body, s, *stand, pm));
   std::vector<double> tau(grid->size());
   for (auto& t : tau) t = u(rng);
-  for (Goal goal : {Goal::kStand, Goal::kSpin}) {
-    spec.goal = goal;
+  const ObjectivePtr goals[] = {stand, std::make_shared<SpinObjective>(
+                                           "spin", Eigen::Vector3d::Zero(), 2,
+                                           SpinWeights{1.0, 1.0, 1.0})};
+  for (const ObjectivePtr& spec : goals) {
     const UniformTauObjective o1(spec, g, body, grid->cells), o2(spec, g, body, grid->cells, pm);
     const int m = o1.numResiduals();
     std::vector<double> r1(m), r2(m), j1(m * tau.size()), j2(m * tau.size());

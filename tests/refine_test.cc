@@ -1,7 +1,7 @@
 // Tests of the post-dither refinement. Support is judged by the independent full checker
 // isSupportFree(); energies by objectives.h on the whole structure (not refine's incremental
 // sums); the hand-built cases derive the expected move from geometry, not from refine.
-#include "sfcarve/refine.h"
+#include "sfcarve/optimize/refine.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -13,10 +13,12 @@
 #include <random>
 #include <vector>
 
-#include "sfcarve/dither.h"
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/support.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/lattice/support.h"
+#include "sfcarve/goals/spin_objective.h"
+#include "sfcarve/goals/stand.h"
 #include "test_grids.h"
 
 namespace sfcarve {
@@ -61,12 +63,7 @@ RefineOptions opts() {
   return o;
 }
 
-ObjectiveSpec standAt(const Eigen::Vector2d& target) {
-  ObjectiveSpec s;
-  s.goal = Goal::kStand;
-  s.target = target;
-  return s;
-}
+StandObjective standAt(const Eigen::Vector2d& target) { return StandObjective(target); }
 
 // A dithered random structure on randomGrid(n, shape) and a body with extra mass on top (one
 // draw from *rng for its height), for the randomized refine tests.
@@ -91,19 +88,19 @@ DitheredCase ditheredCase(std::mt19937* rng, int n, int shape) {
 
 // goal 0: stand at a random target within 4 mm of the centre of mass `com`; goal 1: spin about
 // a random point about 5 mm below it.
-ObjectiveSpec randomGoalSpec(int goal, const Eigen::Vector3d& com, std::mt19937* rng) {
+ObjectivePtr randomGoalSpec(int goal, const Eigen::Vector3d& com, std::mt19937* rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   // The draws as the tests made them inline (same expressions, same order of evaluation).
-  if (goal == 0) return standAt(com.head<2>() + Eigen::Vector2d(4 * u(*rng), 4 * u(*rng)));
-  ObjectiveSpec spec;
-  spec.goal = Goal::kSpin;
-  spec.spin_point = com + Eigen::Vector3d(u(*rng), u(*rng), -5.0);
-  return spec;
+  if (goal == 0)
+    return std::make_shared<StandObjective>(com.head<2>() +
+                                            Eigen::Vector2d(4 * u(*rng), 4 * u(*rng)));
+  const Eigen::Vector3d spin_point = com + Eigen::Vector3d(u(*rng), u(*rng), -5.0);
+  return std::make_shared<SpinObjective>("spin", spin_point, 2, SpinWeights{1.0, 1.0, 1.0});
 }
 
 // refine() with TBB limited to `threads`.
 template <class S>
-RefineResult refineWithThreads(int threads, const Moments& body, const ObjectiveSpec& spec, S* s,
+RefineResult refineWithThreads(int threads, const Moments& body, const Objective& spec, S* s,
                                const RefineOptions& o) {
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, threads);
   return refine(body, spec, s, o);
@@ -310,7 +307,7 @@ TEST(Refine, CompoundSwapOfHoldersIsTakenWhereSingleMovesAreStuck) {
   ASSERT_TRUE(isSupportFree(s));
   const Eigen::Vector3d com = (body - voidMoments(s)).centreOfMass();
   ASSERT_LT((q - com).head<2>().dot(w), 0.0) << "premise: com beyond q";
-  const ObjectiveSpec spec = standAt(com.head<2>() + 3.0 * w);
+  const StandObjective spec = standAt(com.head<2>() + 3.0 * w);
   Structure open_f1 = s, closed_f0 = s, swapped = s;
   open_f1.off[c00][3] = open_f1.off[c01][2] = 0.0;
   closed_f0.off[c00][1] = closed_f0.off[c10][0] = kTauMin;
@@ -361,7 +358,8 @@ TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
     const Eigen::Vector3d com = body.centreOfMass();
     for (const int goal : {0, 1}) {
       SCOPED_TRACE(::testing::Message() << "seed " << seed << " goal " << goal);
-      const ObjectiveSpec spec = randomGoalSpec(goal, com, &rng);
+      const ObjectivePtr spec_ptr = randomGoalSpec(goal, com, &rng);
+      const Objective& spec = *spec_ptr;
       RefineOptions o = opts();
       o.min_void_width = 0.9;  // capped at 1 - 2 tau_min: every touched box is >= 0.8 wide
       DitherResult d = dithered;
@@ -434,7 +432,8 @@ TEST(Refine, LocalPassesMatchFullRescans) {
     const Eigen::Vector3d com = body.centreOfMass();
     for (const int goal : {0, 1}) {
       SCOPED_TRACE(::testing::Message() << "seed " << seed << " goal " << goal);
-      const ObjectiveSpec spec = randomGoalSpec(goal, com, &rng);
+      const ObjectivePtr spec_ptr = randomGoalSpec(goal, com, &rng);
+      const Objective& spec = *spec_ptr;
       RefineOptions full = opts();
       full.local_passes = false;
       RefineOptions local = opts();
@@ -481,8 +480,10 @@ TEST(Refine, HistorySkipsOnlyRepeatedRejectedRounds) {
     const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
     const Structure& input = dc.dithered.structure;
     const Eigen::Vector3d com = dc.body.centreOfMass();
-    const ObjectiveSpec spec = randomGoalSpec(0, com, &rng);
-    const ObjectiveSpec other = randomGoalSpec(0, com, &rng);
+    const ObjectivePtr spec_ptr = randomGoalSpec(0, com, &rng);
+    const Objective& spec = *spec_ptr;
+    const ObjectivePtr other_ptr = randomGoalSpec(0, com, &rng);
+    const Objective& other = *other_ptr;
     SCOPED_TRACE(::testing::Message() << "seed " << seed);
     const RefineOptions o = opts();
     Structure plain = input, plain_other = input;

@@ -1,4 +1,4 @@
-#include "sfcarve/solve.h"
+#include "sfcarve/optimize/solve.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -7,11 +7,22 @@
 #include <memory>
 #include <random>
 
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/goals/spin_objective.h"
+#include "sfcarve/goals/stand.h"
 
 namespace sfcarve {
 namespace {
+
+ObjectivePtr standAt(const Eigen::Vector2d& target) {
+  return std::make_shared<StandObjective>(target);
+}
+
+// The stand target of options whose objective is a StandObjective.
+Eigen::Vector2d targetOf(const SolveOptions& o) {
+  return dynamic_cast<const StandObjective&>(*o.objective).target();
+}
 
 // A hand-built n^3 block of carvable cells inside a larger lattice-box body (margin cells of
 // solid on each side, more on the +u1 side so the solid is not symmetric).
@@ -68,12 +79,12 @@ TEST(Solve, StandReachesTarget) {
   SolveInput in = inputOf(f);
   SolveOptions opt;
   const Eigen::Vector2d solid_com = xy(f.body.centreOfMass());
-  opt.target = solid_com + Eigen::Vector2d(0.6, -0.4);
+  opt.objective = standAt(solid_com + Eigen::Vector2d(0.6, -0.4));
   const SolveResult r = solveContinuous(in, opt);
   ASSERT_EQ(r.tau.size(), f.grid->size());
   expectInBounds(r);
   const Eigen::Vector3d com = independentCom(f, r.structure);
-  const double d = (xy(com) - opt.target).norm();
+  const double d = (xy(com) - targetOf(opt)).norm();
   EXPECT_LT(d, 1e-5) << r.brief_report;
   EXPECT_NEAR(r.distance_mm, d, 1e-9);
   EXPECT_LT((r.com - com).norm(), 1e-9);
@@ -83,7 +94,7 @@ TEST(Solve, StandReachesTarget) {
   // Initial cost: the solid-start objective at tau_start everywhere, computed independently.
   Structure start = Structure::uniform(f.grid, opt.tau_start);
   const Eigen::Vector3d c0 = independentCom(f, start);
-  EXPECT_NEAR(r.initial_cost, 0.5 * (xy(c0) - opt.target).squaredNorm(), 1e-9);
+  EXPECT_NEAR(r.initial_cost, 0.5 * (xy(c0) - targetOf(opt)).squaredNorm(), 1e-9);
   EXPECT_GT(r.iterations, 0);
   EXPECT_EQ(r.num_free, f.grid->size());
   // Carving happened: some cell is well below its start.
@@ -112,7 +123,7 @@ TEST(Solve, FixedCellsContributeExactly) {
   for (size_t c = 0; c < n; ++c)
     if (in.free[c]) in.fixed.off[c].fill(0.01);
   SolveOptions opt;
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(-0.08, 0.06);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(-0.08, 0.06));
   const SolveResult r = solveContinuous(in, opt);
   expectInBounds(r);
   EXPECT_EQ(r.num_free, n - num_fixed);
@@ -128,7 +139,7 @@ TEST(Solve, FixedCellsContributeExactly) {
   }
   const Eigen::Vector3d com = independentCom(f, r.structure);
   EXPECT_LT((r.com - com).norm(), 1e-9);
-  EXPECT_LT((xy(com) - opt.target).norm(), 1e-5) << r.brief_report;
+  EXPECT_LT((xy(com) - targetOf(opt)).norm(), 1e-5) << r.brief_report;
 
   // Dropping the fixed voids changes the answer (they are really used).
   SolveInput solid_fixed = in;
@@ -150,7 +161,7 @@ TEST(Solve, SolidStartIsStationary) {
   SolveInput in = inputOf(f);
   in.tau_init.assign(f.grid->size(), 0.5);
   SolveOptions opt;
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1.0, 0.0);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(1.0, 0.0));
   const SolveResult r = solveContinuous(in, opt);
   // Zero gradient at tau = 1/2: Ceres stops at once and nothing is carved.
   for (double t : r.tau) EXPECT_EQ(t, 0.5);
@@ -169,7 +180,7 @@ TEST(Solve, UnreachableTargetIsBestEffort) {
   const Fixture f = makeFixture(8);
   SolveInput in = inputOf(f);
   SolveOptions opt;
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0));
   const SolveResult r = solveContinuous(in, opt);
   expectInBounds(r);
   EXPECT_GT(r.distance_mm, 900.0);
@@ -178,7 +189,7 @@ TEST(Solve, UnreachableTargetIsBestEffort) {
   EXPECT_LT((r.com - com).norm(), 1e-9);
   // Best effort: the com moved toward the target compared with the start.
   Structure start = Structure::uniform(f.grid, opt.tau_start);
-  const double d0 = (xy(independentCom(f, start)) - opt.target).norm();
+  const double d0 = (xy(independentCom(f, start)) - targetOf(opt)).norm();
   EXPECT_LT(r.distance_mm, d0 - 0.1);
   // A bounded optimum (KKT): the projected gradient vanishes (it is ~1 at the start, where
   // every cell has a gradient of order 6 D w^2 |c_i - c| r / V).
@@ -191,7 +202,7 @@ TEST(Solve, ThreadCountDoesNotChangeTau) {
   const Fixture f = makeFixture(10);
   SolveInput in = inputOf(f);
   SolveOptions opt;
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.7, 1.1);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(0.7, 1.1));
   opt.num_threads = 1;
   const SolveResult a = solveContinuous(in, opt);
   opt.num_threads = 2;
@@ -217,7 +228,7 @@ TEST(Solve, GroupedParameterBlocksReachTheSameOptimum) {
   for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0.6, -0.4), Eigen::Vector2d(2.0, 0.3)}) {
     SolveOptions opt;
     opt.method = SolveMethod::kCeres;
-    opt.target = xy(f.body.centreOfMass()) + shift;
+    opt.objective = standAt(xy(f.body.centreOfMass()) + shift);
     opt.ceres_identity_preconditioner = true;
     opt.ceres_block_cells = 1;
     const SolveResult one = solveContinuous(in, opt);
@@ -255,13 +266,13 @@ TEST(Solve, GroupedParameterBlocksReachTheSameOptimum) {
 // spin point set here) and checks that the energy fell and that final_cost is the spin energy
 // of the returned structure, computed independently.
 SolveResult expectSpinEnergyFalls(const Fixture& f, SolveOptions* opt) {
-  opt->goal = Goal::kSpin;
   const Eigen::Vector3d c = f.body.centreOfMass();
-  opt->spin_point = Eigen::Vector3d(c.x() + 0.5, c.y() - 0.3, c.z() - 10.0);
+  opt->objective = std::make_shared<SpinObjective>(
+      "spin", Eigen::Vector3d(c.x() + 0.5, c.y() - 0.3, c.z() - 10.0), 2, SpinWeights{1, 1, 1});
   const SolveResult r = solveContinuous(inputOf(f), *opt);
   expectInBounds(r);
   EXPECT_LT(r.final_cost, r.initial_cost);
-  EXPECT_NEAR(r.final_cost, energy(f.body - voidMoments(r.structure), opt->objective()),
+  EXPECT_NEAR(r.final_cost, energy(f.body - voidMoments(r.structure), *opt->objective),
               1e-9 * std::max(1.0, r.final_cost));
   return r;
 }
@@ -276,6 +287,11 @@ TEST(Solve, BadInputThrows) {
   SolveInput in;
   in.body = f.body;
   SolveOptions opt;
+  in.grid = f.grid;
+  EXPECT_THROW(solveContinuous(in, opt), Error);  // no objective
+  EXPECT_FALSE(opt.IsValid(nullptr));
+  opt.objective = standAt(xy(f.body.centreOfMass()));
+  in.grid = nullptr;
   EXPECT_THROW(solveContinuous(in, opt), Error);  // null grid
   in.grid = f.grid;
   in.free.assign(2, 1);
@@ -309,11 +325,11 @@ TEST(SolveLowRank, StandReachesTarget) {
   const Fixture f = makeFixture(12);
   SolveInput in = inputOf(f);
   SolveOptions opt = lowRank(SolveOptions());
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.6, -0.4);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(0.6, -0.4));
   const SolveResult r = solveContinuous(in, opt);
   expectInBounds(r);
   const Eigen::Vector3d com = independentCom(f, r.structure);
-  const double d = (xy(com) - opt.target).norm();
+  const double d = (xy(com) - targetOf(opt)).norm();
   EXPECT_LT(d, 1e-5) << r.brief_report;
   EXPECT_NEAR(r.distance_mm, d, 1e-9);
   EXPECT_TRUE(r.converged) << r.brief_report;
@@ -330,7 +346,7 @@ TEST(SolveLowRank, UnreachableTargetIsKktAndNoWorseThanCeres) {
   const Fixture f = makeFixture(8);
   SolveInput in = inputOf(f);
   SolveOptions opt;
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(1000.0, 0.0));
   opt.method = SolveMethod::kCeres;
   const SolveResult ceres = solveContinuous(in, opt);
   opt.method = SolveMethod::kLowRank;
@@ -349,7 +365,7 @@ TEST(SolveLowRank, ThreadCountDoesNotChangeTau) {
   SolveInput in = inputOf(f);
   for (const Eigen::Vector2d& shift : {Eigen::Vector2d(0.7, 1.1), Eigen::Vector2d(400.0, 0.0)}) {
     SolveOptions opt = lowRank(SolveOptions());
-    opt.target = xy(f.body.centreOfMass()) + shift;
+    opt.objective = standAt(xy(f.body.centreOfMass()) + shift);
     SolveResult a, b;
     {
       tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
@@ -386,7 +402,7 @@ TEST(SolveLowRank, FixedCellsAndWarmStart) {
   }
   in.tau_init.assign(n, 0.3);
   SolveOptions opt = lowRank(SolveOptions());
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(-0.15, 0.1);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(-0.15, 0.1));
   const SolveResult r = solveContinuous(in, opt);
   expectInBounds(r);
   for (size_t c = 0; c < n; ++c)
@@ -395,14 +411,14 @@ TEST(SolveLowRank, FixedCellsAndWarmStart) {
     }
   const Eigen::Vector3d com = independentCom(f, r.structure);
   EXPECT_LT((r.com - com).norm(), 1e-9);
-  EXPECT_LT((xy(com) - opt.target).norm(), 1e-5) << r.brief_report;
+  EXPECT_LT((xy(com) - targetOf(opt)).norm(), 1e-5) << r.brief_report;
 }
 
 TEST(SolveLowRank, AutoChoosesByGridSize) {
   const Fixture f = makeFixture(6);
   SolveInput in = inputOf(f);
   SolveOptions opt;
-  opt.target = xy(f.body.centreOfMass()) + Eigen::Vector2d(0.2, 0.1);
+  opt.objective = standAt(xy(f.body.centreOfMass()) + Eigen::Vector2d(0.2, 0.1));
   EXPECT_EQ(opt.method, SolveMethod::kAuto);
   const SolveResult small = solveContinuous(in, opt);
   EXPECT_NE(small.brief_report.rfind("low-rank", 0), 0u) << small.brief_report;

@@ -15,6 +15,7 @@
 #include "sfcarve/optimize/dither.h"
 #include "sfcarve/lattice/integrals.h"
 #include "sfcarve/optimize/refine.h"
+#include "sfcarve/goals/stand.h"
 
 namespace {
 
@@ -24,7 +25,7 @@ using sfcarve::Ijk;
 struct Problem {
   std::shared_ptr<const CellGrid> grid;
   sfcarve::Moments body;
-  sfcarve::ObjectiveSpec spec;
+  std::shared_ptr<const sfcarve::Objective> spec;
   sfcarve::DitherResult dithered;
   double tau_min = 0.0;
 };
@@ -46,8 +47,7 @@ Problem makeProblem() {
   p.grid = g;
   const Eigen::Vector3d com = p.body.centreOfMass();
   const Eigen::Vector2d dir(0.8, 0.6);  // the empty side
-  p.spec.goal = sfcarve::Goal::kStand;
-  p.spec.target = com.head<2>() - 30.0 * dir;  // unreachable: mass must go from the +dir side
+  p.spec = std::make_shared<sfcarve::StandObjective>(Eigen::Vector2d(com.head<2>() - 30.0 * dir));  // unreachable: mass must go from the +dir side
   p.tau_min = sfcarve::tauMinFromMm(g->geom, 0.25);
   std::vector<double> tau(g->size());
   for (size_t c = 0; c < g->size(); ++c) {
@@ -72,7 +72,7 @@ void BM_Refine(benchmark::State& state) {
     state.PauseTiming();
     sfcarve::DitherResult d = p.dithered;
     state.ResumeTiming();
-    r = sfcarve::refine(p.body, p.spec, &d, o);
+    r = sfcarve::refine(p.body, *p.spec, &d, o);
     // Not DoNotOptimize(r.energy_after): with this GCC and Google Benchmark, DoNotOptimize on a
     // double lvalue corrupted the value (read back garbage afterwards).
     benchmark::DoNotOptimize(r.moves_accepted);

@@ -14,6 +14,7 @@
 
 #include "sfcarve/lattice/integrals.h"
 #include "sfcarve/optimize/solve.h"
+#include "sfcarve/goals/stand.h"
 
 namespace {
 
@@ -38,7 +39,8 @@ StandProblem makeStandProblem(int n, int threads, int method) {
   p.input.grid = grid;
   const Eigen::Vector3d c = p.input.body.centreOfMass();
   const double extent = n * grid->geom.edge_mm;
-  p.options.target = Eigen::Vector2d(c.x(), c.y()) + 0.03 * extent * Eigen::Vector2d(0.8, -0.6);
+  p.options.objective = std::make_shared<sfcarve::StandObjective>(
+      Eigen::Vector2d(Eigen::Vector2d(c.x(), c.y()) + 0.03 * extent * Eigen::Vector2d(0.8, -0.6)));
   p.options.num_threads = threads;
   p.options.method = method == 0 ? sfcarve::SolveMethod::kCeres : sfcarve::SolveMethod::kLowRank;
   return p;

@@ -28,7 +28,7 @@
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/io/mesh_io.h"
-#include "sfcarve/goals/spin.h"
+#include "sfcarve/goals/spin_figures.h"
 #include "sfcarve/geometry/topology.h"
 
 namespace {

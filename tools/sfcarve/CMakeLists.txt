@@ -4,7 +4,7 @@ add_library(sfcarve_cli STATIC cli_run.cc cli_signals.cc)
 target_include_directories(sfcarve_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sfcarve_cli PUBLIC sfcarve_core PRIVATE sfcarve_warnings)
 
-add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc cmd_verify.cc cmd_section.cc)
+add_executable(sfcarve main.cc cmd_voxelize.cc cmd_carve.cc goal_options.cc cmd_verify.cc cmd_section.cc)
 target_link_libraries(sfcarve PRIVATE sfcarve_cli sfcarve_model sfcarve_io sfcarve_carve
                       sfcarve_check Boost::program_options TBB::tbb glog::glog
                       sfcarve_warnings)

@@ -28,17 +28,18 @@ struct OptionFlag {
   const char* flag;
 };
 
-// Library option fields that have a flag (model_options.h, cmd_carve.cc).
+// Library option fields that have a flag (model_options.h, goal_options.h, cmd_carve.cc).
 constexpr OptionFlag kOptionFlags[] = {
     {"CarveOptions::t_min_mm", "--tmin"},
     {"CarveOptions::contact_eps_mm", "--contact-eps"},
     {"CarveOptions::max_iterations", "--max-iter"},
-    {"CarveOptions::target", "--target"},
-    {"CarveOptions::spin_axis", "--axis"},
-    {"CarveOptions::spin_point", "--spin-point"},
-    {"CarveOptions::w_spin", "--w-spin"},
-    {"CarveOptions::w_com", "--w-com"},
-    {"CarveOptions::w_axis", "--w-axis"},
+    {"StandGoal::target", "--target"},
+    {"StandGoal::min_margin_mm", "--min-margin"},
+    {"YoyoGoal::axis", "--axis"},
+    {"SpinningGoal::spin_point", "--spin-point"},
+    {"SpinWeights::w_spin", "--w-spin"},
+    {"SpinWeights::w_com", "--w-com"},
+    {"SpinWeights::w_axis", "--w-axis"},
     {"SpinTolerance::axis_deg", "--spin-tol-deg"},
     {"SpinTolerance::com_mm", "--spin-tol-mm"},
     {"LatticeOptions::cell_mm", "--cell"},

@@ -49,9 +49,11 @@ double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOp
   }
   const ContactRegion c = contactRegion(m.outer, ContactOptions{co.contact_eps_mm});
   SolveOptions so;
-  so.goal = Goal::kStand;
-  // co.target is in the input frame, the prepared model in its own (prepare.h).
-  so.target = co.target ? Eigen::Vector2d(*co.target - m.origin_mm.head<2>()) : c.centroid;
+  GoalModel gm;
+  gm.outer = &m.outer;
+  gm.contact = c;
+  gm.origin_mm = m.origin_mm;
+  so.objective = co.goal->resolve(gm);
   so.tau_start = co.tau_start;
   so.max_iterations = co.solver_iterations;
   so.num_threads = co.num_threads;
@@ -61,6 +63,13 @@ double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOp
   const SolveResult sr = solveContinuous(in, so);
   const Moments left = m.body - voidMoments(sr.structure);
   return signedMargin(c.hull, left.centreOfMass().head<2>());
+}
+
+// The stand goal's required margin: the search is for the stand goal only.
+double requiredMargin(const CarveOptions& co) {
+  const auto* stand = dynamic_cast<const StandGoal*>(co.goal.get());
+  if (!stand) throwError(ErrorCode::kBadOptions, "the base-cut search is for the stand goal");
+  return stand->options().min_margin_mm;
 }
 
 void say(const ProgressCallback& p, const char* kind, double d, double margin) {
@@ -79,7 +88,7 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   const auto t0 = Clock::now();
   BaseCutSearchResult r;
-  const double need = co.min_margin_mm;
+  const double need = requiredMargin(co);
   // 1. Solid scan (cheap): the first depth on the grid of steps that reaches.
   const int steps = int(std::floor(o.max_cut_mm / o.step_mm + 1e-9));
   for (int k = 1; k <= steps; ++k) {
@@ -122,13 +131,13 @@ BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions&
                                   PrepareResult* model, CarveResult* result,
                                   const ProgressCallback& progress) {
   const auto t0 = Clock::now();
+  const double need = requiredMargin(co);
   // Uncut first: no cut at all when the carve already reaches.
   PrepareOptions p0 = po;
   p0.base_cut.depth_mm = 0;
   *model = prepare(path, p0);
   *result = carve(*model, co);
   BaseCutSearchResult r;
-  const double need = co.min_margin_mm;
   say(progress, "carved", 0.0, result->margin_mm);
   if (result->goal_reached) {
     r.trials.push_back({0.0, "carved", result->margin_mm, true});

@@ -21,15 +21,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-StageFigure figureOf(const Moments& m, const ObjectiveSpec& spec, const Eigen::Vector2d& target) {
+StageFigure figureOf(const Moments& m, const Objective& objective) {
   StageFigure f;
   f.com = m.centreOfMass();
-  f.distance_mm = (f.com.head<2>() - target).norm();
-  f.energy = energy(m, spec);
-  if (isSpinGoal(spec.goal)) {
-    f.spin = spinFigures(m, spec.spin_point, spec.spin_axis);
-    f.distance_mm = f.spin.com_offset_mm;
-  }
+  f.distance_mm = objective.distanceMm(m);
+  f.energy = energy(m, objective);
+  f.moments = m;
   return f;
 }
 
@@ -49,7 +46,6 @@ bool CarveOptions::IsValid(std::string* error) const {
   };
   if (!(t_min_mm > 0) || !std::isfinite(t_min_mm)) return fail("CarveOptions::t_min_mm must be > 0 mm");
   if (!(contact_eps_mm >= 0) || !std::isfinite(contact_eps_mm)) return fail("CarveOptions::contact_eps_mm must be >= 0 mm");
-  if (!(min_margin_mm >= 0) || !std::isfinite(min_margin_mm)) return fail("CarveOptions::min_margin_mm must be >= 0 mm");
   if (max_iterations < 1) return fail("CarveOptions::max_iterations must be >= 1");
   if (!(tau_start > 0 && tau_start < 0.5)) return fail("tau_start must be in (0, 0.5)");
   if (solver_iterations < 1) return fail("solver iterations must be >= 1");
@@ -57,9 +53,8 @@ bool CarveOptions::IsValid(std::string* error) const {
   if (num_threads < 1) return fail("threads must be >= 1");
   if (!(min_void_samples >= 0)) return fail("min_void_samples must be >= 0");
   if (!print.IsValid(error)) return false;
-  if (target && !(std::isfinite(target->x()) && std::isfinite(target->y())))
-    return fail("CarveOptions::target must be two finite numbers X,Y in mm");
-  if (!spinOptionsValid(*this, error)) return false;
+  if (!goal) return fail("CarveOptions::goal: no goal given");
+  if (!goal->IsValid(error)) return false;
   if (voids.samples_per_cell == 0) {
     VoidMeshOptions v = voids;
     v.samples_per_cell = 4;
@@ -80,28 +75,20 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   const auto grid = std::const_pointer_cast<const CellGrid>(model.lattice.grid);
   const size_t n = grid->size();
   r.contact = contactRegion(model.outer, ContactOptions{opt.contact_eps_mm});
-  // The options' points are in the input frame, the result's in the model frame (prepare.h).
-  r.target = opt.target ? Eigen::Vector2d(*opt.target - model.origin_mm.head<2>())
-                        : r.contact.centroid;
-  r.spin_point = Eigen::Vector3d(r.target.x(), r.target.y(), r.contact.ground_z);
-  if (isSpinGoal(opt.goal)) {
-    r.spin_point = opt.spin_point ? Eigen::Vector3d(*opt.spin_point - model.origin_mm)
-                                  : defaultSpinPoint(model.outer, r.contact, opt.spin_axis);
-    r.target = r.spin_point.head<2>();
-  }
+  // The goal's points are in the input frame, the objective's in the model frame (prepare.h).
+  GoalModel gm;
+  gm.outer = &model.outer;
+  gm.contact = r.contact;
+  gm.origin_mm = model.origin_mm;
+  r.objective = opt.goal->resolve(gm);
+  const Objective& objective = *r.objective;
+  r.target = objective.anchor().head<2>();
 
   SolveOptions so;
-  so.goal = opt.goal;
-  so.target = r.target;
-  so.spin_point = r.spin_point;
-  so.spin_axis = opt.goal == Goal::kStand ? 2 : opt.spin_axis;
-  so.w_spin = opt.w_spin;
-  so.w_com = opt.w_com;
-  so.w_axis = opt.w_axis;
+  so.objective = r.objective;
   so.tau_start = opt.tau_start;
   so.max_iterations = opt.solver_iterations;
   so.num_threads = opt.num_threads;
-  const ObjectiveSpec spec = so.objective();
 
   const double tau_min = tauMinFromMm(grid->geom, opt.t_min_mm);
   if (!(tau_min < 0.5))
@@ -131,9 +118,9 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     r.print_body = printBody(model.body, *model.shell.surface, pbo);
     body = r.print_body.base;
   }
-  auto evaluate = [&](const Structure& s) { return figureOf(body - removedMoments(s, pm), spec, r.target); };
+  auto evaluate = [&](const Structure& s) { return figureOf(body - removedMoments(s, pm), objective); };
 
-  r.input = figureOf(body, spec, r.target);
+  r.input = figureOf(body, objective);
   std::vector<double> tau;
   DitherResult prev;
   bool have_prev = false;
@@ -204,7 +191,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       ro.min_void_width = min_width;
       ro.max_passes = opt.refine_max_passes;
       ro.print = pm;
-      rec.refine = refine(body, spec, &dr, ro, &refine_history);  // also recomputes dr.cavity
+      rec.refine = refine(body, objective, &dr, ro, &refine_history);  // also recomputes dr.cavity
       rec.refined = true;
       rec.refine_seconds = rec.refine.seconds;
       r.refine_seconds += rec.refine.seconds;
@@ -236,18 +223,34 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     if (unchanged) break;
   }
   refine_history = RefineHistory();  // its copies of the structure are not needed any more
-  if (isSpinGoal(opt.goal) && opt.refine) {
-    say("goal polish");
-    RefineOptions ro;
-    ro.tau_min = tau_min;
-    ro.min_void_width = min_width;
-    ro.max_passes = opt.refine_max_passes;
-    ro.print = pm;
-    r.polish = polishSpinGoal(body, spec, opt.spin_tol, ro, &best);
-    r.refine_seconds += r.polish.refine.seconds;
-    if (r.polish.kept) {
-      best_fig = evaluate(best);
-      r.used_naive = false;
+  if (opt.refine) {
+    // The goal's polish (goal.h; the spin goals: the goal terms alone, spin_objective.h).
+    const Moments before = body - removedMoments(best, pm);
+    if (const std::optional<PolishPlan> plan = opt.goal->polish(objective, before)) {
+      say("goal polish");
+      RefineOptions ro;
+      ro.tau_min = tau_min;
+      ro.min_void_width = min_width;
+      ro.max_passes = opt.refine_max_passes;
+      ro.print = pm;
+      GoalPolish& p = r.polish;
+      p.ran = true;
+      p.weights = plan->weights;
+      p.before = before;
+      p.after = before;
+      Structure t = best;
+      r.polish_refine = refine(body, *plan->objective, &t, ro);
+      p.passes = r.polish_refine.passes;
+      p.moves_accepted = r.polish_refine.moves_accepted;
+      r.refine_seconds += r.polish_refine.seconds;
+      const Moments after = body - removedMoments(t, pm);
+      if (opt.goal->keepPolish(objective, before, after)) {
+        p.kept = true;
+        p.after = after;
+        best = std::move(t);
+        best_fig = evaluate(best);
+        r.used_naive = false;
+      }
     }
   }
   r.structure = std::move(best);
@@ -260,7 +263,6 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.void_volume_mm3 = voids.v;
   r.mass_saved = pm.solid() ? voids.v / model.body.v : 1.0 - r.predicted.v / body.v;
   r.margin_mm = signedMargin(r.contact.hull, r.predicted.centreOfMass().head<2>());
-  r.goal_reached = opt.goal == Goal::kStand ? r.margin_mm >= opt.min_margin_mm : true;
 
   say("meshing voids");
   const auto t_mesh = Clock::now();
@@ -270,17 +272,34 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   r.measured = meshMoments(r.mesh);
   r.com_difference_mm = (r.measured.centreOfMass() - r.solid_predicted.centreOfMass()).norm();
   r.measured_margin_mm = signedMargin(r.contact.hull, r.measured.centreOfMass().head<2>());
-  if (isSpinGoal(opt.goal)) {
-    r.measured_spin = spinFigures(r.measured, r.spin_point, so.spin_axis);
-    // The mesh is solid: with sparse infill the print model's prediction is what spins.
-    const SpinGoalCheck check =
-        checkSpinGoal(pm.solid() ? r.measured_spin : r.dithered.spin, opt.spin_tol);
-    r.goal_reached = check.reached;
-    r.goal_message = check.message;
-  }
+  GoalOutcome outcome;
+  outcome.predicted = r.predicted;
+  outcome.measured = r.measured;
+  outcome.print_solid = pm.solid();
+  outcome.margin_mm = r.margin_mm;
+  const GoalCheck check = opt.goal->check(objective, outcome);
+  r.goal_reached = check.reached;
+  r.goal_message = check.message;
   r.mesh_seconds = since(t_mesh);
   r.total_seconds = since(t_total);
   return r;
+}
+
+GoalReport goalReport(const CarveResult& r, const Eigen::Vector3d& origin_mm) {
+  GoalReport g;
+  g.input = r.input.moments;
+  g.idealized = r.idealized.moments;
+  g.naive = r.naive.moments;
+  g.dithered = r.dithered.moments;
+  g.measured = r.measured;
+  g.margin_mm = r.margin_mm;
+  g.measured_margin_mm = r.measured_margin_mm;
+  g.pointed_bottom = r.contact.pointed();
+  g.check.reached = r.goal_reached;
+  g.check.message = r.goal_message;
+  g.polish = r.polish;
+  g.origin_mm = origin_mm;
+  return g;
 }
 
 }  // namespace sfcarve

@@ -32,13 +32,14 @@
 
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/optimize/dither.h"
-#include "sfcarve/goals/objectives.h"
+#include "sfcarve/goals/goal.h"
+#include "sfcarve/goals/objective.h"
+#include "sfcarve/goals/stand.h"
 #include "sfcarve/model/prepare.h"
 #include "sfcarve/print/print_body.h"
 #include "sfcarve/print/print_model.h"
 #include "sfcarve/print/print_settings.h"
 #include "sfcarve/optimize/refine.h"
-#include "sfcarve/goals/spin.h"
 #include "sfcarve/lattice/structure.h"
 #include "sfcarve/voids/voids.h"
 
@@ -51,31 +52,15 @@ inline VoidMeshOptions autoVoidOptions() {
   return v;
 }
 
-// Default spin weights (per mm^2 and dimensionless): large against w_spin = 1, so the com and
-// axis terms, which the goal check measures, dominate E_spin (see CarveOptions).
-constexpr double kDefaultWCom = 100.0;
-constexpr double kDefaultWAxis = 1000.0;
-
 struct CarveOptions {
-  Goal goal = Goal::kStand;
-  // Stand: xy, mm, in the input frame (prepare.h); default the contact centroid.
-  std::optional<Eigen::Vector2d> target;
+  // What to reach (goal.h): StandGoal (default), SpinGoal, YoyoGoal, ... with its own options.
+  GoalPtr goal = std::make_shared<StandGoal>();
   double contact_eps_mm = 0.1;            // height band above the lowest z that touches ground
-  // Stand goal: reached only when the centre of mass is at least this far inside the support
-  // polygon, mm (a centre of mass 0.1 mm inside tips over on a real printed base).
-  double min_margin_mm = 1.0;
   double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm
   int max_iterations = 5;                 // carve iterations (solve + dither), >= 1
   double tau_start = 0.45;                // solver start, lattice units, in (0, 0.5)
   int solver_iterations = 200;            // Ceres iterations per solve
   int num_threads = 1;                    // Ceres threads (TBB is set by the caller)
-  // Spin / yoyo (spin.h): the spin axis (2 = z for spin; 0 = x or 1 = y for yoyo), the spin
-  // point (mm, input frame; default defaultSpinPoint()), the weights of E_spin, E_com (1/mm^2) and
-  // E_axis (objectives.h) and the goal tolerances (checked on the written mesh's moments).
-  int spin_axis = 2;
-  std::optional<Eigen::Vector3d> spin_point;
-  double w_spin = 1.0, w_com = kDefaultWCom, w_axis = kDefaultWAxis;
-  SpinTolerance spin_tol;
   double min_void_samples = 2.0;          // voids narrower than this many samples are rounded
   VoidMeshOptions voids = autoVoidOptions();  // samples_per_cell 0 = autoSamplesPerCell()
   bool refine = true;                     // post-dither refinement (refine.h); --no-refine
@@ -89,33 +74,15 @@ struct CarveOptions {
   bool IsValid(std::string* error) const;
 };
 
-// The spin / yoyo "goal polish" (carve_spin.cc): the carve loop minimises
-// w_spin E_spin + w_com E_com + w_axis E_axis, so its best printable structure can trade a
-// little axis or com error for E_spin. When that structure misses HALF the goal tolerances
-// (predicted by the exact model), one more refine() runs on it with the goal terms alone,
-// normalised to the tolerances: w_spin = 0, w_com = 1 / (tol_mm / 2)^2 and
-// w_axis = 1 / (g sin(tol_deg / 2))^2, where g = (I_3 - I_2) / I_3 of the structure (the
-// relative gap between the two largest principal moments: a rotation of the principal frame by
-// theta gives E_axis ~ (g sin theta)^2). The polished structure is kept when its goal score
-// max(axis_deg / tol_deg, com_mm / tol_mm) is lower; CarveResult::dithered (table 2 and 3) is
-// then the figure of the polished structure.
-struct SpinPolish {
-  bool ran = false;       // the structure missed half the tolerances: refine ran
-  bool kept = false;      // ... and its result was kept
-  double w_com = 0.0, w_axis = 0.0;  // the normalised weights used
-  SpinFigures before, after;         // predicted figures before / after the polish
-  RefineResult refine;
-};
-
 // One row of the paper's table 2: distance (mm) from the target to the centre of mass, and
 // the Ceres-convention energy 0.5 |r|^2, for each stage.
-// Spin / yoyo: distance_mm is the distance of the com from the spin axis, and `spin` holds the
-// table-3 figures.
+// distance_mm is Objective::distanceMm (spin / yoyo: the distance of the com from the spin
+// axis); the goal derives its own figures (table 3 for spin / yoyo) from `moments`.
 struct StageFigure {
   double distance_mm = 0.0;
   double energy = 0.0;
   Eigen::Vector3d com = Eigen::Vector3d::Zero();
-  SpinFigures spin;  // spin / yoyo only
+  Moments moments;  // world mm
 };
 
 struct IterationRecord {
@@ -137,8 +104,8 @@ struct IterationRecord {
 // input frame (report.h does).
 struct CarveResult {
   ContactRegion contact;
-  Eigen::Vector2d target = Eigen::Vector2d::Zero();    // stand target / spin point xy, mm
-  Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();  // spin / yoyo, world mm
+  ObjectivePtr objective;  // the goal resolved on the model (CarveOptions::goal)
+  Eigen::Vector2d target = Eigen::Vector2d::Zero();  // objective->anchor() xy: target / spin point
   std::vector<IterationRecord> iterations;
   StageFigure input, idealized, naive, dithered;  // table 2 (dithered = the final result)
   bool used_naive = false;       // the naive structure was better and is the result
@@ -153,13 +120,12 @@ struct CarveResult {
   PrintBodyResult print_body;    // uncarved print (only when the model is not solid)
   Moments solid_predicted;       // body - hollow boxes (= predicted when solid), world mm
   double margin_mm = 0.0;        // signed distance of the predicted com to the support polygon
-  // stand: margin >= CarveOptions::min_margin_mm; spin / yoyo:
-  // checkSpinGoal(measured_spin, spin_tol).reached (with a
-  // sparse-infill print model: of dithered.spin, the predicted print; the mesh is solid).
+  // Goal::check of the result (stand: margin >= StandGoal::min_margin_mm; spin / yoyo: the
+  // figures of `measured`, or of `predicted` with a sparse-infill print model: the mesh is solid).
   bool goal_reached = false;
   std::string goal_message;      // why the goal was missed (empty when reached)
-  SpinFigures measured_spin;     // spin / yoyo: the figures of `measured`
-  SpinPolish polish;             // spin / yoyo: the goal polish of the best structure
+  GoalPolish polish;             // the goal's polish of the best structure (spin / yoyo)
+  RefineResult polish_refine;    // the refine() of the polish, when it ran
   VoidMeshResult voids;          // grid + inward void surfaces
   TriMesh mesh;                  // outer surface + void surfaces: the printable mesh
   Moments measured;              // moments of `mesh` (divergence theorem)
@@ -178,24 +144,9 @@ using ProgressCallback = std::function<void(const std::string& message)>;
 CarveResult carve(const PrepareResult& model, const CarveOptions& options,
                   const ProgressCallback& progress = nullptr);
 
-// Runs the goal polish (see SpinPolish) on *s (support-free, refined with `spec`). `spec` is
-// the carve's spin / yoyo objective, `refine_options` those of the carve's refine calls (its
-// print model too); `body` the moments the carve scores against (the body, or the uncarved
-// print for sparse infill): the figures are those of body - removedMoments(*s, print).
-SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
-                          const SpinTolerance& tol, const RefineOptions& refine_options,
-                          Structure* s);
-
-// The spin / yoyo part of CarveOptions::IsValid (axis per goal, spin point, weights,
-// tolerances); true for the stand goal. carve_spin.cc.
-bool spinOptionsValid(const CarveOptions& options, std::string* error);
-
-// The "spin" object of the JSON report (spin / yoyo goals): axis, spin point, weights,
-// tolerances, the table-3 figures (spinFiguresJson) of input, idealized, naive and dithered
-// (predicted by the exact model) and measured on the written mesh, and the goal check.
-// carve_spin.cc.
-// Positions are shifted by `origin_mm` (model frame -> input frame).
-nlohmann::ordered_json spinReportJson(const CarveOptions& options, const CarveResult& result,
-                                      const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
+// The figures a goal reports and summarises (goal.h), positions shifted by `origin_mm` (model
+// frame -> input frame) when the goal writes them.
+GoalReport goalReport(const CarveResult& result,
+                      const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
 
 }  // namespace sfcarve

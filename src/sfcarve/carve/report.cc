@@ -79,7 +79,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   J j;
   j["sfcarve_version"] = kVersion;
   j["input"] = input_path;
-  j["goal"] = opt.goal == Goal::kStand ? "stand" : opt.goal == Goal::kSpin ? "spin" : "yoyo";
+  j["goal"] = opt.goal->name();
   j["units"] = "mm";
   if (!o.isZero()) j["recentred_by_mm"] = vec(o);
   const auto& g = model.lattice.grid->geom;
@@ -87,7 +87,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"voxel_mm", model.shell.voxel_mm}, {"cells", model.lattice.grid->size()},
                   {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
   j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
-                  {"contact_eps_mm", opt.contact_eps_mm}, {"min_margin_mm", opt.min_margin_mm},
+                  {"contact_eps_mm", opt.contact_eps_mm},
                   {"max_iterations", opt.max_iterations},
                   {"refine", opt.refine},
                   {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};
@@ -155,7 +155,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   j["table2"] = {{"input", stageJson(r.input, o)}, {"idealized", stageJson(r.idealized, o)},
                  {"naive", stageJson(r.naive, o)}, {"dithered", stageJson(r.dithered, o)},
                  {"result_is_naive", r.used_naive}};
-  if (isSpinGoal(opt.goal)) j["spin"] = spinReportJson(opt, r, o);
+  const std::string key = opt.goal->reportKey();
+  if (!key.empty()) j[key] = opt.goal->report(*r.objective, goalReport(r, o));
   j["support_free"] = r.support_free;
   j["snapped_small_voids"] = r.snapped_small_voids;
   J pred;
@@ -170,6 +171,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   j["measured_on_mesh"] = meas;
   j["support_margin_mm"] = r.margin_mm;
   j["goal_reached"] = r.goal_reached;
+  j["goal_message"] = r.goal_message;
   j["void_volume_mm3"] = r.void_volume_mm3;
   j["body_volume_mm3"] = model.body.v;
   j["mass_saved_fraction"] = r.mass_saved;

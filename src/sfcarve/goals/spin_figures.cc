@@ -1,4 +1,4 @@
-#include "sfcarve/goals/spin.h"
+#include "sfcarve/goals/spin_figures.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Spin and yo-yo goals: the spin point, the table-3 figures and the goal check.
+// Spin and yo-yo figures: the spin point, the table-3 figures and the goal check.
 //
 // A spin goal has a spin AXIS: the line through the spin point (world mm) along world axis
 // `axis` (0 = x, 1 = y, 2 = z). Top (`--goal spin`): axis z; yo-yo (`--goal yoyo`): x or y,

@@ -48,14 +48,10 @@ bool RefineOptions::IsValid(std::string* error) const {
 
 namespace refine_internal {
 
-Refiner::Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+Refiner::Refiner(const Moments& body, const Objective& objective, Structure* s,
                  const RefineOptions& o)
-    : s_(*s), g_(*s->grid), st_(*s), opt_(o) {
-  spec_ = spec;
-  ref_ = isSpinGoal(spec.goal) ? spec.spin_point
-                               : (body.v > 0 ? body.centreOfMass() : Eigen::Vector3d::Zero());
-  spec_.target -= ref_.head<2>();
-  spec_.spin_point -= ref_;
+    : s_(*s), g_(*s->grid), st_(*s), opt_(o), objective_(objective) {
+  ref_ = objective.referencePoint(body);
   body_ref_ = shiftMoments(body, Eigen::Vector3d::Zero(), ref_);
   tau_min_ = o.tau_min;
   w_req_ = std::min(o.min_void_width, 1.0 - 2.0 * o.tau_min) - 1e-12;
@@ -286,16 +282,13 @@ bool Refiner::widthOk(const FaceOffsets& o) const {
   return true;
 }
 
-double Refiner::energyOf(const Moments& m) const {
-  if (!(m.v > 0.0)) return std::numeric_limits<double>::infinity();
-  if (spec_.goal == Goal::kStand) return standEnergy(m.v, m.p);
-  return energy(m, spec_);
-}
+double Refiner::energyOf(const Moments& m) const { return energyAbout(m, ref_, objective_); }
 
-double Refiner::standEnergy(double v, const Eigen::Vector3d& p) const {
-  if (!(v > 0.0)) return std::numeric_limits<double>::infinity();
-  const Eigen::Vector2d d = p.head<2>() / v - spec_.target;
-  return 0.5 * d.squaredNorm();
+double Refiner::firstMomentEnergy(double v, const Eigen::Vector3d& p) const {
+  Moments m;
+  m.v = v;
+  m.p = p;
+  return energyAbout(m, ref_, objective_);
 }
 
 void Refiner::recomputeTotal() {
@@ -306,8 +299,8 @@ void Refiner::recomputeTotal() {
 }
 
 double Refiner::energyAfter(const Change& ch) const {
-  if (opt_.print.solid() && spec_.goal == Goal::kStand) {
-    // The stand energy reads v and p only: the same sums on those (the same bits as below)
+  if (opt_.print.solid() && !objective_.usesSecondMoments()) {
+    // The objective reads v and p only: the same sums on those (the same bits as below)
     // without the second moments.
     double v = total_.v;
     Eigen::Vector3d p = total_.p;
@@ -322,7 +315,7 @@ double Refiner::energyAfter(const Change& ch) const {
       v -= nv;
       p -= np;
     }
-    return standEnergy(v, p);
+    return firstMomentEnergy(v, p);
   }
   Moments m = total_;
   if (!opt_.print.solid()) {
@@ -461,20 +454,20 @@ using refine_internal::Refiner;
 namespace {
 
 // Everything a compound round's result depends on besides the input state (RefineHistory).
-std::vector<double> historyKey(const Moments& body, const ObjectiveSpec& spec,
+std::vector<double> historyKey(const Moments& body, const Objective& objective,
                                const Structure& s, const RefineOptions& o) {
-  std::vector<double> k = {body.v, double(int(spec.goal)), spec.target.x(), spec.target.y(),
-                           double(spec.spin_axis), spec.w_spin, spec.w_com, spec.w_axis,
-                           o.tau_min, o.min_void_width, double(o.max_passes),
+  std::vector<double> k = {body.v, o.tau_min, o.min_void_width, double(o.max_passes),
                            double(o.local_passes), o.local_fraction, double(o.compound_rounds),
                            o.print.infill, o.print.wall_lat, o.print.wall_mm,
                            o.print.cap_below_mm, o.print.cap_above_mm,
                            double(s.grid->size())};
   for (int i = 0; i < 3; ++i) {
     k.push_back(body.p[i]);
-    k.push_back(spec.spin_point[i]);
     for (int j = 0; j < 3; ++j) k.push_back(body.pp(i, j));
   }
+  const std::string name = objective.name();
+  for (const char ch : name) k.push_back(double(ch));
+  for (const double x : objective.key()) k.push_back(x);
   for (const bool m : o.moves) k.push_back(double(m));
   // The grid by identity (its geometry and cells are what the state's offsets refer to).
   const uintptr_t g = reinterpret_cast<uintptr_t>(s.grid.get());
@@ -485,26 +478,25 @@ std::vector<double> historyKey(const Moments& body, const ObjectiveSpec& spec,
 
 }  // namespace
 
-RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+RefineResult refine(const Moments& body, const Objective& objective, Structure* s,
                     const RefineOptions& options, RefineHistory* history) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, why);
-  if (!spec.IsValid(&why)) throwError(ErrorCode::kBadOptions, "refine: " + why);
   if (!s || !s->grid || s->off.size() != s->grid->size())
     throwError(ErrorCode::kBadInput, "refine: structure without grid or of another grid");
   RefineResult r;
-  r.energy_before = energy(body, *s, spec, options.print);
+  r.energy_before = energy(body, *s, objective, options.print);
   const Structure original = *s;
   if (history) {
-    std::vector<double> key = historyKey(body, spec, *s, options);
+    std::vector<double> key = historyKey(body, objective, *s, options);
     if (key != history->key_) {
       history->key_ = std::move(key);
       history->rejected_.clear();
     }
   }
   {
-    Refiner rf(body, spec, s, options);
+    Refiner rf(body, objective, s, options);
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
     WorkMeter meter("refine", "passes", options.max_passes, true);  // progress.h
     // Single-move passes: a full scan, then local passes over the dirty cells while they
@@ -557,7 +549,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
     r.moves_tried += r.tried[size_t(k)];
     r.moves_accepted += r.accepted[size_t(k)];
   }
-  r.energy_after = energy(body, *s, spec, options.print);
+  r.energy_after = energy(body, *s, objective, options.print);
   if (r.energy_after > r.energy_before) {  // rounding only; keep the promise
     *s = original;
     r.energy_after = r.energy_before;
@@ -566,10 +558,10 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   return r;
 }
 
-RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
+RefineResult refine(const Moments& body, const Objective& objective, DitherResult* d,
                     const RefineOptions& options, RefineHistory* history) {
   if (!d) throwError(ErrorCode::kBadInput, "refine: no dithering result");
-  RefineResult r = refine(body, spec, &d->structure, options, history);
+  RefineResult r = refine(body, objective, &d->structure, options, history);
   relabelCavities(d);
   return r;
 }

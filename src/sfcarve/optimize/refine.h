@@ -5,7 +5,7 @@
 // fixed DFS order (refusing a whole set of faces when any one would leave a wall floating),
 // sets every other ghost wall to tau_min and keeps the continuous tau elsewhere. Starting from
 // that, refine() applies single moves, each evaluated EXACTLY with the closed-form box moments
-// (integrals.h) and the objective (objectives.h, Ceres convention energy = 0.5 |r|^2):
+// (integrals.h) and the objective (objective.h, Ceres convention energy = 0.5 |r|^2):
 //
 //   kOpenFace   open the present face between two hollow neighbour cells (both offsets -> 0).
 //   kCloseFace  close an opened face (both offsets -> tau_min).
@@ -47,7 +47,7 @@
 // Printability of the output: every offset is 0 only on an opened face (both sides 0), else
 // >= tau_min; every hollow box a move creates or changes is at least
 // min(min_void_width, 1 - 2 tau_min) wide on every axis (boxes it does not touch are left as
-// they are). Spaces: offsets and widths in LATTICE units; moments and energies as objectives.h.
+// they are). Spaces: offsets and widths in LATTICE units; moments and energies as objective.h.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -56,7 +56,7 @@
 
 #include "sfcarve/optimize/dither.h"
 #include "sfcarve/core/moments.h"
-#include "sfcarve/goals/objectives.h"
+#include "sfcarve/goals/objective.h"
 #include "sfcarve/print/print_model.h"
 #include "sfcarve/lattice/structure.h"
 
@@ -110,26 +110,26 @@ struct RefineResult {
   // Rounds not run because a RefineHistory held the same input as a round that did not pay
   // (the round would have been rejected again: same result, no work).
   int64_t compound_skipped = 0;
-  double energy_before = 0.0;  // energy(body, input structure, spec), 0.5 |r|^2
-  double energy_after = 0.0;   // energy(body, output structure, spec) <= energy_before
+  double energy_before = 0.0;  // energy(body, input structure, objective), 0.5 |r|^2
+  double energy_after = 0.0;   // energy(body, output structure, objective) <= energy_before
   int64_t face_evaluations = 0;  // incremental support re-checks (SupportState work counter)
   double seconds = 0.0;          // wall time of refine()
 };
 
-// Memory of refine() calls on the same problem (the carve iterations: same body, spec,
+// Memory of refine() calls on the same problem (the carve iterations: same body, objective,
 // options and grid): the input states of compound rounds that did not pay. A round is a
 // deterministic function of its input state, so refine() skips a round whose input equals a
 // remembered one (counted in compound_skipped); the output is the same as without a history.
-// refine() clears the history when body, spec, options or grid differ from its last call.
+// refine() clears the history when body, objective, options or grid differ from its last call.
 class RefineHistory {
  public:
   // Rejected round inputs kept (the most recent ones).
   static constexpr size_t kMaxKept = 2;
 
  private:
-  friend RefineResult refine(const Moments&, const ObjectiveSpec&, Structure*,
+  friend RefineResult refine(const Moments&, const Objective&, Structure*,
                              const RefineOptions&, RefineHistory*);
-  std::vector<double> key_;                       // body, spec, options, grid of the calls
+  std::vector<double> key_;                       // body, objective, options, grid of the calls
   std::vector<std::vector<FaceOffsets>> rejected_;  // oldest first
 };
 
@@ -137,9 +137,9 @@ class RefineHistory {
 // carved object is body - voidMoments(*s). Requires *s to be support-free (else throws Error
 // kBadInput); the output is support-free and its energy is never higher (if rounding made the
 // exactly recomputed energy higher, *s is restored and energy_after = energy_before).
-// Throws Error kBadOptions for invalid options or spec. Deterministic for any thread count.
+// Throws Error kBadOptions for invalid options. Deterministic for any thread count.
 // history (may be null): see RefineHistory; the result does not depend on it.
-RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+RefineResult refine(const Moments& body, const Objective& objective, Structure* s,
                     const RefineOptions& options, RefineHistory* history = nullptr);
 
 // Same on a dithering result: refines d->structure and then recomputes d->opened_faces,
@@ -147,7 +147,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 // = an interior face with material 0; relabelCavities in dither.h), so the result can be
 // passed as `previous` to the next dither(). Other counters of *d (ghosts, seeds, refusals,
 // ...) describe the dithering only.
-RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
+RefineResult refine(const Moments& body, const Objective& objective, DitherResult* d,
                     const RefineOptions& options, RefineHistory* history = nullptr);
 
 }  // namespace sfcarve

@@ -307,8 +307,7 @@ LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOpt
 
 bool SolveOptions::IsValid(std::string* error) const {
   std::ostringstream why;
-  std::string spec_error;
-  if (!objective().IsValid(&spec_error)) why << spec_error;
+  if (!objective) why << "no objective given; ";
   if (method != SolveMethod::kAuto && method != SolveMethod::kLowRank &&
       method != SolveMethod::kCeres)
     why << "unknown method; ";
@@ -327,18 +326,6 @@ bool SolveOptions::IsValid(std::string* error) const {
   const std::string s = why.str();
   if (error) *error = s;
   return s.empty();
-}
-
-ObjectiveSpec SolveOptions::objective() const {
-  ObjectiveSpec spec;
-  spec.goal = goal;
-  spec.target = target;
-  spec.spin_point = spin_point;
-  spec.spin_axis = spin_axis;
-  spec.w_spin = w_spin;
-  spec.w_com = w_com;
-  spec.w_axis = w_axis;
-  return spec;
 }
 
 SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options) {
@@ -385,7 +372,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
 
   const bool low_rank = options.method == SolveMethod::kLowRank ||
                         (options.method == SolveMethod::kAuto && n >= options.low_rank_min_cells);
-  UniformTauObjective objective(options.objective(), grid.geom, base, free_cells, input.print);
+  UniformTauObjective objective(options.objective, grid.geom, base, free_cells, input.print);
   if (!low_rank) objective.setSumBlock(0);  // Ceres: serial sums in cell order
   const size_t m = free_cells.size();
   std::vector<double> x(m);
@@ -558,9 +545,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   }
   const Moments final_m = objective.moments(x.data());
   result.com = final_m.centreOfMass();
-  result.distance_mm = isSpinGoal(options.goal)
-                           ? comAxisDistance(final_m, options.spin_point, options.spin_axis)
-                           : (result.com.head<2>() - options.target).norm();
+  result.distance_mm = options.objective->distanceMm(final_m);
 
   result.structure.grid = input.grid;
   result.structure.off.resize(n);

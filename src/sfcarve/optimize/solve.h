@@ -1,10 +1,10 @@
 // The continuous solve (docs/method.md section 7): bounded least squares over one variable per
-// free cell with the exact Jacobians of UniformTauObjective (objectives.h); by default the
+// free cell with the exact Jacobians of UniformTauObjective (objective.h); by default the
 // low-rank LM solver of this module, optionally Ceres (SolveMethod below).
 //
 // Variables: tau_i in [0, 1/2] (LATTICE units), the uniform hollow-box offset of free cell i
 // (0 = empty cell, 1/2 = solid). Fixed cells contribute their exact per-face hollow boxes.
-// Costs are Ceres costs: 0.5 * |r|^2 with r the residuals of objectives.h (stand: mm, so
+// Costs are Ceres costs: 0.5 * |r|^2 with r the residuals of objective.h (stand: mm, so
 // cost = 0.5 * distance^2 in mm^2).
 //
 // Starting point: tau = 1/2 is a stationary point (d/dtau (1-2tau)^3 = 0), so a fully solid
@@ -20,7 +20,7 @@
 
 #include "sfcarve/lattice/cell_grid.h"
 #include "sfcarve/core/moments.h"
-#include "sfcarve/goals/objectives.h"
+#include "sfcarve/goals/objective.h"
 #include "sfcarve/print/print_model.h"
 #include "sfcarve/lattice/structure.h"
 
@@ -47,16 +47,9 @@ enum class SolveMethod { kAuto, kLowRank, kCeres };
 struct SolveOptions {
   SolveMethod method = SolveMethod::kAuto;
   size_t low_rank_min_cells = 100000;  // kAuto: grid cells (free or fixed) from which kLowRank
-  Goal goal = Goal::kStand;
-  Eigen::Vector2d target = Eigen::Vector2d::Zero();  // stand: target xy, world mm
-  // Spin / yoyo (objectives.h): spin point (world mm), spin axis (2 = z for spin, 0 = x or
-  // 1 = y for yoyo) and weights of E_spin, E_com (1/mm^2), E_axis.
-  Eigen::Vector3d spin_point = Eigen::Vector3d::Zero();
-  int spin_axis = 2;
-  double w_spin = 1.0;
-  double w_com = 1.0;
-  double w_axis = 1.0;
-
+  // What to optimise (objective.h; e.g. StandObjective, SpinObjective), in the world frame of
+  // the input's body. Required.
+  ObjectivePtr objective;
   double tau_start = 0.45;             // start for free cells without tau_init; in [0, 0.5)
   int max_iterations = 100;            // LM iterations (Ceres max_num_iterations), >= 1
   // kCeres: Ceres num_threads, >= 1. kLowRank uses TBB (the caller's tbb::global_control /
@@ -103,7 +96,6 @@ struct SolveOptions {
   bool ceres_identity_preconditioner = false;
 
   bool IsValid(std::string* error) const;
-  ObjectiveSpec objective() const;  // the goal/target/spin part as an ObjectiveSpec
 };
 
 struct SolveInput {
@@ -135,8 +127,8 @@ struct SolveResult {
   double projected_gradient = 0.0;
   double seconds = 0.0;                           // wall time of solveContinuous (set-up + solve)
   Eigen::Vector3d com = Eigen::Vector3d::Zero();  // centre of mass of the result, world mm
-  // Stand: xy distance (mm) from the com to the target; spin / yoyo: from the com to the spin
-  // axis (the line through the spin point along the spin axis).
+  // Objective::distanceMm of the result (stand: xy distance from the com to the target; spin /
+  // yoyo: from the com to the spin axis).
   double distance_mm = 0.0;
   size_t num_free = 0;       // number of variables
   std::string brief_report;  // one line: method, iterations, costs (Ceres: BriefReport())

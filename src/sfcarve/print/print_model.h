@@ -171,7 +171,7 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, double tau,
                        const PrintModel& pm, const Eigen::Vector3d& ref = Eigen::Vector3d::Zero());
 
-// Volume factors of the uniform cell as the continuous solve sees them (objectives.h): g3, g5
+// Volume factors of the uniform cell as the continuous solve sees them (objective.h): g3, g5
 // above and their derivatives in tau, for tau in [0, 1/2] with w = max(0, 1 - 2 tau) — at
 // tau = 1/2 this is the limit of a vanishing void (its solid layer remains: g3 = -(1-f)(2p')^3
 // when p' < 1/2), not the solid cell of the exact model. Piecewise: W is constant (1) for

@@ -36,7 +36,7 @@ struct Change {
 
 class Refiner {
  public:
-  Refiner(const Moments& body, const ObjectiveSpec& spec, Structure* s,
+  Refiner(const Moments& body, const Objective& objective, Structure* s,
           const RefineOptions& o);
 
   bool supportFree() const { return st_.allSupported(); }
@@ -155,8 +155,9 @@ class Refiner {
   }
   bool widthOk(const FaceOffsets& o) const;
   double energyOf(const Moments& m) const;
-  // energyOf() of the stand goal from volume and first moment alone (inf unless v > 0).
-  double standEnergy(double v, const Eigen::Vector3d& p) const;
+  // energyOf() from volume and first moment alone, for an objective that reads no second
+  // moments (inf unless v > 0).
+  double firstMomentEnergy(double v, const Eigen::Vector3d& p) const;
   void recomputeTotal();
   double energyAfter(const Change& ch) const;
   void commit(const Change& ch);
@@ -170,7 +171,7 @@ class Refiner {
   const CellGrid& g_;
   SupportState st_;
   RefineOptions opt_;
-  ObjectiveSpec spec_;  // target / spin point relative to ref_
+  const Objective& objective_;
   Eigen::Vector3d ref_ = Eigen::Vector3d::Zero();
   Moments body_ref_;
   double tau_min_ = 0.0, w_req_ = 0.0;
