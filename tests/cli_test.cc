@@ -248,5 +248,22 @@ TEST(Cli, VoxelizeWritesShellAndCellsThatVdbPrintLists) {
   EXPECT_TRUE(sa.str() == sb.str()) << "1 and 2 threads gave different .vdb bytes";
 }
 
+
+// The goals' flags: a flag of another goal, an unknown goal, a yo-yo without its axis and a
+// bad goal option are refused before any work (exit 2, nothing written), naming the flag.
+TEST(Cli, GoalFlagsBelongToTheirGoal) {
+  const fs::path d = work();
+  const std::string tower = std::string(SFCARVE_SOURCE_DIR) + "/vdb_samples/tower.obj";
+  const fs::path out = d / "goal";
+  expectBadInput("carve " + tower + " --goal spin --min-margin 2 -o " + out.string(), out,
+                 "--min-margin is an option of --goal stand");
+  expectBadInput("carve " + tower + " --w-com 5 -o " + out.string(), out, "--goal spin");
+  expectBadInput("carve " + tower + " --goal levitate -o " + out.string(), out, "--goal must be one of");
+  expectBadInput("carve " + tower + " --goal yoyo -o " + out.string(), out, "--axis");
+  expectBadInput("carve " + tower + " --goal spin --axis x -o " + out.string(), out, "yoyo");
+  expectBadInput("carve " + tower + " --min-margin -1 -o " + out.string(), out, "--min-margin");
+  expectBadInput("carve " + tower + " --goal spin --w-axis -1 -o " + out.string(), out, "--w-axis");
+}
+
 }  // namespace
 }  // namespace sfcarve

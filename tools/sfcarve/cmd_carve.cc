@@ -50,7 +50,7 @@ int runCarve(int argc, char** argv) {
       ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: 4 or 8 when that puts at least 1.5 samples across the thinnest wall, 2 tmin, else 16)")
       ("adaptivity", numberValue(&co.voids.adaptivity, 0.0), "volumeToMesh adaptivity of the voids, [0, 1]");
   po::options_description all;
-  all.add(main).add(goalOptions(&gf)).add(modelOptions(f)).add(printOptions(pf));
+  all.add(main).add(gf.options()).add(modelOptions(f)).add(printOptions(pf));
   auto vm = parseArgs(argc, argv, all);
   if (vm.count("help")) {
     std::cout << all << "\n";
@@ -58,8 +58,8 @@ int runCarve(int argc, char** argv) {
   }
   if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
   if (outdir.empty()) throw Error(ErrorCode::kBadOptions, "no output directory given: use -o OUTDIR");
-  co.goal = makeGoal(gf, vm);
-  const bool stand = gf.name == "stand";
+  co.goal = gf.make(vm);
+  const bool stand = gf.name() == "stand";
   co.refine = !no_refine;
   parseMeshFormat(format);
   checkModelFlags(f, vm);

@@ -8,6 +8,8 @@
 #include "cli_common.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/goals/spin.h"
+#include "sfcarve/goals/spin_objective.h"
+#include "sfcarve/goals/stand.h"
 #include "sfcarve/goals/yoyo.h"
 
 namespace sfcarve::cli {
@@ -34,7 +36,23 @@ Eigen::Vector3d parseXYZ(const std::string& s) {
   return {x, y, z};
 }
 
-SpinningGoal::Options spinOptions(const GoalFlags& f) {
+}  // namespace
+
+// Every goal's flag values, as parsed.
+struct GoalFlags::Values {
+  std::string name = "stand";  // --goal
+  std::string target;          // stand: --target X,Y
+  std::string axis;            // yoyo: --axis x|y
+  std::string spin_point;      // spin / yoyo: --spin-point X,Y,Z
+  StandGoal::Options stand;
+  SpinningGoal::Options spin;
+};
+
+namespace {
+
+using Values = GoalFlags::Values;
+
+SpinningGoal::Options spinOptions(const Values& f) {
   SpinningGoal::Options o = f.spin;
   if (!f.spin_point.empty()) o.spin_point = parseXYZ(f.spin_point);
   return o;
@@ -46,7 +64,7 @@ struct GoalEntry {
   const char* name;
   const char* help;
   std::vector<const char*> flags;
-  std::function<GoalPtr(const GoalFlags&)> make;
+  std::function<GoalPtr(const Values&)> make;
 };
 
 const std::vector<GoalEntry>& goalTable() {
@@ -54,20 +72,20 @@ const std::vector<GoalEntry>& goalTable() {
                                                       "spin-tol-deg", "spin-tol-mm"};
   static const std::vector<GoalEntry> table = {
       {"stand", "stand upright", {"target", "min-margin"},
-       [](const GoalFlags& f) {
+       [](const Values& f) {
          StandGoal::Options o = f.stand;
          if (!f.target.empty()) o.target = parseXY(f.target);
          return std::make_shared<StandGoal>(o);
        }},
       {"spin", "a top, about z", kSpinFlags,
-       [](const GoalFlags& f) {
+       [](const Values& f) {
          if (!f.axis.empty() && f.axis != "z")
            throw Error(ErrorCode::kBadOptions,
                        "--goal spin spins about z (a horizontal axis is --goal yoyo)");
          return std::make_shared<SpinGoal>(spinOptions(f));
        }},
       {"yoyo", "about --axis x|y", kSpinFlags,
-       [](const GoalFlags& f) {
+       [](const Values& f) {
          if (f.axis.empty()) throw Error(ErrorCode::kBadOptions, "--goal yoyo needs --axis x or y");
          return std::make_shared<YoyoGoal>(parseSpinAxis(f.axis), spinOptions(f));
        }},
@@ -77,17 +95,23 @@ const std::vector<GoalEntry>& goalTable() {
 
 }  // namespace
 
-std::string goalNamesHelp() {
+static std::string goalNames() {
   std::string s;
   for (const GoalEntry& e : goalTable())
     s += (s.empty() ? "" : " | ") + std::string(e.name) + " (" + e.help + ")";
   return s;
 }
 
-po::options_description goalOptions(GoalFlags* f) {
+GoalFlags::GoalFlags() : v_(std::make_unique<Values>()) {}
+GoalFlags::~GoalFlags() = default;
+
+const std::string& GoalFlags::name() const { return v_->name; }
+
+po::options_description GoalFlags::options() {
+  Values* f = v_.get();
   po::options_description d("goal options");
   d.add_options()
-      ("goal", po::value(&f->name)->default_value("stand"), goalNamesHelp().c_str())
+      ("goal", po::value(&f->name)->default_value("stand"), goalNames().c_str())
       ("target", po::value(&f->target), "stand target X,Y in mm (default: centre of the contact region)")
       ("min-margin", numberValue(&f->stand.min_margin_mm, f->stand.min_margin_mm), "stand goal: the centre of mass must be at least this far inside the support polygon, mm")
       ("axis", po::value(&f->axis), "yoyo: the horizontal spin axis, x | y (spin: z)")
@@ -100,12 +124,13 @@ po::options_description goalOptions(GoalFlags* f) {
   return d;
 }
 
-GoalPtr makeGoal(const GoalFlags& f, const po::variables_map& vm) {
+GoalPtr GoalFlags::make(const po::variables_map& vm) const {
+  const Values& f = *v_;
   const GoalEntry* entry = nullptr;
   for (const GoalEntry& e : goalTable())
     if (f.name == e.name) entry = &e;
   if (!entry)
-    throw Error(ErrorCode::kBadOptions, "--goal must be one of " + goalNamesHelp() + " (got '" + f.name + "')");
+    throw Error(ErrorCode::kBadOptions, "--goal must be one of " + goalNames() + " (got '" + f.name + "')");
   // A flag only other goals read is a mistake worth saying (it would be ignored).
   for (const GoalEntry& e : goalTable())
     for (const char* flag : e.flags) {
