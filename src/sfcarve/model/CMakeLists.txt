@@ -1,3 +1,10 @@
-# The model to carve: read, cut, estimate, shell level set and lattice classification.
-sfcarve_module(SOURCES shell.cc prepare.cc estimate.cc
+# The model to carve: read, repair, cut, estimate, shell level set and lattice classification.
+sfcarve_module(SOURCES shell.cc prepare.cc estimate.cc repair.cc repair_cgal.cc
                DEPS sfcarve_io sfcarve_geometry sfcarve_lattice OpenVDB::openvdb TBB::tbb)
+# CGAL (header only, Debian libcgal-dev) is compiled in repair_cgal.cc alone: its exact number
+# types come from GMP and MPFR, and its interval arithmetic needs -frounding-math, which the
+# other files of the module do not get (their floating-point code stays as it was).
+set_source_files_properties(repair_cgal.cc PROPERTIES
+  COMPILE_DEFINITIONS "CGAL_USE_GMP;CGAL_USE_MPFR"
+  COMPILE_OPTIONS "-frounding-math")
+target_link_libraries(sfcarve_model PRIVATE gmp mpfr)

@@ -15,7 +15,9 @@
 namespace sfcarve {
 
 bool PrepareOptions::IsValid(std::string* error) const {
-  if (!read.IsValid(error) || !shell.IsValid(error) || !lattice.IsValid(error)) return false;
+  if (!read.IsValid(error) || !shell.IsValid(error) || !lattice.IsValid(error) ||
+      !repair.IsValid(error))
+    return false;
   if (!(min_auto_cell_mm >= 0) || !std::isfinite(min_auto_cell_mm)) {
     if (error) *error = "minimum automatic cell must be >= 0 mm";
     return false;
@@ -63,6 +65,7 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   throwIfCancelled();
   auto t0 = std::chrono::steady_clock::now();
   bool mesh_ok = true;
+  bool is_mesh = false;
   if (lower(std::filesystem::path(path).extension().string()) == ".vdb") {
     auto ls = readLevelSet(path, o.grid_name);
     r.outer = levelSetToMesh(*ls, 0.0);
@@ -75,7 +78,9 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     r.outer = std::move(mr.mesh);
     r.warnings = mr.warnings;
     mesh_ok = mr.topology.closed() && mr.topology.oriented();
+    is_mesh = true;
   }
+  double voxel_estimate = 0.0;
   {
     // Recentre a model far from the origin (see PrepareResult). The voxel is estimated as the
     // level set will choose it (the base cut below changes the bounds a little only).
@@ -92,6 +97,19 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     r.origin_mm = recentringOrigin(lo, hi, voxel);
     if (!r.origin_mm.isZero())
       for (auto& p : r.outer.vertices) p -= r.origin_mm;
+    voxel_estimate = std::isfinite(voxel) ? voxel : 0.0;
+  }
+  if (is_mesh) {
+    // The printed solid (repair.h): everything below is measured on it.
+    RepairOptions ro = o.repair;
+    if (!(ro.voxel_mm > 0)) ro.voxel_mm = voxel_estimate;
+    r.repair = repairMesh(r.outer, ro);
+    if (r.repair.changed) {
+      r.outer = std::move(r.repair.mesh);
+      for (const auto& w : r.repair.warnings) r.warnings.push_back("repair: " + w);
+    }
+    r.repair.mesh = TriMesh();  // one copy: `outer`
+    mesh_ok = true;             // closed, oriented, shells disjoint
   }
   if (o.base_cut.depth_mm > 0) {
     // An open input gets its holes filled first, so the section loops close.

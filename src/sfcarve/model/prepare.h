@@ -10,6 +10,7 @@
 #include "sfcarve/lattice/lattice.h"
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/model/repair.h"
 #include "sfcarve/model/shell.h"
 
 namespace sfcarve {
@@ -17,6 +18,7 @@ namespace sfcarve {
 struct PrepareOptions {
   MeshReadOptions read;    // --up --scale --units (meshes and .vdb level sets alike)
   std::string grid_name;   // --grid: level set to use from a .vdb input ("" = first)
+  RepairOptions repair;    // a mesh input is repaired into the printed solid (repair.h)
   ShellOptions shell;      // --voxel --shell
   LatticeOptions lattice;  // --cell --alpha
   double target_cells = 30000;  // used when lattice.cell_mm == 0
@@ -37,8 +39,9 @@ struct PrepareOptions {
 struct PrepareResult {
   std::string name;           // input file stem, for output names
   Eigen::Vector3d origin_mm = Eigen::Vector3d::Zero();  // input frame = model frame + this
-  TriMesh outer;              // outer surface, model frame mm (input mesh, or rebuilt)
+  TriMesh outer;              // outer surface, model frame mm (the repaired input mesh)
   bool outer_rebuilt = false;
+  RepairResult repair;        // what the repair stage found and did (its mesh is `outer`)
   Moments body;               // exact moments of `outer`
   ShellResult shell;
   LatticeResult lattice;
