@@ -417,20 +417,16 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
   const MeshTopology& t = result.topology;
   if (t.boundary_edges > 0) {
     result.warnings.push_back("mesh is not closed (" + std::to_string(t.boundary_edges) +
-                              " boundary edges): its holes will be filled, or where that does "
-                              "not give a closed oriented surface the outer surface will be "
-                              "rebuilt from the level set");
+                              " boundary edges)");
   }
   if (t.nonmanifold_edges > 0) {
     result.warnings.push_back("mesh has " + std::to_string(t.nonmanifold_edges) +
-                              " non-manifold edges: the outer surface will be rebuilt from the "
-                              "level set");
+                              " non-manifold edges");
   }
   if (t.misoriented_edges > 0) {
     result.warnings.push_back("mesh is not consistently oriented (" +
                               std::to_string(t.misoriented_edges) +
-                              " misoriented edges): the outer surface will be rebuilt from the "
-                              "level set");
+                              " misoriented edges)");
   }
   if (t.degenerate_triangles > 0) {
     result.warnings.push_back("mesh has " + std::to_string(t.degenerate_triangles) +

@@ -81,14 +81,17 @@ bool boxInside(const Part& in, const Part& out) {
 
 std::string mm(double v) {
   char b[32];
-  std::snprintf(b, sizeof b, "%.3g", v);
+  std::snprintf(b, sizeof b, "%.4g", v);
   return b;
 }
 
 }  // namespace
 
-TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
-                      double max_distance_mm) {
+namespace {
+
+// The zero surface of the level set (meshToVolume: its flood fill makes it the union) of the
+// given meshes, outward oriented, not decimated.
+TriMesh levelSetSurface(const std::vector<const TriMesh*>& parts, double voxel_mm) {
   openvdb::initialize();
   auto xform = openvdb::math::Transform::createLinearTransform(voxel_mm);
   std::vector<openvdb::Vec3s> pts;
@@ -103,14 +106,26 @@ TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
   const auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, 3.0f, 3.0f);
   throwIfCancelled();
-  TriMesh surface = levelSetToMesh(*grid, 0.0);
+  return levelSetToMesh(*grid, 0.0);
+}
+
+// A level-set surface made manifold and decimated within max_distance_mm.
+TriMesh decimateLevelSet(const TriMesh& surface, double max_distance_mm) {
   // volumeToMesh may leave a non-manifold vertex where the zero surface touches itself: the
   // soup step splits it, so the decimation sees a 2-manifold.
   TriMesh manifold = detail::orientSoup(surface).mesh;
-  if (!analyzeTopology(manifold).closed()) return surface;  // not decimated
+  const MeshTopology t = analyzeTopology(manifold);
+  if (!t.closed() || !t.oriented()) return surface;  // not decimated
   TriMesh out = detail::decimateWithin(manifold, max_distance_mm);
   if (meshMoments(out).v < 0) flip(&out);
   return out;
+}
+
+}  // namespace
+
+TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
+                      double max_distance_mm) {
+  return decimateLevelSet(levelSetSurface(parts, voxel_mm), max_distance_mm);
 }
 
 RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
@@ -245,27 +260,27 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
     r.warnings.push_back(std::to_string(r.flipped_shells) + " inside-out shells turned outward");
   for (auto& p : parts) {
     if (!detail::selfIntersects(p.mesh)) continue;
-    TriMesh ls = levelSetUnion({&p.mesh}, voxel, 0.25 * voxel);
+    TriMesh ls = levelSetSurface({&p.mesh}, voxel);
     const double v_ls = std::abs(meshMoments(ls).v);
     if (std::abs(std::abs(p.volume) - v_ls) <= o.self_intersection_volume_tol * v_ls) {
       p.self_intersects = true;
       ++r.self_intersecting_kept;
+      r.warnings.push_back("a shell intersects itself locally (volume " + mm(std::abs(p.volume)) +
+                           " mm^3 by its faces, " + mm(v_ls) +
+                           " mm^3 enclosed): its own triangles are kept");
       continue;
     }
     r.warnings.push_back("a shell intersects itself (volume " + mm(std::abs(p.volume)) +
                          " mm^3 by its faces, " + mm(v_ls) +
                          " mm^3 enclosed): rebuilt from the level set (voxel " + mm(voxel) +
                          " mm)");
-    p.mesh = std::move(ls);
-    p.volume = v_ls;
+    p.mesh = decimateLevelSet(ls, 0.25 * voxel);
+    p.volume = meshMoments(p.mesh).v;
     p.mesh.bounds(&p.lo, &p.hi);
     p.from_level_set = true;
     p.void_shell = false;
     ++r.level_set_parts;
   }
-  if (r.self_intersecting_kept)
-    r.warnings.push_back(std::to_string(r.self_intersecting_kept) +
-                         " shells intersect themselves locally (no volume counted twice): kept");
   throwIfCancelled();
 
   // 4. Overlapping outward shells -> their union.
