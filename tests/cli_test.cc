@@ -149,7 +149,8 @@ TEST(Cli, HelpAndUsage) {
     EXPECT_EQ(c.code, 0) << cmd;
     EXPECT_FALSE(hasLongNumber(c.out)) << cmd << ":\n" << c.out;
   }
-  EXPECT_NE(run("carve --help").out.find("--contact-eps arg (=0.1)"), std::string::npos);
+  EXPECT_NE(run("carve --help").out.find("--first-layer-height arg (=0.35)"), std::string::npos);
+  EXPECT_NE(run("carve --help").out.find("--contact-eps arg"), std::string::npos);
   const CliRun v = run("voxelize --help");
   EXPECT_EQ(v.code, 0);
   EXPECT_NE(v.out.find("--cell"), std::string::npos);

@@ -32,6 +32,7 @@ struct OptionFlag {
 constexpr OptionFlag kOptionFlags[] = {
     {"CarveOptions::t_min_mm", "--tmin"},
     {"CarveOptions::contact_eps_mm", "--contact-eps"},
+    {"CarveOptions::first_layer_height_mm", "--first-layer-height"},
     {"CarveOptions::max_iterations", "--max-iter"},
     {"StandGoal::target", "--target"},
     {"StandGoal::min_margin_mm", "--min-margin"},

@@ -42,7 +42,8 @@ int runCarve(int argc, char** argv) {
       ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
-      ("contact-eps", numberValue(&co.contact_eps_mm, 0.1), "height above the lowest point that counts as ground contact, mm")
+      ("first-layer-height", numberValue(&co.first_layer_height_mm, 0.35), "first layer height of the print, mm: the ground contact is the section at half of it above the lowest point (as PrusaSlicer slices its first layer)")
+      ("contact-eps", po::value(&co.contact_eps_mm), "height of the contact section above the lowest point, mm (default: half the first layer height)")
       ("max-base-cut", numberValue(&bs.max_cut_mm, 3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
       ("tmin", numberValue(&co.t_min_mm, 0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
@@ -58,6 +59,8 @@ int runCarve(int argc, char** argv) {
   }
   if (in.empty()) throw Error(ErrorCode::kBadOptions, "no input file given (see --help)");
   if (outdir.empty()) throw Error(ErrorCode::kBadOptions, "no output directory given: use -o OUTDIR");
+  if (vm.count("contact-eps") && !(co.contact_eps_mm >= 0))
+    throw Error(ErrorCode::kBadOptions, "--contact-eps must be >= 0 mm");
   co.goal = gf.make(vm);
   const bool stand = gf.name() == "stand";
   co.refine = !no_refine;

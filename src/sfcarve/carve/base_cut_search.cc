@@ -25,11 +25,11 @@ bool BaseCutSearchOptions::IsValid(std::string* error) const {
   return true;
 }
 
-double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, double eps_mm) {
+double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, const ContactOptions& contact) {
   BaseCutOptions o;
   o.depth_mm = depth_mm;
   const BaseCutResult c = cutBase(mesh, o);
-  const ContactRegion cr = contactRegion(c.mesh, ContactOptions{eps_mm});
+  const ContactRegion cr = contactRegion(c.mesh, contact);
   return signedMargin(cr.hull, meshMoments(c.mesh).centreOfMass().head<2>());
 }
 
@@ -47,7 +47,7 @@ double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOp
   } catch (const Error&) {
     return -std::numeric_limits<double>::infinity();  // nothing left to carve at this depth
   }
-  const ContactRegion c = contactRegion(m.outer, ContactOptions{co.contact_eps_mm});
+  const ContactRegion c = contactRegion(m.outer, co.contactOptions());
   SolveOptions so;
   GoalModel gm;
   gm.outer = &m.outer;
@@ -95,7 +95,7 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
     const double d = k * o.step_mm;
     double m;
     try {
-      m = solidMarginAfterCut(mesh, d, co.contact_eps_mm);
+      m = solidMarginAfterCut(mesh, d, co.contactOptions());
     } catch (const Error&) {
       break;  // the cut removes the model
     }

@@ -40,8 +40,9 @@ struct BaseCutSearchResult {
   double seconds = 0.0;
 };
 
-// Margin of the solid model cut at `depth_mm` (0 = uncut), contact band eps_mm.
-double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, double eps_mm);
+// Margin of the solid model cut at `depth_mm` (0 = uncut), with the carve's contact rule
+// (CarveOptions::contactOptions()).
+double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, const ContactOptions& contact);
 
 // The bounds only (no full carve): the solid scan on `mesh` (the prepared, uncut outer mesh)
 // and the idealized bisection (prepare(path) with the cut + one solve per depth). Used for

@@ -45,7 +45,9 @@ bool CarveOptions::IsValid(std::string* error) const {
     return false;
   };
   if (!(t_min_mm > 0) || !std::isfinite(t_min_mm)) return fail("CarveOptions::t_min_mm must be > 0 mm");
-  if (!(contact_eps_mm >= 0) || !std::isfinite(contact_eps_mm)) return fail("CarveOptions::contact_eps_mm must be >= 0 mm");
+  if (!std::isfinite(contact_eps_mm)) return fail("CarveOptions::contact_eps_mm must be >= 0 mm");
+  if (!(first_layer_height_mm > 0) || !std::isfinite(first_layer_height_mm))
+    return fail("CarveOptions::first_layer_height_mm must be > 0 mm");
   if (max_iterations < 1) return fail("CarveOptions::max_iterations must be >= 1");
   if (!(tau_start > 0 && tau_start < 0.5)) return fail("tau_start must be in (0, 0.5)");
   if (solver_iterations < 1) return fail("solver iterations must be >= 1");
@@ -74,7 +76,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   CarveResult r;
   const auto grid = std::const_pointer_cast<const CellGrid>(model.lattice.grid);
   const size_t n = grid->size();
-  r.contact = contactRegion(model.outer, ContactOptions{opt.contact_eps_mm});
+  r.contact = contactRegion(model.outer, opt.contactOptions());
   // The goal's points are in the input frame, the objective's in the model frame (prepare.h).
   GoalModel gm;
   gm.outer = &model.outer;

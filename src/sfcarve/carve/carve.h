@@ -55,7 +55,15 @@ inline VoidMeshOptions autoVoidOptions() {
 struct CarveOptions {
   // What to reach (goal.h): StandGoal (default), SpinGoal, YoyoGoal, ... with its own options.
   GoalPtr goal = std::make_shared<StandGoal>();
-  double contact_eps_mm = 0.1;            // height band above the lowest z that touches ground
+  // The ground contact is the section a slicer prints as the first layer (body.h, section rule):
+  // at half the first layer's height above the lowest z (PrusaSlicer's default first layer,
+  // 0.35 mm: 0.175 mm), or at contact_eps_mm when that is >= 0 (--contact-eps).
+  double first_layer_height_mm = 0.35;    // --first-layer-height, > 0
+  double contact_eps_mm = -1;             // < 0: first_layer_height_mm / 2
+  double contactHeightMm() const {
+    return contact_eps_mm >= 0 ? contact_eps_mm : 0.5 * first_layer_height_mm;
+  }
+  ContactOptions contactOptions() const { return ContactOptions{contactHeightMm(), true}; }
   double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm
   int max_iterations = 5;                 // carve iterations (solve + dither), >= 1
   double tau_start = 0.45;                // solver start, lattice units, in (0, 0.5)

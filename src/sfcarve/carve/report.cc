@@ -87,7 +87,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"voxel_mm", model.shell.voxel_mm}, {"cells", model.lattice.grid->size()},
                   {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
   j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
-                  {"contact_eps_mm", opt.contact_eps_mm},
+                  {"contact_height_mm", opt.contactHeightMm()},
+                  {"first_layer_height_mm", opt.first_layer_height_mm},
                   {"max_iterations", opt.max_iterations},
                   {"refine", opt.refine},
                   {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};

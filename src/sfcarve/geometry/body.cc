@@ -105,6 +105,7 @@ Eigen::Vector2d polygonCentroid(const std::vector<Eigen::Vector2d>& poly, double
 ContactRegion contactRegion(const TriMesh& mesh, const ContactOptions& options) {
   ContactRegion cr;
   if (mesh.vertices.empty()) return cr;
+  if (options.section && sectionContact(mesh, options.eps_mm, &cr)) return cr;
   double zmin = std::numeric_limits<double>::infinity();
   for (const auto& v : mesh.vertices) zmin = std::min(zmin, v.z());
   cr.ground_z = zmin;

@@ -21,9 +21,15 @@ struct Principal {
 };
 Principal principal(const Eigen::Matrix3d& inertia);
 
-// The ground-contact region: mesh points within eps_mm of the lowest z.
+// The ground-contact region. Band rule (section = false): the mesh points within eps_mm of the
+// lowest z; its centre the area centroid of the downward-facing triangles in that band.
+// Section rule (section = true, what a slicer prints: PrusaSlicer slices its first layer at half
+// the layer's height, contact_section.cc): the support polygon is the convex hull of the
+// closed mesh's cross-section at eps_mm above the lowest z, its centre the section's area
+// centroid; the band rule where the section has no area (a pointed bottom, a height of 0).
 struct ContactOptions {
-  double eps_mm = 0.1;  // height band above the lowest z that counts as touching the ground
+  double eps_mm = 0.1;   // band height or section height above the lowest z, mm
+  bool section = false;  // the section rule (see above)
 };
 struct ContactRegion {
   double ground_z = 0.0;                  // lowest z, mm
@@ -33,6 +39,10 @@ struct ContactRegion {
   bool pointed() const { return hull.size() < 3 || area_mm2 <= 1e-9; }
 };
 ContactRegion contactRegion(const TriMesh& mesh, const ContactOptions& options = {});
+
+// The section rule's region (ContactOptions::section) at height_mm above the lowest z; false
+// (and *region untouched) when the section has no area.
+bool sectionContact(const TriMesh& mesh, double height_mm, ContactRegion* region);
 
 // Convex hull (Andrew's monotone chain), CCW, no collinear points.
 std::vector<Eigen::Vector2d> convexHull(std::vector<Eigen::Vector2d> points);
