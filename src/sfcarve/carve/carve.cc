@@ -255,6 +255,21 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       }
     }
   }
+  if (const auto* stand = dynamic_cast<const StandGoal*>(opt.goal.get())) {
+    // Never worse than the uncarved model: a carve that misses the margin and stands worse
+    // than the model with every cell solid is replaced by that model.
+    const auto margin = [&](const Moments& m) {
+      return signedMargin(r.contact.hull, m.centreOfMass().head<2>());
+    };
+    const double carved = margin(body - removedMoments(best, pm)), solid = margin(body);
+    if (carved < stand->options().min_margin_mm && solid > carved) {
+      say("the carve stands worse than the uncarved model: nothing is carved");
+      best = Structure::uniform(grid, 0.5);
+      best_fig = evaluate(best);
+      r.used_naive = false;
+      r.used_uncarved = true;
+    }
+  }
   r.structure = std::move(best);
   r.dithered = best_fig;
   r.support_free = isSupportFree(r.structure);

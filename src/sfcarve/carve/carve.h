@@ -117,6 +117,7 @@ struct CarveResult {
   std::vector<IterationRecord> iterations;
   StageFigure input, idealized, naive, dithered;  // table 2 (dithered = the final result)
   bool used_naive = false;       // the naive structure was better and is the result
+  bool used_uncarved = false;    // stand: every cell solid (the carves stood worse)
   Structure structure;           // the final printable structure
   size_t snapped_small_voids = 0;
   int samples_per_cell = 0;      // N used for the voids

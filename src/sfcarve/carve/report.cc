@@ -155,7 +155,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   j["iterations"] = its;
   j["table2"] = {{"input", stageJson(r.input, o)}, {"idealized", stageJson(r.idealized, o)},
                  {"naive", stageJson(r.naive, o)}, {"dithered", stageJson(r.dithered, o)},
-                 {"result_is_naive", r.used_naive}};
+                 {"result_is_naive", r.used_naive}, {"result_is_uncarved", r.used_uncarved}};
   const std::string key = opt.goal->reportKey();
   if (!key.empty()) j[key] = opt.goal->report(*r.objective, goalReport(r, o));
   j["support_free"] = r.support_free;

@@ -233,7 +233,11 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
                    std::to_string(open_holes) + (open_holes == 1 ? " hole" : " holes") +
                    ", the largest " + mm(open_extent) + " mm across: cannot be closed");
   }
-  if (parts.empty()) throwError(ErrorCode::kBadInput, "mesh encloses no volume after repair");
+  if (parts.empty())
+    throwError(ErrorCode::kBadInput,
+               "mesh encloses no volume: its " + std::to_string(wt.shells.size()) +
+                   (wt.shells.size() == 1 ? " piece is a sheet" : " pieces are sheets") +
+                   " (open or of zero thickness) that bound nothing");
   throwIfCancelled();
 
   // 3. Orientation of closed shells (voids kept), shells that intersect themselves.
