@@ -25,9 +25,8 @@ Principal principal(const Eigen::Matrix3d& inertia);
 // lowest z; its centre the area centroid of the downward-facing triangles in that band.
 // Section rule (section = true, what a slicer prints: PrusaSlicer slices its first layer at half
 // the layer's height, contact_section.cc): the support polygon is the convex hull of the
-// closed mesh's cross-section at eps_mm above the lowest z; its centre the area centroid of
-// the downward-facing triangles below that plane (where a flat bottom touches the bed), else
-// of the section; the band rule where the section has no area (a pointed bottom, height 0).
+// closed mesh's cross-section at eps_mm above the lowest z, its centre the section's area
+// centroid; the band rule where the section has no area (a pointed bottom, a height of 0).
 struct ContactOptions {
   double eps_mm = 0.1;   // band height or section height above the lowest z, mm
   bool section = false;  // the section rule (see above)

@@ -57,23 +57,7 @@ bool sectionContact(const TriMesh& mesh, double height_mm, ContactRegion* region
   region->ground_z = zmin;
   region->hull = std::move(hull);
   region->area_mm2 = hull_area;
-  // The centre: where the print touches the bed, the area centroid of the downward-facing
-  // triangles lying entirely below the plane (a flat bottom); the section's own area centroid
-  // when there are none (a rounded or ridged bottom).
-  double down = 0.0;
-  Eigen::Vector2d cd(0, 0);
-  for (const auto& t : mesh.triangles) {
-    const auto& a = mesh.vertices[size_t(t[0])];
-    const auto& b = mesh.vertices[size_t(t[1])];
-    const auto& d = mesh.vertices[size_t(t[2])];
-    if (a.z() >= z0 || b.z() >= z0 || d.z() >= z0) continue;
-    const Eigen::Vector3d n = (b - a).cross(d - a);
-    if (n.z() >= 0) continue;
-    const double w = 0.5 * std::abs(n.z());
-    down += w;
-    cd += w * Eigen::Vector2d((a.x() + b.x() + d.x()) / 3.0, (a.y() + b.y() + d.y()) / 3.0);
-  }
-  region->centroid = down > 1e-12 ? Eigen::Vector2d(cd / down) : Eigen::Vector2d(ref + c6 / (3.0 * a2));
+  region->centroid = ref + c6 / (3.0 * a2);
   return true;
 }
 
