@@ -25,6 +25,7 @@
 #include "sfcarve/check/gcode.h"
 #include "sfcarve/check/gcode_compare.h"
 #include "sfcarve/io/mesh_io.h"
+#include "test_meshes.h"
 
 namespace sfcarve {
 namespace {
@@ -214,6 +215,49 @@ TEST(PrusaSlicer, SparseInfillCarvePrintsWherePredicted) {
   EXPECT_LT(xy, 0.3);
   EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.10);
   EXPECT_NEAR(printed_on_contact, predicted_margin, 0.3);
+  if (!HasFailure()) clean(dir);
+}
+
+// An open scan-like model (a lumpy blob with a rounded underside, its top not scanned, small
+// holes, stray triangles on edges): repaired, carved to 3MF (which carries 100 % infill) and
+// sliced with PrusaSlicer's defaults. The carve's contact is the section PrusaSlicer prints as
+// its first layer (at half its 0.35 mm height), so the margin it predicts is the printed one
+// within 0.5 mm.
+TEST(PrusaSlicer, OpenScanLikeModelStandsAsPredicted) {
+  REQUIRE_SLICER();
+  const fs::path dir = work();
+  const TriMesh blob = testing::makeLumpyBlob(4, 0.45);
+  Eigen::Vector3d lo, hi;
+  blob.bounds(&lo, &hi);
+  const TriMesh scan = testing::withScanDefects(
+      blob, [&](const Eigen::Vector3d& p) { return p.z() > hi.z() - 2.0; }, 300, 30, 7);
+  const fs::path in = dir / "scanlike.obj", out = dir / "carve", carve_log = dir / "carve.log";
+  testing::writeObjFile(in, scan);
+  const std::string carve = kCli + " carve " + in.string() +
+                            " --goal stand --cell 2 --format 3mf -o " + out.string();
+  const int crc = sh(carve, carve_log);
+  ASSERT_TRUE(crc == 0 || crc == 3) << carve << "\n" << slurp(carve_log);
+  EXPECT_NE(slurp(carve_log).find("repair:"), std::string::npos) << slurp(carve_log);
+  const fs::path gcode = dir / "scanlike.gcode";
+  slice(out / "scanlike.3mf", gcode, "", dir);
+  if (HasFatalFailure()) return;
+  const fs::path json = dir / "verify.json", vlog = dir / "verify.log";
+  const std::string verify = kCli + " verify --gcode " + gcode.string() + " --stand --report " +
+                             (out / "scanlike.json").string() + " --json " + json.string();
+  sh(verify, vlog);
+  std::printf("%s", slurp(vlog).c_str());
+  ASSERT_TRUE(fs::exists(json)) << slurp(vlog);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  const nlohmann::json& c = j.at("comparison");
+  const double predicted = c.at("predicted_margin_mm").get<double>();
+  const double printed = j.at("stand").at("margin_mm").get<double>();
+  std::printf("open scan-like model: margin predicted %.3f printed %.3f mm; footprint printed "
+              "%.2f contact %.2f mm^2\n",
+              predicted, printed, c.at("footprint_area_mm2").get<double>(),
+              c.at("contact_area_mm2").get<double>());
+  EXPECT_NEAR(printed, predicted, 0.5);
+  EXPECT_NEAR(c.at("footprint_area_mm2").get<double>() / c.at("contact_area_mm2").get<double>(),
+              1.0, 0.1);
   if (!HasFailure()) clean(dir);
 }
 

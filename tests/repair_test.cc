@@ -310,32 +310,12 @@ TEST(Repair, SelfIntersectingShellComesFromTheLevelSetWithinHalfAVoxel) {
 // A scan-like model: a lumpy blob whose bottom is open (a range scan sees no underside), with
 // a few missing faces and stray triangles standing on edges of the surface (non-manifold).
 TEST(Repair, OpenScanWithNonManifoldEdgesIsClosedWithItsOwnTriangles) {
-  TriMesh clean = testing::makeIcosphere(1.0, 5);
-  for (auto& p : clean.vertices) {
-    const double r = 20 * (1 + 0.08 * std::sin(3 * p.x() + 1) * std::cos(2 * p.y()) +
-                           0.05 * std::sin(5 * p.z()));
-    p = Eigen::Vector3d(1.3 * r * p.x(), r * p.y(), 0.8 * r * p.z());
-  }
+  const TriMesh clean = testing::makeLumpyBlob(5);
   Eigen::Vector3d lo, hi;
   clean.bounds(&lo, &hi);
-  TriMesh dirty = clean;
-  std::mt19937 rng(11);
-  dirty.triangles.clear();
-  for (const auto& t : clean.triangles) {
-    bool bottom = true;
-    for (int k = 0; k < 3; ++k) bottom = bottom && clean.vertices[size_t(t[size_t(k)])].z() < lo.z() + 1.2;
-    if ((bottom && clean.vertices[size_t(t[0])].x() < -2) || rng() % 250 == 0) continue;
-    dirty.triangles.push_back(t);
-  }
-  for (int k = 0; k < 60; ++k) {
-    const auto t = dirty.triangles[rng() % dirty.triangles.size()];
-    const Eigen::Vector3d& a = dirty.vertices[size_t(t[0])];
-    const Eigen::Vector3d& b = dirty.vertices[size_t(t[1])];
-    const Eigen::Vector3d c = (a + b + dirty.vertices[size_t(t[2])]) / 3.0;
-    const Eigen::Vector3d m = 0.5 * (a + b);
-    dirty.vertices.push_back(m + 0.6 * (m - c));
-    dirty.triangles.push_back({t[0], t[1], int32_t(dirty.vertices.size() - 1)});
-  }
+  const TriMesh dirty = testing::withScanDefects(
+      clean, [&](const Eigen::Vector3d& p) { return p.z() < lo.z() + 1.2 && p.x() < -2; }, 250,
+      60, 11);
   const MeshTopology dt = analyzeTopology(dirty);
   ASSERT_GT(dt.boundary_edges, 200u);
   ASSERT_GT(dt.nonmanifold_edges, 40u);

@@ -70,4 +70,57 @@ inline void writeLeaningBlockObj(const std::filesystem::path& path, double shift
   }
 }
 
+// A scan-like lumpy blob, closed and outward oriented: an icosphere subdivided `subdiv` times,
+// radius 20 mm with lumps of up to 13 %, stretched 1.3x in x and 0.8x in z; its underside
+// (z < 0) is flattened by `underside` (1 = as round as the top).
+inline TriMesh makeLumpyBlob(int subdiv, double underside = 1.0) {
+  TriMesh m = makeIcosphere(1.0, subdiv);
+  for (auto& p : m.vertices) {
+    const double r = 20 * (1 + 0.08 * std::sin(3 * p.x() + 1) * std::cos(2 * p.y()) +
+                           0.05 * std::sin(5 * p.z()));
+    const double z = 0.8 * r * p.z();
+    p = Eigen::Vector3d(1.3 * r * p.x(), r * p.y(), z < 0 ? underside * z : z);
+  }
+  return m;
+}
+
+// The defects of a range scan on a closed mesh: the triangles whose three points satisfy
+// `opened` removed (the part the scanner did not see), about one in `missing_one_in` of the
+// others removed at random (small holes), and `flaps` stray triangles standing on edges of
+// the surface (one non-manifold edge each). Deterministic for a seed.
+template <typename Opened>
+TriMesh withScanDefects(const TriMesh& m, Opened opened, unsigned missing_one_in, int flaps,
+                        unsigned seed) {
+  TriMesh out;
+  out.vertices = m.vertices;
+  uint64_t state = seed * 6364136223846793005ull + 1442695040888963407ull;
+  auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return unsigned(state >> 33);
+  };
+  for (const auto& t : m.triangles) {
+    const bool seen = !(opened(m.vertices[size_t(t[0])]) && opened(m.vertices[size_t(t[1])]) &&
+                        opened(m.vertices[size_t(t[2])]));
+    if (seen && next() % missing_one_in != 0) out.triangles.push_back(t);
+  }
+  for (int k = 0; k < flaps; ++k) {
+    const auto t = out.triangles[next() % out.triangles.size()];
+    const Eigen::Vector3d& a = out.vertices[size_t(t[0])];
+    const Eigen::Vector3d& b = out.vertices[size_t(t[1])];
+    const Eigen::Vector3d c = (a + b + out.vertices[size_t(t[2])]) / 3.0;
+    const Eigen::Vector3d mid = 0.5 * (a + b);
+    out.vertices.push_back(mid + 0.6 * (mid - c));
+    out.triangles.push_back({t[0], t[1], int32_t(out.vertices.size() - 1)});
+  }
+  return out;
+}
+
+// Writes a mesh as OBJ (1-based faces, 17 significant digits).
+inline void writeObjFile(const std::filesystem::path& path, const TriMesh& m) {
+  std::ofstream f(path);
+  f.precision(17);
+  for (const auto& v : m.vertices) f << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto& t : m.triangles) f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+}
+
 }  // namespace sfcarve::testing
