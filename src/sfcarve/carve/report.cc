@@ -175,6 +175,20 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   j["goal_message"] = r.goal_message;
   j["void_volume_mm3"] = r.void_volume_mm3;
   j["body_volume_mm3"] = model.body.v;
+  const RepairResult& rp = model.repair;
+  j["repair"] = {{"changed", rp.changed},
+                 {"input_triangles", rp.input_triangles},
+                 {"outer_triangles", model.outer.triangles.size()},
+                 {"cancelled_triangles", rp.cancelled_triangles},
+                 {"duplicate_triangles", rp.duplicate_triangles},
+                 {"reoriented", rp.reoriented},
+                 {"flipped_shells", rp.flipped_shells},
+                 {"holes_filled", rp.holes_filled},
+                 {"dropped_pieces", rp.dropped_pieces},
+                 {"unions", rp.unions},
+                 {"level_set_parts", rp.level_set_parts},
+                 {"level_set_triangles", rp.level_set_triangles},
+                 {"self_intersecting_kept", rp.self_intersecting_kept}};
   j["mass_saved_fraction"] = r.mass_saved;
   j["mesh"] = {{"triangles", r.mesh.triangles.size()}, {"void_triangles", r.voids.triangles},
                {"void_shells", r.voids.shells}, {"cavities", r.voids.cavities},

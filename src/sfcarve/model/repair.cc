@@ -128,10 +128,9 @@ TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
   return decimateLevelSet(levelSetSurface(parts, voxel_mm), max_distance_mm);
 }
 
-RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
-  std::string err;
-  if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
   RepairResult r;
   r.input_triangles = input.triangles.size();
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
@@ -195,6 +194,8 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
             failed_extent = std::max(failed_extent, h.extent_mm);
           }
         }
+        p.mesh = weldVertices(p.mesh);  // the copies of split points, see fillHoles
+        p.mesh.triangles = dropDegenerateAndCancelling(p.mesh.triangles);
         if (failed > 0 || !analyzeTopology(p.mesh).closed()) {
           const double a = area(p.mesh);
           if (a <= o.max_dropped_area_fraction * total_area) {
@@ -357,17 +358,60 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
       r.mesh.append(p.mesh);
       if (p.from_level_set) r.level_set_triangles += p.mesh.triangles.size();
     }
-    const MeshTopology ft = analyzeTopology(r.mesh);
-    if (!ft.closed() || !ft.oriented()) {
-      // Not expected: the level set of everything, decimated, is the last resort.
-      std::vector<const TriMesh*> src;
-      for (const auto& p : merged) src.push_back(&p.mesh);
-      r.mesh = levelSetUnion(src, voxel, 0.25 * voxel);
+  }
+  return r;
+}
+
+void add(RepairResult* r, const RepairResult& n) {
+  r->cancelled_triangles += n.cancelled_triangles;
+  r->duplicate_triangles += n.duplicate_triangles;
+  r->reoriented = r->reoriented || n.reoriented;
+  r->flipped_shells += n.flipped_shells;
+  r->holes_filled += n.holes_filled;
+  r->hole_edges += n.hole_edges;
+  r->dropped_pieces += n.dropped_pieces;
+  r->unions += n.unions;
+  r->level_set_parts += n.level_set_parts;
+  r->level_set_triangles = n.level_set_parts ? n.level_set_triangles : r->level_set_triangles;
+  r->self_intersecting_kept = std::max(r->self_intersecting_kept, n.self_intersecting_kept);
+  for (const auto& w : n.warnings) r->warnings.push_back(w);
+}
+
+}  // namespace
+
+RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
+  std::string err;
+  if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
+  const auto t0 = std::chrono::steady_clock::now();
+  RepairResult r = repairRound(input, o);
+  // orient_polygon_soup gives each piece meeting at a non-manifold point a copy of the point;
+  // where hole patches end on the same points again, the surface touches itself once the
+  // copies are welded, as every reader of the written file welds them. The welded mesh goes
+  // through another round where that leaves it open or non-manifold (at most three rounds),
+  // then the level set is the last resort.
+  for (int round = 1; r.changed; ++round) {
+    TriMesh welded = weldVertices(r.mesh);
+    // A hole patch may end up on the points of an existing triangle, facing the other way (a
+    // zero-thickness pair once welded): both go.
+    const size_t before = welded.triangles.size();
+    welded.triangles = dropDegenerateAndCancelling(welded.triangles);
+    r.cancelled_triangles += before - welded.triangles.size();
+    const MeshTopology t = analyzeTopology(welded);
+    if (t.closed() && t.oriented()) {
+      r.mesh = std::move(welded);
+      break;
+    }
+    if (round == 3) {
+      r.mesh = levelSetUnion({&welded}, r.voxel_mm, 0.25 * r.voxel_mm);
       r.level_set_parts = 1;
       r.level_set_triangles = r.mesh.triangles.size();
       r.warnings.push_back("the repaired pieces do not form a closed surface: the outer surface "
-                           "is rebuilt from the level set (voxel " + mm(voxel) + " mm)");
+                           "is rebuilt from the level set (voxel " + mm(r.voxel_mm) + " mm)");
+      break;
     }
+    const RepairResult next = repairRound(welded, o);
+    r.mesh = next.mesh;
+    add(&r, next);
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

@@ -21,7 +21,9 @@
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 
 #include <algorithm>
+#include <array>
 #include <iterator>
+#include <map>
 
 namespace sfcarve::detail {
 namespace {
@@ -93,26 +95,86 @@ OrientedSoup orientSoup(const TriMesh& soup) {
 }
 
 std::vector<HoleFill> fillHoles(TriMesh* mesh, size_t max_cubic_edges) {
-  Mesh m = toMesh(*mesh);
+  const Mesh m = toMesh(*mesh);  // vertex i of m is vertex i of *mesh
   std::vector<Mesh::Halfedge_index> cycles;
   PMP::extract_boundary_cycles(m, std::back_inserter(cycles));
   std::vector<HoleFill> holes;
   for (const auto h : cycles) {
-    HoleFill f;
-    CGAL::Bbox_3 box;
+    // The border cycle: each border halfedge s -> t with the third point of the face across it.
+    std::vector<int32_t> loop;
+    std::vector<Point> third;
     for (const auto e : CGAL::halfedges_around_face(h, m)) {
-      ++f.edges;
-      box += m.point(m.target(e)).bbox();
+      loop.push_back(int32_t(m.source(e).idx()));
+      third.push_back(m.point(m.target(m.next(m.opposite(e)))));
     }
-    f.extent_mm = std::max({box.xmax() - box.xmin(), box.ymax() - box.ymin(),
-                            box.zmax() - box.zmin()});
-    std::vector<Mesh::Face_index> patch;
-    PMP::triangulate_hole(m, h, std::back_inserter(patch),
-                          CGAL::parameters::do_not_use_cubic_algorithm(f.edges > max_cubic_edges));
-    f.filled = !patch.empty();
-    holes.push_back(f);
+    // A cycle that passes one position twice goes around two holes meeting at a non-manifold
+    // point (orient_polygon_soup gave the point one copy per piece): split it there into
+    // simple loops, each filled on its own.
+    std::vector<std::vector<size_t>> loops;
+    std::vector<size_t> stack;  // positions in `loop`
+    std::map<std::array<double, 3>, size_t> at;  // point -> index in `stack`
+    auto key = [&](size_t k) {
+      const Point& p = m.point(Mesh::Vertex_index(uint32_t(loop[k])));
+      return std::array<double, 3>{p.x(), p.y(), p.z()};
+    };
+    for (size_t k = 0; k < loop.size(); ++k) {
+      const auto it = at.find(key(k));
+      if (it != at.end()) {
+        const size_t j = it->second;
+        std::vector<size_t> sub(stack.begin() + long(j) + 1, stack.end());
+        sub.insert(sub.begin(), k);  // closes on this copy: its border edge leaves it
+        for (size_t q = j + 1; q < stack.size(); ++q) at.erase(key(stack[q]));
+        stack.resize(j + 1);
+        stack[j] = k;  // the chain goes on from this copy
+        loops.push_back(std::move(sub));
+        continue;
+      }
+      at[key(k)] = stack.size();
+      stack.push_back(k);
+    }
+    loops.push_back(std::move(stack));
+    for (const auto& sub : loops) {
+      HoleFill f;
+      f.edges = sub.size();
+      CGAL::Bbox_3 box;
+      std::vector<Point> pts, thirds;
+      for (const size_t k : sub) {
+        pts.push_back(m.point(Mesh::Vertex_index(uint32_t(loop[k]))));
+        thirds.push_back(third[k]);
+        box += pts.back().bbox();
+      }
+      f.extent_mm = std::max({box.xmax() - box.xmin(), box.ymax() - box.ymin(),
+                              box.zmax() - box.zmin()});
+      if (sub.size() >= 3) {
+        std::vector<CGAL::Triple<int, int, int>> patch;
+        PMP::triangulate_hole_polyline(
+            pts, thirds, std::back_inserter(patch),
+            CGAL::parameters::use_2d_constrained_delaunay_triangulation(true)
+                .do_not_use_cubic_algorithm(sub.size() > max_cubic_edges));
+        // The patch's faces run along the border halfedges (s -> t): flip when they do not.
+        const int n = int(sub.size());
+        bool flip = false;
+        for (const auto& t : patch) {
+          const int v[3] = {t.first, t.second, t.third};
+          bool found = false;
+          for (int c = 0; c < 3 && !found; ++c) {
+            const int a = v[c], b = v[(c + 1) % 3];
+            if ((a + 1) % n == b) found = true, flip = false;
+            if ((b + 1) % n == a) found = true, flip = true;
+          }
+          if (found) break;
+        }
+        for (const auto& t : patch) {
+          const int32_t a = loop[sub[size_t(t.first)]], b = loop[sub[size_t(t.second)]],
+                        c = loop[sub[size_t(t.third)]];
+          mesh->triangles.push_back(flip ? std::array<int32_t, 3>{a, c, b}
+                                         : std::array<int32_t, 3>{a, b, c});
+        }
+        f.filled = !patch.empty();
+      }
+      holes.push_back(f);
+    }
   }
-  if (!cycles.empty()) *mesh = fromMesh(std::move(m));
   return holes;
 }
 

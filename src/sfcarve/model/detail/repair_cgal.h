@@ -29,10 +29,12 @@ struct HoleFill {
   double extent_mm = 0.0;  // largest side of the loop's bounding box
   bool filled = false;
 };
-// Fills every hole of `mesh` (an oriented 2-manifold, orientSoup's output) by
-// triangulate_hole (2D constrained Delaunay when the loop is nearly planar, else a 3D
-// Delaunay search space; no point is added). Loops of more than max_cubic_edges edges skip
-// the cubic fallback. Returns one entry per loop.
+// Fills every hole of `mesh` (an oriented 2-manifold, orientSoup's output): each border cycle,
+// split where it passes one position twice (two holes at a point orient_polygon_soup split),
+// is closed by triangulate_hole_polyline (2D constrained Delaunay when the loop is nearly
+// planar, else a 3D Delaunay search space; no point is added). The patches use the loop's own
+// vertices, so a split point's copies must be welded afterwards. Loops of more than
+// max_cubic_edges edges skip the cubic fallback. Returns one entry per loop.
 std::vector<HoleFill> fillHoles(TriMesh* mesh, size_t max_cubic_edges = 200);
 
 // does_self_intersect of a triangle mesh (an oriented 2-manifold).
