@@ -14,7 +14,8 @@ bash scripts/setup.sh build -DSFCARVE_BUILD_BENCH=OFF
 # is found and not only a crash.
 (cd build && ctest --output-on-failure -j"$(nproc)" -E 'FuzzReaders\.')
 # 500 mutated inputs per mesh format in the sanitized fuzz run (FuzzReaders.Bounded; 2,000 by
-# default, about 150 s sanitized): the test command's time budget (README).
+# default, about 150 s sanitized): the test command's time budget (about 25 minutes on 2 cores from
+# a fresh clone; README, docs/build.md).
 bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=ON -DSFCARVE_BUILD_BENCH=OFF \
   -DSFCARVE_FUZZ_ITERATIONS=500
 # Of the full-size sample carves (Samples/CarveSample.*) only the tower runs sanitized (31 s
@@ -33,7 +34,8 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # arithmetic, and print_model.cc runs sanitized in the other PrintModel.* and PrintCarve.* tests.
 # Every other test, including the carve pipeline tests on smaller models, the reliability
 # tests and the bounded fuzz runs (FuzzReaders.*), runs sanitized.
-# LSan: tests/lsan.supp lists the one third-party leak (assimp's 3MF error path).
+# LSan: tests/lsan.supp lists the two third-party leaks (assimp's 3MF error path, OpenVDB's
+# readTopology on a corrupt .vdb).
 # allocator_may_return_null=1: a corrupt file's absurd size (e.g. OpenVDB's blosc header) makes
 # `new` throw std::bad_alloc as in the Release build, instead of ASan aborting the process.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
