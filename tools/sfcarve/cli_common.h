@@ -1,4 +1,4 @@
-// Shared helpers of the CLI subcommands (thin layer over the library).
+// Shared functions of the CLI subcommands (thin layer over the library).
 #pragma once
 #include <boost/program_options.hpp>
 #include <tbb/global_control.h>

@@ -1,4 +1,4 @@
-// Text helpers of the verify report (verify.h): VerifyReport::toJson and ::summary are defined
+// Text functions of the verify report (verify.h): VerifyReport::toJson and ::summary are defined
 // in verify_report.cc; these are shared with verifyMesh for its failure lines.
 #pragma once
 #include <string>

@@ -16,7 +16,7 @@ openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string&
 
 // The `cells` grid: one voxel per carvable cell on the lattice's affine transform, index
 // (i,j,k) -> world centre of cell (i,j,k) = origin + A (i+1/2, j+1/2, k+1/2); value = the
-// cell's mean wall offset (uniform tau; 0.5 = solid) in lattice units. Background 0.5.
+// cell's mean wall offset (uniform tau; 0.5 = solid) in lattice units; 0.5 where no cell is.
 // `origin_mm` (prepare.h) is added to the transform and the metadata: model -> input frame.
 openvdb::FloatGrid::Ptr makeCellsGrid(const Structure& s,
                                       const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
