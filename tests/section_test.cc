@@ -1,6 +1,6 @@
 // Tests of section.{h,cc}: pixel classes on hand-made meshes with known sections, the PNG
 // writer, and `sfcarve section` on a carved sample compared with the carve's grids.
-#include "sfcarve/section.h"
+#include "sfcarve/check/section.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
@@ -15,7 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "sfcarve/error.h"
+#include "sfcarve/check/detail/bitmap_font.h"
+#include "sfcarve/core/error.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -142,11 +143,101 @@ TEST(Section, PngRoundTrip) {
   EXPECT_EQ(w, r.width);
   EXPECT_EQ(h, r.height);
   EXPECT_EQ(rgb, r.rgb);
-  // The centre pixel is void red.
-  const size_t c = (size_t(h / 2) * w + w / 2) * 3;
+  // The pixel at the cube's centre (5, 5) is void red (the legend strip lies under the section).
+  const int j = int(std::floor((5.0 - r.v0_mm) / r.pixel_mm));
+  const int i = int(std::floor((5.0 - r.u0_mm) / r.pixel_mm));
+  const size_t c = (size_t(h - 1 - j) * w + i) * 3;
   EXPECT_EQ(int(rgb[c]), 220);
   EXPECT_EQ(int(rgb[c + 1]), 40);
   EXPECT_EQ(int(rgb[c + 2]), 40);
+}
+
+// Where `text` is drawn in black in the bitmap font at `scale` within PNG rows [row0, row1) of
+// an RGB picture (rows top first): every set font pixel black, every unset one not black.
+bool findText(const std::vector<uint8_t>& rgb, int w, int row0, int row1, const std::string& text,
+              int scale) {
+  const auto black = [&](int x, int y) {
+    const uint8_t* p = &rgb[(size_t(y) * w + x) * 3];
+    return p[0] == 0 && p[1] == 0 && p[2] == 0;
+  };
+  const int tw = detail::textWidth(text, scale), th = detail::kGlyphHeight * scale;
+  for (int y0 = std::max(0, row0); y0 + th <= row1; ++y0)
+    for (int x0 = 0; x0 + tw <= w; ++x0) {
+      bool ok = true;
+      for (size_t k = 0; k < text.size() && ok; ++k)
+        for (int y = 0; y < detail::kGlyphHeight && ok; ++y)
+          for (int x = 0; x < detail::kGlyphWidth && ok; ++x)
+            ok = black(x0 + (int(k) * detail::kGlyphAdvance + x) * scale, y0 + y * scale) ==
+                 detail::glyphPixel(text[k], x, y);
+      if (ok) return true;
+    }
+  return false;
+}
+
+// PNG rows (top first) of the legend strip: those under the lowest row holding any material.
+int legendTopRow(const SectionResult& r) {
+  for (int j = 0; j < r.height; ++j)
+    for (int i = 0; i < r.width; ++i)
+      if (r.at(i, j) != PixelClass::kOutside) return r.height - j;
+  return 0;
+}
+
+int64_t countColour(const std::vector<uint8_t>& rgb, int w, int row0, int row1, int cr, int cg,
+                    int cb) {
+  int64_t n = 0;
+  for (int y = row0; y < row1; ++y)
+    for (int x = 0; x < w; ++x) {
+      const uint8_t* p = &rgb[(size_t(y) * w + x) * 3];
+      n += p[0] == cr && p[1] == cg && p[2] == cb;
+    }
+  return n;
+}
+
+// The legend under the section: a black scale bar as long as scale_bar_mm, labelled with its
+// length, and a swatch or mark with the name of every colour, all below the model.
+TEST(Section, LegendAndLabelledScaleBarLieUnderTheSection) {
+  SectionMarks marks;
+  marks.support_polygon = {{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+  marks.predicted_com = {5, 5, 5};
+  marks.measured_com = {5, 5, 5.2};
+  marks.has_marks = true;
+  SectionOptions o;
+  o.axis = 1;
+  o.at_mm = 5.0;
+  o.pixel_mm = 0.05;  // 10 mm cube: 232 pixels wide
+  const SectionResult r = sectionMesh(cubeWithVoid({3, 3, 3}, {7, 7, 7}), marks, "", o);
+  const int top = legendTopRow(r), s = detail::labelScale(r.width);
+  ASSERT_GT(r.height - top, 2 * 7 * s) << "no room under the section for a legend";
+  // The scale bar: a black run in the strip as long as the bar (2 mm at 0.05 mm: 40 pixels).
+  EXPECT_EQ(r.scale_bar_mm, 2.0);  // the largest 1-2-5 step within a quarter of 11.6 mm
+  const int bar = int(std::lround(r.scale_bar_mm / r.pixel_mm));
+  int runs = 0;
+  for (int y = top; y < r.height; ++y)
+    for (int x = 0, n = 0; x <= r.width; ++x) {
+      const bool b = x < r.width && r.rgb[(size_t(y) * r.width + x) * 3] == 0 &&
+                     r.rgb[(size_t(y) * r.width + x) * 3 + 1] == 0 &&
+                     r.rgb[(size_t(y) * r.width + x) * 3 + 2] == 0;
+      if (b) ++n;
+      if (!b && n > 0) {
+        runs += std::abs(n - bar) <= 1;
+        n = 0;
+      }
+    }
+  EXPECT_GE(runs, 1) << "no black run of " << bar << " pixels under the section";
+  for (const char* label : {"2 mm", "section y = 5.00 mm", "solid interior", "void",
+                            "support extent", "com predicted", "com measured"})
+    EXPECT_TRUE(findText(r.rgb, r.width, top, r.height, label, s)) << "label '" << label << "'";
+  EXPECT_FALSE(findText(r.rgb, r.width, top, r.height, "uncarved shell", s)) << "no shell grid";
+  EXPECT_FALSE(findText(r.rgb, r.width, 0, top, "void", s)) << "legend over the section";
+  // The swatches and marks in their colours.
+  EXPECT_GE(countColour(r.rgb, r.width, top, r.height, 220, 40, 40), 9 * 5);    // void
+  EXPECT_GE(countColour(r.rgb, r.width, top, r.height, 222, 200, 160), 9 * 5);  // interior
+  EXPECT_GT(countColour(r.rgb, r.width, top, r.height, 0, 160, 0), 10);         // support
+  EXPECT_GT(countColour(r.rgb, r.width, top, r.height, 0, 70, 230), 10);        // predicted
+  EXPECT_GT(countColour(r.rgb, r.width, top, r.height, 200, 0, 200), 10);       // measured
+  // The legend adds rows outside the model: every pixel still has a class.
+  EXPECT_EQ(int64_t(r.width) * r.height,
+            r.counts[0] + r.counts[1] + r.counts[2] + r.counts[3]);
 }
 
 int runCli(const std::string& args) {
@@ -191,6 +282,12 @@ TEST(SectionCli, TowerVoidsMatchTheGrids) {
   ASSERT_EQ(w, r.width);
   ASSERT_EQ(h, r.height);
   EXPECT_EQ(rgb, r.rgb);  // the CLI wrote the library's picture
+  // With the .vdb's shell grid the legend names the uncarved shell too.
+  const int s = detail::labelScale(w);
+  EXPECT_TRUE(findText(rgb, w, legendTopRow(r), h, "uncarved shell", s));
+  char bar[32];
+  std::snprintf(bar, sizeof bar, "%g mm", r.scale_bar_mm);
+  EXPECT_TRUE(findText(rgb, w, legendTopRow(r), h, bar, s)) << bar;
 
   const std::string vdb = (d / "out" / "tower.vdb").string();
   auto voids = readGrid(vdb, "voids");

@@ -14,6 +14,7 @@
 #include "sfcarve/core/atomic_file.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/io/mesh_io.h"
+#include "sfcarve/check/detail/bitmap_font.h"
 #include "sfcarve/check/slicer.h"
 #include "sfcarve/check/span_raster.h"
 #include "sfcarve/geometry/topology.h"
@@ -79,9 +80,95 @@ class Canvas {
       dot(x + (radius + 1) * std::cos(a), y + (radius + 1) * std::sin(a), 0, c);
     }
   }
+  void box(int i0, int j0, int w, int h, Rgb c) {
+    for (int j = j0; j < j0 + h; ++j)
+      for (int i = i0; i < i0 + w; ++i) set(i, j, c);
+  }
+  // Text in the bitmap font, its lowest glyph row on row j0, each font pixel scale x scale.
+  void text(int i0, int j0, const std::string& s, int scale, Rgb c) {
+    for (size_t k = 0; k < s.size(); ++k)
+      for (int y = 0; y < detail::kGlyphHeight; ++y)
+        for (int x = 0; x < detail::kGlyphWidth; ++x)
+          if (detail::glyphPixel(s[k], x, y))
+            box(i0 + (int(k) * detail::kGlyphAdvance + x) * scale,
+                j0 + (detail::kGlyphHeight - 1 - y) * scale, scale, scale, c);
+  }
 
  private:
   SectionResult* r_;
+};
+
+// The legend strip under the section: the scale bar with its length, then one entry per
+// colour or mark (symbol + label), laid out left to right in rows of the image's width.
+class Legend {
+ public:
+  enum Symbol { kNone, kScaleBar, kSwatch, kLine, kCross, kRing };
+  Legend(int width, int bar_px) : width_(width), bar_px_(bar_px), s_(detail::labelScale(width)) {}
+  void add(Symbol sym, Rgb c, const std::string& label) { items_.push_back({sym, c, label}); }
+  int rowHeight() const { return 12 * s_; }
+  // Lays the items out; returns the strip's height in pixels.
+  int layout() {
+    const int pad = 6 * s_;
+    int x = pad, row = 0;
+    for (Item& it : items_) {
+      const int w = symbolWidth(it) + 4 * s_ + detail::textWidth(it.label, s_);
+      if (x > pad && x + w > width_ - pad) {
+        x = pad;
+        ++row;
+      }
+      it.x = x;
+      it.row = row;
+      x += w + 12 * s_;
+    }
+    rows_ = row + 1;
+    return rows_ * rowHeight() + 2 * pad;
+  }
+  void draw(Canvas* cv) const {
+    const int pad = 6 * s_, h = 7 * s_;
+    for (const Item& it : items_) {
+      const int j0 = pad + (rows_ - 1 - it.row) * rowHeight() + 2 * s_;  // glyph baseline row
+      const int x = it.x, w = symbolWidth(it), mid = j0 + h / 2;
+      switch (it.symbol) {
+        case kNone:
+          break;
+        case kScaleBar:
+          cv->box(x, j0, w, 2 * s_, it.colour);
+          cv->box(x, j0, s_, h, it.colour);
+          cv->box(x + w - s_, j0, s_, h, it.colour);
+          break;
+        case kSwatch:
+          cv->box(x, j0, w, h, {0, 0, 0});
+          cv->box(x + 1, j0 + 1, w - 2, h - 2, it.colour);
+          break;
+        case kLine:
+          cv->box(x, mid - s_, w, 3 * s_ / 2 + 1, it.colour);
+          break;
+        case kCross:
+          cv->line(x, mid, x + w - 1, mid, 0, it.colour);
+          cv->line(x + w / 2, j0, x + w / 2, j0 + h - 1, 0, it.colour);
+          break;
+        case kRing:
+          cv->ring(x + w / 2.0, mid + 0.5, h / 2.0 - 1, it.colour);
+          break;
+      }
+      cv->text(x + w + 4 * s_, j0, it.label, s_, {0, 0, 0});
+    }
+  }
+
+ private:
+  struct Item {
+    Symbol symbol;
+    Rgb colour;
+    std::string label;
+    int x = 0, row = 0;
+  };
+  int symbolWidth(const Item& it) const {
+    if (it.symbol == kNone) return -4 * s_;  // the label starts at the item's left edge
+    if (it.symbol == kScaleBar) return std::max(2, bar_px_);
+    return it.symbol == kSwatch ? 11 * s_ : 13 * s_;
+  }
+  int width_, bar_px_, s_, rows_ = 1;
+  std::vector<Item> items_;
 };
 
 openvdb::FloatGrid::Ptr readShellGrid(const std::string& path) {
@@ -155,11 +242,38 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
   r.pixel_mm = opt.pixel_mm > 0 ? opt.pixel_mm : ext / opt.max_pixels;
   const double mu = opt.margin_frac * std::max(eu, ev);
   r.width = std::max(1, int(std::ceil((eu + 2 * mu) / r.pixel_mm)));
-  r.height = std::max(1, int(std::ceil((ev + 2 * mu) / r.pixel_mm)));
-  if (int64_t(r.width) * r.height > int64_t(4096) * 4096)
+  const int model_height = std::max(1, int(std::ceil((ev + 2 * mu) / r.pixel_mm)));
+  if (int64_t(r.width) * model_height > int64_t(4096) * 4096)
     throwError(ErrorCode::kBadOptions, "section image too large: use a larger pixel size");
+  // Scale bar: the largest of 1, 2, 5 x 10^k mm within a quarter of the width.
+  const double want = 0.25 * r.width * r.pixel_mm;
+  double bar = std::pow(10.0, std::floor(std::log10(want)));
+  for (double m : {5.0, 2.0, 1.0})
+    if (m * bar <= want) {
+      bar *= m;
+      break;
+    }
+  r.scale_bar_mm = bar;
+  // The legend strip below the section (outside the model: class kOutside, like the margin).
+  const auto shell = readShellGrid(vdb_path);
+  char label[64];
+  Legend legend(r.width, int(std::lround(bar / r.pixel_mm)));
+  std::snprintf(label, sizeof label, "section %c = %.2f mm", "xyz"[opt.axis], opt.at_mm);
+  legend.add(Legend::kNone, kBar, label);
+  std::snprintf(label, sizeof label, "%g mm", bar);
+  legend.add(Legend::kScaleBar, kBar, label);
+  if (shell) legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kShell)], "uncarved shell");
+  legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kInterior)], "solid interior");
+  legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kVoid)], "void");
+  if (marks.has_marks) {
+    legend.add(Legend::kLine, kSupport, opt.axis == 2 ? "support polygon" : "support extent");
+    legend.add(Legend::kCross, kPredicted, "com predicted");
+    legend.add(Legend::kRing, kMeasured, "com measured");
+  }
+  const int strip = legend.layout();
+  r.height = model_height + strip;
   r.u0_mm = 0.5 * (lo.x() + hi.x()) - 0.5 * r.width * r.pixel_mm;
-  r.v0_mm = 0.5 * (lo.y() + hi.y()) - 0.5 * r.height * r.pixel_mm;
+  r.v0_mm = 0.5 * (lo.y() + hi.y()) - (0.5 * model_height + strip) * r.pixel_mm;
 
   PixelGrid g;
   g.x0_mm = r.u0_mm;
@@ -181,7 +295,7 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
       for (int i = s->x0; i < s->x1; ++i)
         r.classes[size_t(j) * r.width + i] = uint8_t(PixelClass::kInterior);
   }
-  if (auto shell = readShellGrid(vdb_path)) {
+  if (shell) {
     r.has_shell_grid = true;
     openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(*shell);
     for (int j = 0; j < r.height; ++j)
@@ -231,19 +345,7 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
     const Eigen::Vector2d mc = toPix(marks.measured_com);
     cv.ring(mc.x(), mc.y(), 5, kMeasured);
   }
-  // Scale bar: the largest of 1, 2, 5 x 10^k mm within a quarter of the width.
-  const double want = 0.25 * r.width * r.pixel_mm;
-  double bar = std::pow(10.0, std::floor(std::log10(want)));
-  for (double m : {5.0, 2.0, 1.0})
-    if (m * bar <= want) {
-      bar *= m;
-      break;
-    }
-  r.scale_bar_mm = bar;
-  const double bx = 8, by = 6, len = bar / r.pixel_mm;
-  cv.line(bx, by, bx + len, by, 1, kBar);
-  cv.line(bx, by, bx, by + 6, 0, kBar);
-  cv.line(bx + len, by, bx + len, by + 6, 0, kBar);
+  legend.draw(&cv);
   return r;
 }
 
