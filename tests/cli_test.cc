@@ -16,8 +16,8 @@
 #include <stdexcept>
 
 #include "cli_run.h"
-#include "sfcarve/error.h"
-#include "sfcarve/mesh.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/mesh.h"
 #include "test_cli.h"
 #include "test_meshes.h"
 
@@ -218,6 +218,45 @@ TEST(Cli, OpenOrFlippedMeshWorksThroughTheLevelSetWithAWarning) {
     EXPECT_NE(r.err.find("rebuilt from the level set"), std::string::npos) << name << ": " << r.err;
     EXPECT_TRUE(fs::exists(out)) << name;
   }
+}
+
+// The carve's summary has one line that says how to print the result, following what was
+// carved: a solid-model carve (print at 100 % infill, or the 3MF that carries it), a carve for
+// sparse infill (the settings it was carved for), a missed goal (do not print).
+TEST(Cli, CarveSummarySaysHowToPrintTheResult) {
+  const fs::path d = work();
+  testing::writeLeaningBlockObj(d / "lean.obj", 22, 50);
+  testing::writeLeaningBlockObj(d / "toofar.obj", 90, 40);
+  const auto printLine = [](const CliRun& r) {
+    const std::string key = "\nprint          ";
+    const size_t at = r.out.find(key);
+    if (at == std::string::npos) return std::string();
+    return r.out.substr(at + 1, r.out.find('\n', at + 1) - at - 1);
+  };
+  const std::string lean = "carve " + (d / "lean.obj").string() + " --cell 2";
+  const CliRun solid = run(lean + " --min-margin 0.25 -o " + (d / "solid").string());
+  ASSERT_EQ(solid.code, 0) << solid.err;
+  const std::string s = printLine(solid);
+  EXPECT_NE(s.find("solid (100 % infill), or carve with --format 3mf"), std::string::npos)
+      << solid.out;
+  EXPECT_NE(s.find("--infill F"), std::string::npos) << s;
+
+  const CliRun tmf = run(lean + " --min-margin 0.25 --format 3mf -o " + (d / "tmf").string());
+  ASSERT_EQ(tmf.code, 0) << tmf.err;
+  const std::string t = printLine(tmf);
+  EXPECT_NE(t.find("lean.3mf as it is (it carries 100 % infill)"), std::string::npos) << tmf.out;
+
+  const CliRun sparse = run(lean + " --infill 0.2 --min-margin 0 -o " + (d / "sparse").string());
+  ASSERT_EQ(sparse.code, 0) << sparse.err;
+  const std::string p = printLine(sparse);
+  EXPECT_NE(p.find("20% infill, 3 perimeters"), std::string::npos) << sparse.out;
+  EXPECT_EQ(p.find("100 % infill"), std::string::npos) << p;
+
+  const CliRun missed =
+      run("carve " + (d / "toofar.obj").string() + " --cell 3 -o " + (d / "missed").string());
+  ASSERT_EQ(missed.code, 3) << missed.err;
+  EXPECT_EQ(printLine(missed).rfind("print          goal missed: do not print", 0), 0u)
+      << missed.out;
 }
 
 TEST(Cli, VoxelizeWritesShellAndCellsThatVdbPrintLists) {

@@ -234,6 +234,28 @@ int runCarve(int argc, char** argv) {
   std::printf("time           %.2f s\n", total.seconds());
   std::printf("wrote          %s\n               %s\n               %s\n", out.mesh_path.c_str(),
               out.vdb_path.c_str(), out.json_path.c_str());
+  {  // How to print this result: the mass model it was carved for (README.md, "How to print").
+    const PrintSettings& p = co.print;
+    const char* m = out.mesh_path.c_str();
+    std::string how;
+    if (!r.goal_reached)
+      how = isSpinGoal(co.goal) ? "goal missed: do not print (it will not spin), see README.md"
+                                : "goal missed: do not print (it may fall), see README.md";
+    else if (!r.print_model.solid() && format == "3mf")
+      how = formatText("slice %s as it is (it carries the %s infill, %d perimeters it was "
+                       "carved for)", m, p.fillDensityPercent().c_str(), p.perimeters);
+    else if (!r.print_model.solid())
+      how = formatText("%s infill, %d perimeters, %d/%d solid layers, %.3g mm layers (as "
+                       "carved), or carve with --format 3mf", p.fillDensityPercent().c_str(),
+                       p.perimeters, p.top_solid_layers, p.bottom_solid_layers, p.layer_height_mm);
+    else if (format == "3mf")
+      how = formatText("slice %s as it is (it carries 100 %% infill); --infill F carves for "
+                       "sparse infill", m);
+    else
+      how = "solid (100 % infill), or carve with --format 3mf; --infill F carves for sparse "
+            "infill";
+    std::printf("print          %s\n", how.c_str());
+  }
   if (co.goal == Goal::kStand && !r.goal_reached) {
     std::string help;
     char b[256];
