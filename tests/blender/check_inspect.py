@@ -92,7 +92,50 @@ def main():
     check(d < 0.1, "Blender centre of volume %s vs report %s: %.4f mm < 0.1 mm"
           % (["%.3f" % x for x in com], ["%.3f" % x for x in meas], d))
 
+    # The ground plane at the report's ground height, the support polygon on it and the
+    # centre-of-mass marker at the report's measured centre of mass.
+    ground = scene["ground"]
+    gz = report["contact"]["ground_z_mm"]
+    check(ground is not None and bpy.data.objects.get("ground") is ground and
+          all(abs(v.co.z - gz) < 1e-6 for v in ground.data.vertices),
+          "ground plane at the report's ground z %.4f mm" % gz)
+    poly = scene["support_polygon"]
+    pts = report["contact"]["support_polygon_mm"]
+    check(poly is not None and len(poly.data.vertices) == len(pts) and
+          all(abs(v.co.x - p[0]) < 1e-4 and abs(v.co.y - p[1]) < 1e-4
+              for v, p in zip(poly.data.vertices, pts)),
+          "support polygon object with the report's %d points" % len(pts))
+    marker = scene["com_marker"]
+    check(marker is not None and math.dist(tuple(marker.location), meas) < 1e-4,
+          "centre-of-mass marker at the report's measured centre of mass")
+
+    # Before / after: the uncarved input beside the carve; its centre of mass (Blender's centre
+    # of volume) is outside the support polygon, the carve's inside.
+    def inside(p, poly_pts):
+        sides = []
+        for k in range(len(poly_pts)):
+            a, b = poly_pts[k], poly_pts[(k + 1) % len(poly_pts)]
+            sides.append((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]))
+        return all(x > 0 for x in sides) or all(x < 0 for x in sides)
+
+    both = si.build_scene(carved_json, cut="y", beside=uncarved_mesh)
+    before = bpy.data.objects.get("input_com_marker")
+    before_poly = bpy.data.objects.get("input_support_polygon")
+    check(both["input"] is not None and before is not None and before_poly is not None,
+          "--beside: objects input, input_com_marker, input_support_polygon")
+    if before is not None and before_poly is not None:
+        dx = before_poly.data.vertices[0].co.x - pts[0][0]
+        solid_xy = (before.location.x - dx, before.location.y)
+        carved_xy = tuple(bpy.data.objects["com_marker"].location)[:2]
+        check(not inside(solid_xy, pts) and inside(carved_xy, pts),
+              "solid centre of mass %s outside the support polygon, carved %s inside"
+              % (["%.2f" % c for c in solid_xy], ["%.2f" % c for c in carved_xy]))
+    both_png = os.path.join(work, "before_after.png")
+    si.render(both_png, both, size="240x120", samples=4)
+    check(os.path.exists(both_png), "%s written" % both_png)
+
     # Renders: carved (cut-away, red voids) and the uncarved input, same settings.
+    scene = si.build_scene(carved_json, cut="y")
     carved_png = os.path.join(work, "carved.png")
     si.render(carved_png, scene, size="160x120", samples=4)
     solid = si.build_scene(uncarved_mesh, cut="y", at=meas[1])
@@ -111,6 +154,18 @@ def main():
             r, g, b = px[k:k + 3]
             n += r > 0.5 and r > g + 0.25 and r > b + 0.25
         return n, px
+
+    # Contrast: the corner of the picture (ground or world) is dark, and the support polygon
+    # shows in green.
+    img = bpy.data.images.load(carved_png)
+    px = list(img.pixels)
+    w, c = img.size[0], img.channels
+    corner = px[(img.size[1] - 1) * w * c:(img.size[1] - 1) * w * c + 3]  # top-left pixel
+    lum = 0.2126 * corner[0] + 0.7152 * corner[1] + 0.0722 * corner[2]
+    check(lum < 0.45, "dark background: top-left pixel luminance %.3f < 0.45" % lum)
+    green = sum(1 for k in range(0, len(px), c)
+                if px[k + 1] > 0.4 and px[k + 1] > px[k] + 0.2 and px[k + 1] > px[k + 2] + 0.2)
+    check(green > 20, "support polygon visible: %d green pixels" % green)
 
     rc, pc = red_pixels(carved_png)
     rs, ps = red_pixels(solid_png)

@@ -3,16 +3,16 @@
 Run (Blender 3.4, headless):
     blender -b --python tools/blender/sfcarve_inspect.py -- OUTDIR/NAME.json \
         [--png FILE] [--blend FILE] [--cut x|y|z|none] [--at MM] [--size WxH] [--samples N] \
-        [--volume]
+        [--volume] [--beside INPUT_MESH]
 
 The argument after "--" is a carve report (OUTDIR/NAME.json, written by `sfcarve carve`); the
 mesh OUTDIR/NAME.stl (or .obj) and the grids OUTDIR/NAME.vdb beside it are loaded. A plain
 mesh (.stl or .obj, e.g. the uncarved input) is accepted too: then there are no grids.
 
 What the scene holds (world millimetres, 1 Blender unit = 1 mm, +z up):
-  * "carved": the written mesh, all shells. Material slot 0 "outer" (semi-transparent grey
-    blue) on the outer surface, slot 1 "void" (red) on the void shells (inward-facing
-    components: negative signed volume), slot 2 "section" (tan) on faces made by the cut.
+  * "carved": the written mesh, all shells. Material slot 0 "outer" (opaque steel blue) on
+    the outer surface, slot 1 "void" (red) on the void shells (inward-facing components:
+    negative signed volume), slot 2 "section" (light tan) on faces made by the cut.
     Its origin is Blender's centre of volume of the mesh (ORIGIN_CENTER_OF_VOLUME), which
     for this mesh (outer surface outward, voids inward) is the carved solid's centroid.
   * "grids": a Volume object reading NAME.vdb: grids shell (SDF of the carvable region, mm),
@@ -24,7 +24,16 @@ What the scene holds (world millimetres, 1 Blender unit = 1 mm, +z up):
   * A Boolean (exact) difference with a box removes the half of the model on the camera's
     side of the plane AXIS = AT (default: y at the report's measured centre of mass), so the
     section and the voids behind it are seen. --cut none keeps the whole model.
-  * An orthographic camera looking at the cut face, a sun and a grey world. Cycles on the CPU.
+  * "ground": a dark plane at the ground height (the report's contact.ground_z_mm, else the
+    lowest vertex); "support_polygon": the report's support polygon on it (green); and
+    "com_marker": a magenta ball at the measured centre of mass with a plumb line down to the
+    ground, so the picture shows whether the centre of mass lies over the polygon.
+  * With --beside INPUT_MESH: "input", the uncarved mesh, to the left of the carve, cut the
+    same way, with its own centre-of-mass marker over a copy of the support polygon (before /
+    after in one picture).
+  * An orthographic camera looking at the cut face, a key light (sun, with shadows) and a
+    weaker fill light, a dark world, the "Standard" view transform (no Filmic washing out).
+    Cycles on the CPU.
 """
 
 import argparse
@@ -57,9 +66,11 @@ def parse_args(argv):
     p.add_argument("--at", type=float, default=None,
                    help="cut plane position, mm (default: measured centre of mass)")
     p.add_argument("--size", default="480x360", help="render size WxH, pixels")
-    p.add_argument("--samples", type=int, default=16, help="Cycles samples")
+    p.add_argument("--samples", type=int, default=32, help="Cycles samples")
     p.add_argument("--volume", action="store_true",
                    help="also render the voids grid as an orange volume (slower)")
+    p.add_argument("--beside", metavar="MESH",
+                   help="the uncarved input mesh, shown to the left of the carve (before / after)")
     return p.parse_args(argv)
 
 
@@ -176,6 +187,7 @@ def material(name, rgba, alpha=1.0, emission=0.0):
     bsdf = m.node_tree.nodes.get("Principled BSDF")
     bsdf.inputs["Base Color"].default_value = rgba
     bsdf.inputs["Roughness"].default_value = 0.6
+    bsdf.inputs["Specular"].default_value = 0.15  # matte: less sampling noise, truer colours
     if alpha < 1.0:
         bsdf.inputs["Alpha"].default_value = alpha
         m.blend_method = "BLEND"
@@ -197,9 +209,9 @@ def load_mesh(path, name="carved"):
     me.from_pydata(verts, [], faces)
     me.validate(clean_customdata=False)
     me.update()
-    for m in (material("outer", (0.55, 0.65, 0.8, 1.0), alpha=0.35),
-              material("void", (0.9, 0.08, 0.05, 1.0), emission=0.3),
-              material("section", (0.87, 0.78, 0.6, 1.0))):
+    for m in (material("outer", (0.30, 0.42, 0.60, 1.0)),
+              material("void", (0.85, 0.06, 0.04, 1.0), emission=0.25),
+              material("section", (0.90, 0.74, 0.46, 1.0))):
         me.materials.append(m)
     void_comp = [v < 0.0 for v in vol]
     me.polygons.foreach_set("material_index", [1 if void_comp[c] else 0 for c in comp])
@@ -293,7 +305,7 @@ def add_cut(obj, axis, at, lo, hi):
     quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
     me.from_pydata(corners, [], quads)
     me.update()
-    me.materials.append(obj.data.materials["section"])
+    me.materials.append(obj.data.materials[2])  # the mesh's "section" slot
     cutter = bpy.data.objects.new("cutter", me)
     bpy.context.scene.collection.objects.link(cutter)
     cutter.hide_render = True
@@ -305,12 +317,68 @@ def add_cut(obj, axis, at, lo, hi):
     return cutter
 
 
-def setup_render(lo, hi, cut_axis, size, samples):
+def add_ground(z, lo, hi):
+    """A dark ground plane at height z under the box lo..hi (and well beyond it)."""
+    ext = max(b - a for a, b in zip(lo, hi))
+    cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+    r = 3.0 * ext
+    me = bpy.data.meshes.new("ground")
+    me.from_pydata([(cx - r, cy - r, z), (cx + r, cy - r, z), (cx + r, cy + r, z),
+                    (cx - r, cy + r, z)], [], [(0, 1, 2, 3)])
+    me.materials.append(material("ground", (0.05, 0.055, 0.065, 1.0)))
+    ground = bpy.data.objects.new("ground", me)
+    # Seen by the camera and shadowed, but no light bounces off it onto the model: the bounce
+    # from a large sunlit plane is what makes a section noisy at a few samples.
+    ground.visible_diffuse = False
+    ground.visible_glossy = False
+    bpy.context.scene.collection.objects.link(ground)
+    return ground
+
+
+def add_support_polygon(points, z, ext, name="support_polygon", dx=0.0):
+    """The report's support polygon (xy, mm) as a green face just above the ground."""
+    lift = 0.002 * ext  # just above the ground, so it is not z-fighting with it
+    pm = bpy.data.meshes.new(name)
+    pm.from_pydata([(p[0] + dx, p[1], z + lift) for p in points], [],
+                   [list(range(len(points)))])
+    pm.materials.append(material("support", (0.1, 0.75, 0.2, 1.0), emission=0.1))
+    poly = bpy.data.objects.new(name, pm)
+    poly.visible_diffuse = False
+    poly.visible_glossy = False
+    bpy.context.scene.collection.objects.link(poly)
+    return poly
+
+
+def add_com_marker(com, z, ext, name="com_marker"):
+    """A magenta ball at the centre of mass and a plumb line from it down to the ground."""
+    magenta = material("com", (0.75, 0.15, 1.0, 1.0), emission=0.5)
+    rad = 0.025 * ext
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=rad, location=com, segments=24, ring_count=12)
+    marker = bpy.context.active_object
+    marker.name = name
+    marker.data.materials.append(magenta)
+    h = com[2] - z
+    if h > 0:
+        bpy.ops.mesh.primitive_cylinder_add(radius=0.25 * rad, depth=h, vertices=12,
+                                            location=(com[0], com[1], z + h / 2))
+        line = bpy.context.active_object
+        line.name = name + "_plumb_line"
+        line.data.materials.append(magenta)
+    return marker
+
+
+def bounds(obj):
+    pts = [obj.matrix_world @ v.co for v in obj.data.vertices]
+    return ([min(p[k] for p in pts) for k in range(3)], [max(p[k] for p in pts) for k in range(3)])
+
+
+def setup_render(lo, hi, cut_axis, size, samples, labels=(), low_view=False):
     scene = bpy.context.scene
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = samples
     scene.cycles.use_denoising = False
+    scene.cycles.sample_clamp_indirect = 1.0  # fewer fireflies from the emissive voids
     scene.cycles.max_bounces = 4
     scene.cycles.transparent_max_bounces = 8
     scene.cycles.volume_step_rate = 4.0
@@ -325,9 +393,11 @@ def setup_render(lo, hi, cut_axis, size, samples):
     scene.render.film_transparent = False
     world = bpy.data.worlds.new("world")
     world.use_nodes = True
-    world.node_tree.nodes["Background"].inputs[0].default_value = (0.9, 0.9, 0.92, 1.0)
-    world.node_tree.nodes["Background"].inputs[1].default_value = 0.8
+    world.node_tree.nodes["Background"].inputs[0].default_value = (0.035, 0.04, 0.055, 1.0)
+    world.node_tree.nodes["Background"].inputs[1].default_value = 1.0
     scene.world = world
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
     centre = mathutils.Vector([(a + b) / 2 for a, b in zip(lo, hi)])
     ext = max(b - a for a, b in zip(lo, hi))
     # View direction: from the front-left, above; for an x cut from -x, for z from above.
@@ -335,12 +405,14 @@ def setup_render(lo, hi, cut_axis, size, samples):
         d = mathutils.Vector((-1.0, -0.45, 0.55))
     elif cut_axis == "z":
         d = mathutils.Vector((-0.35, -0.6, 1.0))
+    elif low_view:  # nearly from the front: the lean over the support polygon shows best
+        d = mathutils.Vector((-0.05, -1.0, 0.5))
     else:
         d = mathutils.Vector((-0.45, -1.0, 0.55))
     d.normalize()
     cam_data = bpy.data.cameras.new("camera")
     cam_data.type = "ORTHO"
-    cam_data.ortho_scale = ext * 1.45
+    cam_data.ortho_scale = ext * 1.6
     cam_data.clip_end = ext * 20
     cam = bpy.data.objects.new("camera", cam_data)
     cam.location = centre + d * ext * 4
@@ -354,23 +426,43 @@ def setup_render(lo, hi, cut_axis, size, samples):
     cam.rotation_euler = mathutils.Matrix((right, up, d)).transposed().to_euler()
     scene.collection.objects.link(cam)
     scene.camera = cam
-    sun_data = bpy.data.lights.new("sun", "SUN")
-    sun_data.energy = 3.0
-    sun = bpy.data.objects.new("sun", sun_data)
-    sun.rotation_euler = (math.radians(40), math.radians(-20), math.radians(-30))
-    scene.collection.objects.link(sun)
+    # Key light from the camera's left and above, a weaker fill from its right (no shadows).
+    for name, energy, to_light, shadow in (("key", 4.0, d + 1.0 * up - 0.8 * right, True),
+                                           ("fill", 1.2, d + 0.2 * up + 1.0 * right, False)):
+        data = bpy.data.lights.new(name, "SUN")
+        data.energy = energy
+        data.angle = math.radians(3)
+        data.cycles.cast_shadow = shadow
+        light = bpy.data.objects.new(name, data)
+        # A sun shines along its local -Z: point -Z from the light towards the model.
+        light.rotation_euler = (-to_light).to_track_quat("-Z", "Y").to_euler()
+        scene.collection.objects.link(light)
+    # Labels facing the camera (Blender's built-in font).
+    white = material("label", (0.92, 0.92, 0.92, 1.0), emission=1.0)
+    for text, where in labels:
+        curve = bpy.data.curves.new("label_" + text, "FONT")
+        curve.body = text
+        curve.size = 0.07 * ext
+        curve.align_x = "CENTER"
+        curve.materials.append(white)
+        label = bpy.data.objects.new("label_" + text, curve)
+        label.location = where
+        label.rotation_euler = cam.rotation_euler
+        scene.collection.objects.link(label)
 
 
-def build_scene(input_path, cut="y", at=None, render_volume=False):
-    """Loads everything; returns a dict with the objects and facts (used by the tests)."""
+def build_scene(input_path, cut="y", at=None, render_volume=False, beside=None):
+    """Loads everything; returns a dict with the objects and facts (used by the tests).
+
+    beside: a mesh (the uncarved input) shown to the left of the carve, cut the same way, with
+    its own centre-of-mass marker over the same support polygon: a before / after picture."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     report, mesh_path, vdb_path = carve_paths(input_path)
     obj, info = load_mesh(mesh_path)
     com = centre_of_volume(obj)
     # Bounds of the mesh in world mm (after origin_set the vertices moved, the object too).
-    pts = [obj.matrix_world @ v.co for v in obj.data.vertices]
-    lo = [min(p[k] for p in pts) for k in range(3)]
-    hi = [max(p[k] for p in pts) for k in range(3)]
+    lo, hi = bounds(obj)
+    ext = max(b - a for a, b in zip(lo, hi))
     grids = load_grids(vdb_path) if vdb_path else None
     cut_axis = None if cut == "none" else cut
     if cut_axis is not None:
@@ -378,6 +470,31 @@ def build_scene(input_path, cut="y", at=None, render_volume=False):
         if at is None:
             at = report["measured_on_mesh"]["com_mm"][k] if report else com[k]
         add_cut(obj, cut_axis, at, lo, hi)
+    z = report["contact"]["ground_z_mm"] if report else lo[2]
+    polygon_pts = report["contact"]["support_polygon_mm"] if report else []
+    polygon = add_support_polygon(polygon_pts, z, ext) if len(polygon_pts) >= 3 else None
+    marker = add_com_marker(tuple(report["measured_on_mesh"]["com_mm"]) if report else com, z, ext)
+    before, labels = None, []
+    if beside:
+        before, _ = load_mesh(beside, name="input")
+        before_com = centre_of_volume(before)
+        blo, bhi = bounds(before)
+        dx = lo[0] - bhi[0] - 0.25 * ext  # to the left of the carve, a quarter extent apart
+        before.location.x += dx
+        blo[0] += dx
+        bhi[0] += dx
+        if cut_axis is not None:
+            add_cut(before, cut_axis, at, blo, bhi)
+        if len(polygon_pts) >= 3:
+            add_support_polygon(polygon_pts, z, ext, name="input_support_polygon", dx=dx)
+        before_com = (before_com[0] + dx, before_com[1], before_com[2])
+        add_com_marker(before_com, z, ext, name="input_com_marker")
+        labels = [("solid", ((blo[0] + bhi[0]) / 2, (blo[1] + bhi[1]) / 2, bhi[2] + 0.06 * ext)),
+                  ("carved", ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, hi[2] + 0.06 * ext))]
+        lo = [min(a, b) for a, b in zip(lo, blo)]
+        hi = [max(a, b) for a, b in zip(hi, bhi)]
+        hi[2] += 0.12 * ext  # room for the labels
+    ground = add_ground(z, lo, hi)
     if grids is not None:
         if render_volume:
             keep = -1 if cut_axis == "z" else 1
@@ -386,18 +503,20 @@ def build_scene(input_path, cut="y", at=None, render_volume=False):
             grids.hide_render = True
     return {"report": report, "mesh_path": mesh_path, "vdb_path": vdb_path, "mesh": obj,
             "mesh_info": info, "centre_of_volume": com, "grids": grids, "lo": lo, "hi": hi,
-            "cut_axis": cut_axis, "cut_at": at}
+            "cut_axis": cut_axis, "cut_at": at, "ground": ground, "support_polygon": polygon,
+            "com_marker": marker, "input": before, "labels": labels}
 
 
-def render(path, facts, size="480x360", samples=16):
-    setup_render(facts["lo"], facts["hi"], facts["cut_axis"], size, samples)
+def render(path, facts, size="480x360", samples=32):
+    setup_render(facts["lo"], facts["hi"], facts["cut_axis"], size, samples, facts["labels"],
+                 bool(facts["labels"]))
     bpy.context.scene.render.filepath = os.path.abspath(path)
     bpy.ops.render.render(write_still=True)
 
 
 def main():
     args = parse_args(sys.argv)
-    facts = build_scene(args.input, args.cut, args.at, args.volume)
+    facts = build_scene(args.input, args.cut, args.at, args.volume, args.beside)
     info = facts["mesh_info"]
     print("sfcarve_inspect: mesh %s: %d triangles, %d shells (%d voids)"
           % (facts["mesh_path"], info["triangles"], info["shells"], info["void_shells"]))
@@ -414,13 +533,12 @@ def main():
             for row in grid_matrix(facts["grids"], g.name):
                 print("    % .6f % .6f % .6f % .6f" % tuple(row))
     if args.png:
-        setup_render(facts["lo"], facts["hi"], facts["cut_axis"], args.size, args.samples)
-        bpy.context.scene.render.filepath = os.path.abspath(args.png)
-        bpy.ops.render.render(write_still=True)
+        render(args.png, facts, args.size, args.samples)
         print("sfcarve_inspect: wrote %s" % args.png)
     if args.blend:
         if not args.png:
-            setup_render(facts["lo"], facts["hi"], facts["cut_axis"], args.size, args.samples)
+            setup_render(facts["lo"], facts["hi"], facts["cut_axis"], args.size, args.samples,
+                         facts["labels"], bool(facts["labels"]))
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.blend))
         print("sfcarve_inspect: wrote %s" % args.blend)
 
