@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Renders / saves a carve in Blender: tools/blender/inspect.sh OUTDIR/NAME.json [--png FILE]
 #   [--blend FILE] [--cut x|y|z|none] [--at MM] [--size WxH] [--samples N] [--volume]
+#   [--beside INPUT_MESH]
 # Runs `blender -b --python tools/blender/sfcarve_inspect.py -- ARGS` (see docs/inspect.md).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
