@@ -14,10 +14,10 @@
 #include "sfcarve/core/atomic_file.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/io/mesh_io.h"
-#include "sfcarve/check/detail/bitmap_font.h"
 #include "sfcarve/check/slicer.h"
 #include "sfcarve/check/span_raster.h"
 #include "sfcarve/geometry/topology.h"
+#include "sfcarve/check/detail/bitmap_font.h"
 
 namespace sfcarve {
 
@@ -98,6 +98,20 @@ class Canvas {
   SectionResult* r_;
 };
 
+openvdb::FloatGrid::Ptr readShellGrid(const std::string& path) {
+  if (path.empty() || !std::filesystem::exists(path)) return nullptr;
+  openvdb::initialize();
+  try {
+    openvdb::io::File f(path);
+    f.open(false);
+    auto base = f.readGrid("shell");
+    f.close();
+    return openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+}
+
 // The legend strip under the section: the scale bar with its length, then one entry per
 // colour or mark (symbol + label), laid out left to right in rows of the image's width.
 class Legend {
@@ -105,6 +119,13 @@ class Legend {
   enum Symbol { kNone, kScaleBar, kSwatch, kLine, kCross, kRing };
   Legend(int width, int bar_px) : width_(width), bar_px_(bar_px), s_(detail::labelScale(width)) {}
   void add(Symbol sym, Rgb c, const std::string& label) { items_.push_back({sym, c, label}); }
+  // Drops the entry and lays the others out again in the rows they need (fewer or as many).
+  void remove(const std::string& label) {
+    items_.erase(std::remove_if(items_.begin(), items_.end(),
+                                [&](const Item& it) { return it.label == label; }),
+                 items_.end());
+    layout();
+  }
   int rowHeight() const { return 12 * s_; }
   // Lays the items out; returns the strip's height in pixels.
   int layout() {
@@ -170,20 +191,6 @@ class Legend {
   int width_, bar_px_, s_, rows_ = 1;
   std::vector<Item> items_;
 };
-
-openvdb::FloatGrid::Ptr readShellGrid(const std::string& path) {
-  if (path.empty() || !std::filesystem::exists(path)) return nullptr;
-  openvdb::initialize();
-  try {
-    openvdb::io::File f(path);
-    f.open(false);
-    auto base = f.readGrid("shell");
-    f.close();
-    return openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-  } catch (const std::exception&) {
-    return nullptr;
-  }
-}
 
 }  // namespace
 
@@ -255,14 +262,14 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
     }
   r.scale_bar_mm = bar;
   // The legend strip below the section (outside the model: class kOutside, like the margin).
-  const auto shell = readShellGrid(vdb_path);
+  // Its "uncarved shell" entry is dropped below when the .vdb has no shell grid.
   char label[64];
   Legend legend(r.width, int(std::lround(bar / r.pixel_mm)));
   std::snprintf(label, sizeof label, "section %c = %.2f mm", "xyz"[opt.axis], opt.at_mm);
   legend.add(Legend::kNone, kBar, label);
   std::snprintf(label, sizeof label, "%g mm", bar);
   legend.add(Legend::kScaleBar, kBar, label);
-  if (shell) legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kShell)], "uncarved shell");
+  legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kShell)], "uncarved shell");
   legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kInterior)], "solid interior");
   legend.add(Legend::kSwatch, kClassColour[int(PixelClass::kVoid)], "void");
   if (marks.has_marks) {
@@ -295,7 +302,7 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
       for (int i = s->x0; i < s->x1; ++i)
         r.classes[size_t(j) * r.width + i] = uint8_t(PixelClass::kInterior);
   }
-  if (shell) {
+  if (auto shell = readShellGrid(vdb_path)) {
     r.has_shell_grid = true;
     openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(*shell);
     for (int j = 0; j < r.height; ++j)
@@ -307,6 +314,7 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
           c = uint8_t(PixelClass::kShell);
       }
   }
+  if (!r.has_shell_grid) legend.remove("uncarved shell");  // the strip keeps its height
   for (uint8_t c : r.classes) ++r.counts[c];
 
   // The picture.
