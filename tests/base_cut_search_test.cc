@@ -18,6 +18,7 @@
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/check/verify.h"
 #include "test_cli.h"
+#include "test_meshes.h"
 
 namespace sfcarve {
 namespace {
@@ -130,6 +131,61 @@ TEST(BaseCutSearch, OpenInputKeepsItsTrianglesAndTheCutMeshIsClosed) {
   EXPECT_DOUBLE_EQ(lo.z(), c.base_cut.plane_z);
   // Removed volume: the filled input minus the cut mesh (independent of the cut's own sum).
   EXPECT_NEAR(c.base_cut.removed_volume_mm3, m.body.v - c.body.v, 1e-6 * m.body.v);
+}
+
+// One surface for every decision, on a dirty scan-like model (open underside, small holes,
+// stray triangles on edges): the solid scan's margin at a depth (the cut of the prepared,
+// repaired, uncut surface) is the uncarved margin of the model prepared with that cut, which the
+// idealized bisection and the carves use, and of its carve; and a carve that misses the margin
+// never stands worse than its uncarved model.
+TEST(BaseCutSearch, SolidScanBisectionAndCarvesMeasureOneSurface) {
+  const TriMesh blob = testing::makeLumpyBlob(4, 0.8);
+  Eigen::Vector3d lo, hi;
+  blob.bounds(&lo, &hi);
+  const TriMesh scan = testing::withScanDefects(
+      blob, [&](const Eigen::Vector3d& p) { return p.z() < lo.z() + 1.0 && p.x() > 2; }, 200, 30,
+      5);
+  const fs::path path = work() / "scanlike.obj";
+  testing::writeObjFile(path, scan);
+  PrepareOptions po;
+  po.lattice.cell_mm = 2.0;
+  const CarveOptions co;
+  const PrepareResult uncut = prepare(path.string(), po);
+  EXPECT_TRUE(uncut.repair.changed);
+  for (const double d : {0.3, 1.0, 2.0}) {
+    const double solid = solidMarginAfterCut(uncut.outer, d, co.contactOptions());
+    po.base_cut.depth_mm = d;
+    const PrepareResult m = prepare(path.string(), po);
+    const ContactRegion c = contactRegion(m.outer, co.contactOptions());
+    EXPECT_NEAR(signedMargin(c.hull, m.body.centreOfMass().head<2>()), solid, 1e-9) << d;
+    const CarveResult r = carve(m, co);
+    EXPECT_NEAR(signedMargin(r.contact.hull, r.input.com.head<2>()), solid, 1e-9) << d;
+    if (r.margin_mm < StandGoal().options().min_margin_mm) {
+      EXPECT_GE(r.margin_mm, solid - 1e-9) << d;
+    }
+  }
+}
+
+// A box on its base, uncarved margin 10 mm. A target at its edge pulls a carve's centre of
+// mass off centre and a 15 mm margin cannot be reached: the carve would stand worse than the
+// box itself, so the box is the result, uncarved.
+TEST(BaseCutSearch, ACarveIsNeverWorseThanTheUncarvedModel) {
+  const fs::path path = work() / "box.obj";
+  testing::writeObjFile(path, testing::makeBox({0, 0, 0}, {20, 20, 30}));
+  PrepareOptions po;
+  po.lattice.cell_mm = 2.5;
+  const PrepareResult m = prepare(path.string(), po);
+  CarveOptions co;
+  StandGoal::Options so;
+  so.target = Eigen::Vector2d(19, 10);
+  so.min_margin_mm = 15;
+  co.goal = std::make_shared<StandGoal>(so);
+  const CarveResult r = carve(m, co);
+  EXPECT_TRUE(r.used_uncarved);
+  EXPECT_FALSE(r.goal_reached);
+  EXPECT_NEAR(r.margin_mm, 10.0, 1e-6);
+  EXPECT_EQ(r.void_volume_mm3, 0.0);
+  EXPECT_NEAR(r.measured.v, 20.0 * 20.0 * 30.0, 1e-6);
 }
 
 }  // namespace

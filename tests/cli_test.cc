@@ -203,7 +203,7 @@ TEST(Cli, VoxelizeBadInputs) {
   expectBadInput("voxelize " + (d / "ball.obj").string() + " --shell 30 -o " + out.string(), out, "shell");
 }
 
-TEST(Cli, OpenOrFlippedMeshWorksThroughTheLevelSetWithAWarning) {
+TEST(Cli, OpenOrFlippedMeshIsRepairedWithAWarning) {
   const fs::path d = work();
   TriMesh holed = testing::makeIcosphere(10, 3);
   holed.triangles.pop_back();  // a hole
@@ -216,7 +216,10 @@ TEST(Cli, OpenOrFlippedMeshWorksThroughTheLevelSetWithAWarning) {
     const CliRun r = run("voxelize " + (d / (std::string(name) + ".obj")).string() + " --cell 1.5 -o " + out.string());
     EXPECT_EQ(r.code, 0) << name << ": " << r.err;
     EXPECT_NE(r.err.find("warning"), std::string::npos) << name << ": " << r.err;
-    EXPECT_NE(r.err.find("rebuilt from the level set"), std::string::npos) << name << ": " << r.err;
+    // Repaired as a mesh (repair.h): the hole closed, the orientation made consistent; the
+    // outer surface is not rebuilt from the level set.
+    EXPECT_NE(r.err.find("repair:"), std::string::npos) << name << ": " << r.err;
+    EXPECT_EQ(r.err.find("rebuilt from the level set"), std::string::npos) << name << ": " << r.err;
     EXPECT_TRUE(fs::exists(out)) << name;
   }
 }

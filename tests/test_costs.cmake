@@ -23,7 +23,7 @@ set(_sfcarve_costs
   "Refine.LocalPassesMatchFullRescans" 9
   "Reliability.AnInterruptedRunNeverReplacesACompletedOutput" 9
   "Cli.VoxelizeBadInputs" 9
-  "Cli.OpenOrFlippedMeshWorksThroughTheLevelSetWithAWarning" 8
+  "Cli.OpenOrFlippedMeshIsRepairedWithAWarning" 8
   "VerifyPrint.VerdictsAreStableUnderRotationShiftAndResolution" 8
   "CarveCli.OneAndTwoThreadsWriteTheSameBytes" 7)
 list(LENGTH _sfcarve_costs _n)
