@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 PKGS=(cmake g++ make pkg-config
       libopenvdb-dev libopenvdb-tools libboost-iostreams-dev libtbb-dev libceres-dev libeigen3-dev
       libboost-program-options-dev libgtest-dev libassimp-dev libbenchmark-dev nlohmann-json3-dev
-      libgoogle-glog-dev libpng-dev)
+      libgoogle-glog-dev libpng-dev libcgal-dev libgmp-dev libmpfr-dev)
 bash scripts/install-missing.sh setup "${PKGS[@]}"
 BUILD=${1:-build}
 shift || true

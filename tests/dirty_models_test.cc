@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <cstdio>
 #include <random>
 
 #include "sfcarve/geometry/body.h"
@@ -41,6 +42,9 @@ std::vector<Dirty> dirtyModels() {
   std::vector<Dirty> out;
   std::mt19937 rng(9);
   TriMesh m = tower;
+  for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  out.push_back({"insideout", m, v});
+  m = tower;
   for (auto& t : m.triangles)
     if (rng() % 10 < 3) std::swap(t[1], t[2]);
   out.push_back({"flipped30", m, v});
@@ -91,7 +95,8 @@ TEST(DirtyModels, CarveToClosedMeshesOfTheUnionWithinTheSizeBound) {
     if (r.code == 3) {
       EXPECT_NE(r.err.find("base cut"), std::string::npos) << m.name << r.err;
     }
-    EXPECT_NE(r.err.find("repair:"), std::string::npos) << m.name << ": " << r.err;
+    EXPECT_TRUE(r.err.find("repair:") != std::string::npos ||
+                r.err.find("inside out") != std::string::npos) << m.name << ": " << r.err;
     const MeshReadResult written = readMesh((out / (m.name + ".stl")).string());
     EXPECT_TRUE(written.topology.closed() && written.topology.oriented()) << m.name;
     std::ifstream f(out / (m.name + ".json"));
@@ -100,6 +105,13 @@ TEST(DirtyModels, CarveToClosedMeshesOfTheUnionWithinTheSizeBound) {
     const size_t bound = std::max<size_t>(2 * m.mesh.triangles.size(), 50000);
     EXPECT_LE(j.at("repair").at("outer_triangles").get<size_t>(), bound) << m.name;
     EXPECT_EQ(j.at("repair").at("level_set_parts").get<size_t>(), 0u) << m.name;
+    std::printf("%-10s exit %d | triangles in %zu, outer %zu (bound %zu) | body %.1f mm^3, "
+                "reference %.1f (%+.3f %%) | margin %.3f mm\n",
+                m.name.c_str(), r.code, m.mesh.triangles.size(),
+                j.at("repair").at("outer_triangles").get<size_t>(), bound,
+                j.at("body_volume_mm3").get<double>(), m.volume,
+                100.0 * (j.at("body_volume_mm3").get<double>() / m.volume - 1.0),
+                j.at("support_margin_mm").get<double>());
     // The written mesh holds the outer surface and the voids: outer minus voids.
     EXPECT_NEAR(meshMoments(written.mesh).v,
                 j.at("body_volume_mm3").get<double>() - j.at("void_volume_mm3").get<double>(),
