@@ -493,7 +493,9 @@ TEST(VerifyStand, LeaningPrismFallsUprightBoxStands) {
   const TriMesh lean = hexahedron(c);
   const VerifyReport r = verifyMesh(lean, o);
   EXPECT_NEAR(r.mass.centre_of_mass.x(), 20.0, 1e-9);
-  EXPECT_NEAR(r.stand.margin_mm, -10.0, 1e-9);
+  // The contact is the section at 0.175 mm (half a 0.35 mm first layer): the sides lean 1.5 mm
+  // per mm, so it spans x in [0.2625, 10.2625] and the com is 9.7375 mm outside it.
+  EXPECT_NEAR(r.stand.margin_mm, -(20.0 - 10.2625), 1e-9);
   EXPECT_FALSE(r.stand.stands);
   EXPECT_FALSE(r.passed());
   // Without --stand the leaning prism prints (its overhang is outside, informational).
@@ -527,6 +529,12 @@ TEST(VerifySpin, PointedBottomUsesLowestPoint) {
   o.spin = true;
   // An upside-down cone of revolution with its tip at (3, 4, 0), com on the axis.
   const TriMesh cone = revolve({{0, 0}, {10, 10}, {0, 10}}, Vector2d(3, 4), 64);
+  // At the default contact height the tip's section is a small disc around the axis, whose
+  // centre is the spin point; with a contact height of 0 the tip is a point.
+  const VerifyReport disc = verifyMesh(cone, o);
+  EXPECT_NEAR(disc.spin.spin_point_mm.x(), 3.0, 1e-9);
+  EXPECT_NEAR(disc.spin.spin_point_mm.y(), 4.0, 1e-9);
+  o.contact_eps_mm = 0.0;
   const VerifyReport r = verifyMesh(cone, o);
   EXPECT_TRUE(r.spin.pointed);
   EXPECT_NEAR(r.spin.spin_point_mm.x(), 3.0, 1e-12);

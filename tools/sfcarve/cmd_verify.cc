@@ -94,8 +94,9 @@ int runVerify(int argc, char** argv) {
        "raster pixel size in xy, mm")
       ("stand", po::bool_switch(&opt.stand),
        "check that the centre of mass projects inside the support polygon")
-      ("contact-eps", po::value(&opt.contact_eps_mm)->default_value(opt.contact_eps_mm, "0.1"),
-       "height band above the lowest point that touches the ground, mm")
+      ("contact-eps", po::value(&opt.contact_eps_mm)->default_value(opt.contact_eps_mm, "0.175"),
+       "height of the contact section above the lowest point, mm (half the first layer height, "
+       "as a slicer prints it)")
       ("spin", po::bool_switch(&opt.spin),
        "report spin properties (E_spin, axis angle, com offset); informational")
       ("max-spin-energy", numberValue(&opt.max_spin_energy, 0.0),

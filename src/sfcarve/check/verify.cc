@@ -107,6 +107,7 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
   // 4. Standing and spinning.
   ContactOptions co;
   co.eps_mm = options.contact_eps_mm;
+  co.section = true;
   if (options.stand || options.spin) {
     const ContactRegion cr = contactRegion(mesh, co);
     const Eigen::Vector2d com_xy = M.centre_of_mass.head<2>();

@@ -35,7 +35,10 @@ struct VerifyOptions {
   double pixel_mm = 0.05;          // raster pixel size in xy, mm, (0, 100]
   bool stand = false;              // check that the centre of mass projects inside the support
   bool spin = false;               // report spin properties (informational unless thresholds)
-  double contact_eps_mm = 0.1;     // height band above the lowest z that touches the ground
+  // The ground contact, as the carve takes it (body.h, section rule): the section at this
+  // height above the lowest z, the one PrusaSlicer prints as its first layer (0.175 mm: half
+  // its default 0.35 mm first layer).
+  double contact_eps_mm = 0.175;
   double min_margin_mm = 0.0;      // stand: fail unless margin > 0 and margin >= this, mm
   // Optional spin thresholds (only with spin = true); <= 0 disables (informational only).
   double max_spin_energy = 0.0;     // fail when E_spin exceeds this

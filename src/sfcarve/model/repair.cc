@@ -383,13 +383,26 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   const auto t0 = std::chrono::steady_clock::now();
-  RepairResult r = repairRound(input, o);
+  // CGAL reports what it cannot do by exceptions; those that escape the conservative answers
+  // of repair_cgal.cc are an input this stage cannot repair (exit 2), not an internal error.
+  const auto once = [&](const TriMesh& m) {
+    try {
+      return repairRound(m, o);
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      std::string what = e.what();
+      std::replace(what.begin(), what.end(), '\n', ' ');
+      throwError(ErrorCode::kBadInput, "mesh cannot be repaired (CGAL: " + what + ")");
+    }
+  };
+  RepairResult r = once(input);
   // orient_polygon_soup gives each piece meeting at a non-manifold point a copy of the point;
   // where hole patches end on the same points again, the surface touches itself once the
   // copies are welded, as every reader of the written file welds them. The welded mesh goes
   // through another round where that leaves it open or non-manifold (at most three rounds),
   // then the level set is the last resort.
-  for (int round = 1; r.changed; ++round) {
+  for (int pass = 1; r.changed; ++pass) {
     TriMesh welded = weldVertices(r.mesh);
     // A hole patch may end up on the points of an existing triangle, facing the other way (a
     // zero-thickness pair once welded): both go.
@@ -401,7 +414,7 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
       r.mesh = std::move(welded);
       break;
     }
-    if (round == 3) {
+    if (pass == 3) {
       r.mesh = levelSetUnion({&welded}, r.voxel_mm, 0.25 * r.voxel_mm);
       r.level_set_parts = 1;
       r.level_set_triangles = r.mesh.triangles.size();
@@ -409,7 +422,7 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
                            "is rebuilt from the level set (voxel " + mm(r.voxel_mm) + " mm)");
       break;
     }
-    const RepairResult next = repairRound(welded, o);
+    const RepairResult next = once(welded);
     r.mesh = next.mesh;
     add(&r, next);
   }

@@ -43,11 +43,14 @@ void toSoup(const TriMesh& m, std::vector<Point>* points,
     polygons->push_back({size_t(t[0]), size_t(t[1]), size_t(t[2])});
 }
 
-// An oriented 2-manifold TriMesh as a Surface_mesh (vertex i is vertex i).
+// A TriMesh as a Surface_mesh: vertex i is vertex i. A soup that is not a valid polygon mesh
+// (a non-manifold point, which welding the copies of split points can make) is oriented first,
+// which appends copies of such points after the others (and may flip triangles).
 Mesh toMesh(const TriMesh& m) {
   std::vector<Point> points;
   std::vector<std::vector<size_t>> polygons;
   toSoup(m, &points, &polygons);
+  if (!PMP::is_polygon_soup_a_polygon_mesh(polygons)) PMP::orient_polygon_soup(points, polygons);
   Mesh out;
   PMP::polygon_soup_to_polygon_mesh(points, polygons, out);
   return out;
@@ -96,6 +99,9 @@ OrientedSoup orientSoup(const TriMesh& soup) {
 
 std::vector<HoleFill> fillHoles(TriMesh* mesh, size_t max_cubic_edges) {
   const Mesh m = toMesh(*mesh);  // vertex i of m is vertex i of *mesh
+  if (m.number_of_vertices() != mesh->vertices.size() ||
+      m.number_of_faces() != mesh->triangles.size())
+    *mesh = fromMesh(m);  // it had to be oriented again: the patches are added to that
   std::vector<Mesh::Halfedge_index> cycles;
   PMP::extract_boundary_cycles(m, std::back_inserter(cycles));
   std::vector<HoleFill> holes;
@@ -147,10 +153,14 @@ std::vector<HoleFill> fillHoles(TriMesh* mesh, size_t max_cubic_edges) {
                               box.zmax() - box.zmin()});
       if (sub.size() >= 3) {
         std::vector<CGAL::Triple<int, int, int>> patch;
-        PMP::triangulate_hole_polyline(
-            pts, thirds, std::back_inserter(patch),
-            CGAL::parameters::use_2d_constrained_delaunay_triangulation(true)
-                .do_not_use_cubic_algorithm(sub.size() > max_cubic_edges));
+        try {
+          PMP::triangulate_hole_polyline(
+              pts, thirds, std::back_inserter(patch),
+              CGAL::parameters::use_2d_constrained_delaunay_triangulation(true)
+                  .do_not_use_cubic_algorithm(sub.size() > max_cubic_edges));
+        } catch (const std::exception&) {
+          patch.clear();  // not filled
+        }
         // The patch's faces run along the border halfedges (s -> t): flip when they do not.
         const int n = int(sub.size());
         bool flip = false;
@@ -178,34 +188,63 @@ std::vector<HoleFill> fillHoles(TriMesh* mesh, size_t max_cubic_edges) {
   return holes;
 }
 
-bool selfIntersects(const TriMesh& mesh) { return PMP::does_self_intersect(toMesh(mesh)); }
+// CGAL reports a violated precondition or an impossible construction by an exception: each
+// function below answers conservatively then (intersects, no union, not decimated).
+bool selfIntersects(const TriMesh& mesh) {
+  try {
+    return PMP::does_self_intersect(toMesh(mesh));
+  } catch (const std::exception&) {
+    return true;
+  }
+}
 
 bool meshesOverlap(const TriMesh& a, const TriMesh& b) {
-  return PMP::do_intersect(toMesh(a), toMesh(b),
-                           CGAL::parameters::do_overlap_test_of_bounded_sides(true));
+  try {
+    return PMP::do_intersect(toMesh(a), toMesh(b),
+                             CGAL::parameters::do_overlap_test_of_bounded_sides(true));
+  } catch (const std::exception&) {
+    return true;
+  }
 }
 
 bool insideClosed(const TriMesh& mesh, const Eigen::Vector3d& p) {
-  const Mesh m = toMesh(mesh);
-  CGAL::Side_of_triangle_mesh<Mesh, Kernel> side(m);
-  return side(Point(p.x(), p.y(), p.z())) != CGAL::ON_UNBOUNDED_SIDE;
+  try {
+    const Mesh m = toMesh(mesh);
+    CGAL::Side_of_triangle_mesh<Mesh, Kernel> side(m);
+    return side(Point(p.x(), p.y(), p.z())) != CGAL::ON_UNBOUNDED_SIDE;
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 bool unionOf(const TriMesh& a, const TriMesh& b, TriMesh* out) {
-  Mesh ma = toMesh(a), mb = toMesh(b), mu;
-  if (!PMP::corefine_and_compute_union(ma, mb, mu)) return false;
-  *out = fromMesh(std::move(mu));
-  return true;
+  try {
+    Mesh ma = toMesh(a), mb = toMesh(b), mu;
+    if (!PMP::corefine_and_compute_union(ma, mb, mu)) return false;
+    *out = fromMesh(std::move(mu));
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
 }
 
 TriMesh decimateWithin(const TriMesh& mesh, double max_distance) {
-  Mesh m = toMesh(mesh);
+  Mesh m;
+  try {
+    m = toMesh(mesh);
+  } catch (const std::exception&) {
+    return mesh;
+  }
   SMS::Count_stop_predicate<Mesh> stop(1);  // until no collapse within the bound is left
   SMS::Bounded_distance_placement<SMS::LindstromTurk_placement<Mesh>, Kernel> placement(
       max_distance);
-  SMS::edge_collapse(m, stop,
-                     CGAL::parameters::get_cost(SMS::LindstromTurk_cost<Mesh>())
-                         .get_placement(placement));
+  try {
+    SMS::edge_collapse(m, stop,
+                       CGAL::parameters::get_cost(SMS::LindstromTurk_cost<Mesh>())
+                           .get_placement(placement));
+  } catch (const std::exception&) {
+    return mesh;
+  }
   return fromMesh(std::move(m));
 }
 
