@@ -5,6 +5,7 @@
 // column integration in this file (ray parity per vertical line, intervals of the shells
 // united); the distance of the written surface to the union of two spheres in closed form.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
@@ -164,12 +165,10 @@ TEST(Repair, OverlappingCopiesBecomeTheirUnion) {
   EXPECT_NEAR(self.volume, got.v, 0.002 * got.v);
 }
 
-// Two overlapping spheres joined by a thin tube through their common part into one shell
-// that intersects itself (its faces count the overlap twice): corefinement cannot run on it, so
-// it comes from the level set, decimated, within half a voxel of the union of the balls.
-TEST(Repair, SelfIntersectingShellComesFromTheLevelSetWithinHalfAVoxel) {
-  const double R = 10.0;
-  const Eigen::Vector3d c1(0, 0, 0), c2(8, 0, 0);
+// Two overlapping spheres (radius R, centres c1, c2) joined by a thin tube through their common
+// part into one closed, oriented shell that intersects itself (its faces count the overlap
+// twice).
+TriMesh joinedSpheres(double R, const Eigen::Vector3d& c1, const Eigen::Vector3d& c2) {
   TriMesh a = testing::makeIcosphere(R, 4, c1), b = testing::makeIcosphere(R, 4, c2);
   // The triangles of a and b nearest the other centre, removed; a tube joins their loops.
   auto nearest = [](const TriMesh& m, const Eigen::Vector3d& q) {
@@ -200,6 +199,15 @@ TEST(Repair, SelfIntersectingShellComesFromTheLevelSetWithinHalfAVoxel) {
     for (size_t t = dirty.triangles.size() - 6; t < dirty.triangles.size(); ++t)
       std::swap(dirty.triangles[t][1], dirty.triangles[t][2]);
   }
+  return dirty;
+}
+
+// Corefinement cannot run on the joined spheres, so they come from the level set, decimated,
+// within half a voxel of the union of the balls.
+TEST(Repair, SelfIntersectingShellComesFromTheLevelSetWithinHalfAVoxel) {
+  const double R = 10.0;
+  const Eigen::Vector3d c1(0, 0, 0), c2(8, 0, 0);
+  const TriMesh dirty = joinedSpheres(R, c1, c2);
   const MeshTopology dt = analyzeTopology(dirty);
   ASSERT_TRUE(dt.closed() && dt.oriented());
   ASSERT_EQ(dt.shells.size(), 1u);
@@ -261,6 +269,25 @@ TEST(Repair, AnOpenSheetIsAnErrorThatNamesIt) {
     EXPECT_EQ(e.code(), ErrorCode::kBadInput);
     EXPECT_NE(std::string(e.what()).find("encloses no volume"), std::string::npos) << e.what();
   }
+}
+
+TEST(Repair, SameResultAtOneAndTwoThreads) {
+  // The level set (TBB inside OpenVDB) and CGAL's steps give the same mesh at any thread count.
+  const TriMesh dirty = joinedSpheres(10.0, {0, 0, 0}, {8, 0, 0});
+  RepairOptions o;
+  o.voxel_mm = 0.5;
+  RepairResult one, two;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = repairMesh(dirty, o);
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    two = repairMesh(dirty, o);
+  }
+  EXPECT_EQ(one.level_set_parts, 1u);
+  EXPECT_EQ(one.mesh.vertices, two.mesh.vertices);
+  EXPECT_EQ(one.mesh.triangles, two.mesh.triangles);
 }
 
 TEST(Repair, BadOptionsAreRefused) {
