@@ -172,7 +172,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
   const double total_area = area(work);
   std::vector<Part> parts;
   size_t open_edges = 0, open_holes = 0;
-  double open_extent = 0.0, open_area = 0.0;
+  double open_extent = 0.0;
   size_t dropped_open = 0;
   for (const ShellInfo& s : wt.shells) {
     Part p;
@@ -196,17 +196,18 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
         }
         p.mesh = weldVertices(p.mesh);  // the copies of split points, see fillHoles
         p.mesh.triangles = dropDegenerateAndCancelling(p.mesh.triangles);
-        if (failed > 0 || !analyzeTopology(p.mesh).closed()) {
-          const double a = area(p.mesh);
-          if (a <= o.max_dropped_area_fraction * total_area) {
+        // Still open: a loop CGAL could not close. (Edges the weld made non-manifold are
+        // left to the next round, repairMesh.)
+        const size_t left = analyzeTopology(p.mesh).boundary_edges;
+        if (failed > 0 || left > 0) {
+          if (area(p.mesh) <= o.max_dropped_area_fraction * total_area) {
             ++dropped_open;
             ++r.dropped_pieces;
             continue;
           }
-          open_edges += failed_edges;
-          open_holes += failed;
+          open_edges += std::max(failed_edges, left);
+          open_holes += std::max<size_t>(failed, 1);
           open_extent = std::max(open_extent, failed_extent);
-          open_area += a;
           continue;
         }
       }
