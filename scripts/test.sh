@@ -32,6 +32,13 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # The four brute-force integral checks of the print model (PrintModel.*BruteForce*: 160^3
 # samples each, 30-70 s sanitized) run in the Release suite only; they check arithmetic against
 # arithmetic, and print_model.cc runs sanitized in the other PrintModel.* and PrintCarve.* tests.
+# Of the repair stage's tests (CGAL, compiled at -O1 with the sanitizers, runs 10-20x slower
+# there) the level-set rebuild measured against the exact union
+# (Repair.SelfIntersectingShellComesFromTheLevelSetWithinHalfAVoxel: 184 s sanitized, 9 s in
+# Release), the seven dirty models through the CLI (DirtyModels.CarveTo*: 77 s) and the
+# one-surface check of the base-cut search (BaseCutSearch.SolidScan*: 30 s) run in the Release
+# suite only; every step of the repair, the level set and decimation included
+# (Repair.SameResultAtOneAndTwoThreads), runs sanitized in the other Repair.* tests.
 # Every other test, including the carve pipeline tests on smaller models, the reliability
 # tests and the bounded fuzz runs (FuzzReaders.*), runs sanitized.
 # LSan: tests/lsan.supp lists the two third-party leaks (assimp's 3MF error path, OpenVDB's
@@ -41,4 +48,4 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
    LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp":print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j"$(nproc)" \
-     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrintModel\..*BruteForce|PrusaSlicer\.|Blender\.')
+     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.(AutoCut|SolidScan)|PrintModel\..*BruteForce|PrusaSlicer\.|Blender\.|Repair\.SelfIntersectingShell|DirtyModels\.CarveTo')

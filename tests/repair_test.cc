@@ -168,8 +168,9 @@ TEST(Repair, OverlappingCopiesBecomeTheirUnion) {
 // Two overlapping spheres (radius R, centres c1, c2) joined by a thin tube through their common
 // part into one closed, oriented shell that intersects itself (its faces count the overlap
 // twice).
-TriMesh joinedSpheres(double R, const Eigen::Vector3d& c1, const Eigen::Vector3d& c2) {
-  TriMesh a = testing::makeIcosphere(R, 4, c1), b = testing::makeIcosphere(R, 4, c2);
+TriMesh joinedSpheres(double R, const Eigen::Vector3d& c1, const Eigen::Vector3d& c2,
+                      int subdiv = 4) {
+  TriMesh a = testing::makeIcosphere(R, subdiv, c1), b = testing::makeIcosphere(R, subdiv, c2);
   // The triangles of a and b nearest the other centre, removed; a tube joins their loops.
   auto nearest = [](const TriMesh& m, const Eigen::Vector3d& q) {
     size_t best = 0;
@@ -273,7 +274,7 @@ TEST(Repair, AnOpenSheetIsAnErrorThatNamesIt) {
 
 TEST(Repair, SameResultAtOneAndTwoThreads) {
   // The level set (TBB inside OpenVDB) and CGAL's steps give the same mesh at any thread count.
-  const TriMesh dirty = joinedSpheres(10.0, {0, 0, 0}, {8, 0, 0});
+  const TriMesh dirty = joinedSpheres(5.0, {0, 0, 0}, {4, 0, 0}, 3);
   RepairOptions o;
   o.voxel_mm = 0.5;
   RepairResult one, two;

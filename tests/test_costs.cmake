@@ -7,6 +7,10 @@
 # (tests/CMakeLists.txt) and FuzzReaders.* (tools/fuzz) are defined after this file is read and
 # get their COST where they are defined.
 set(_sfcarve_costs
+  "DirtyModels.CarveToClosedMeshesOfTheUnionWithinTheSizeBound" 77
+  "Repair.SameResultAtOneAndTwoThreads" 10
+  "PrusaSlicer.OpenScanLikeModelStandsAsPredicted" 31
+  "BaseCutSearch.SolidScanBisectionAndCarvesMeasureOneSurface" 30
   "Samples/CarveSpinSample.SpinsAfterCarvingAndPassesVerify/top_bump" 32
   "BaseCutSearch.AutoCutStandsWithTheMarginAndNothingMuchSmallerDoes" 30
   "Reliability.TruncatedFileOfEveryFormatExitsTwoAndWritesNothing" 27
@@ -14,6 +18,8 @@ set(_sfcarve_costs
   "Samples/CarveSpinSample.SpinsAfterCarvingAndPassesVerify/yoyo" 23
   "BaseCutSearch.ScanSampleWithoutCutExitsThreeAndNamesACutDepth" 22
   "Lattice.ClassificationIsConservative" 21
+  "Repair.OverlappingCopiesBecomeTheirUnion" 15
+  "Repair.SelfIntersectingShellComesFromTheLevelSetWithinHalfAVoxel" 9
   "PrusaSlicer.CarvedTowerThreeMfCarriesItsSettingsAndStands" 19
   "Samples/CarveSample.StandsAfterCarving/\"tower\"" 17
   "Reliability.FarFromTheOriginCarvesLikeAtTheOrigin" 15
