@@ -11,12 +11,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "sfcarve/base_cut_search.h"
-#include "sfcarve/body.h"
-#include "sfcarve/carve.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/topology.h"
-#include "sfcarve/verify.h"
+#include "sfcarve/carve/base_cut_search.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/geometry/topology.h"
+#include "sfcarve/check/verify.h"
 #include "test_cli.h"
 
 namespace sfcarve {

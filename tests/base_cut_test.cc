@@ -7,10 +7,10 @@
 #include <cmath>
 #include <set>
 
-#include "sfcarve/base_cut.h"
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
-#include "sfcarve/topology.h"
+#include "sfcarve/geometry/base_cut.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/geometry/topology.h"
 
 namespace sfcarve {
 namespace {

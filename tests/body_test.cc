@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-#include "sfcarve/body.h"
+#include "sfcarve/geometry/body.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

@@ -10,17 +10,17 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "sfcarve/body.h"
-#include "sfcarve/carve.h"
-#include "sfcarve/error.h"
-#include "sfcarve/huge_pages.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/objectives.h"
-#include "sfcarve/report.h"
-#include "sfcarve/support.h"
-#include "sfcarve/topology.h"
-#include "sfcarve/verify.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/huge_pages.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/goals/objectives.h"
+#include "sfcarve/carve/report.h"
+#include "sfcarve/lattice/support.h"
+#include "sfcarve/geometry/topology.h"
+#include "sfcarve/check/verify.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

@@ -16,8 +16,8 @@
 #include <stdexcept>
 
 #include "cli_run.h"
-#include "sfcarve/error.h"
-#include "sfcarve/mesh.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/mesh.h"
 #include "test_cli.h"
 #include "test_meshes.h"
 

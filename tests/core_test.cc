@@ -4,10 +4,10 @@
 #include <cmath>
 #include <vector>
 
-#include "sfcarve/body.h"
-#include "sfcarve/huge_pages.h"
-#include "sfcarve/lattice_geometry.h"
-#include "sfcarve/progress.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/huge_pages.h"
+#include "sfcarve/lattice/lattice_geometry.h"
+#include "sfcarve/core/progress.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

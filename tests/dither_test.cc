@@ -1,6 +1,6 @@
 // Tests of ghost-cell dithering. Ground truth for support is the independent full checker
 // isSupportFree(); the hand-built expectations are derived from the rule in the comments.
-#include "sfcarve/dither.h"
+#include "sfcarve/optimize/dither.h"
 
 #include <gtest/gtest.h>
 
@@ -11,8 +11,8 @@
 #include <set>
 #include <vector>
 
-#include "sfcarve/error.h"
-#include "sfcarve/support.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/support.h"
 #include "test_grids.h"
 
 namespace sfcarve {

@@ -1,5 +1,5 @@
 // G-code reader and mass properties, on small hand-written G-code with known answers.
-#include "sfcarve/gcode.h"
+#include "sfcarve/check/gcode.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -10,9 +10,9 @@
 #include <sstream>
 #include <string>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
-#include "sfcarve/gcode_compare.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/check/gcode_compare.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

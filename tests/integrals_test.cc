@@ -1,6 +1,6 @@
 // The body-vs-box check (meshMoments of a box mesh == boxMoments) is in objectives_test.cc,
 // because this executable links only sfcarve_integrals (sfcarve_body is not a dependency).
-#include "sfcarve/integrals.h"
+#include "sfcarve/lattice/integrals.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <memory>
 #include <random>
 
-#include "sfcarve/error.h"
+#include "sfcarve/core/error.h"
 
 namespace sfcarve {
 namespace {

@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "sfcarve/error.h"
-#include "sfcarve/lattice.h"
-#include "sfcarve/shell.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/lattice.h"
+#include "sfcarve/model/shell.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

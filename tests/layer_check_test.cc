@@ -1,6 +1,6 @@
 // Tests of the layer-over-layer check on hand-made pixel masks whose islands and overhang are
 // worked out by hand, and of farPixels against a brute-force distance test.
-#include "sfcarve/layer_check.h"
+#include "sfcarve/check/layer_check.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Mesh clean-up operations on small hand-made meshes whose answers are known by construction.
-#include "sfcarve/mesh_cleanup.h"
+#include "sfcarve/geometry/mesh_cleanup.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "sfcarve/mesh_io.h"
+#include "sfcarve/io/mesh_io.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -12,8 +12,8 @@
 #include <iterator>
 #include <sstream>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
 
 namespace sfcarve {
 namespace {

@@ -1,4 +1,4 @@
-#include "sfcarve/objectives.h"
+#include "sfcarve/goals/objectives.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -9,10 +9,10 @@
 #include <memory>
 #include <random>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/mesh.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/core/mesh.h"
 
 namespace sfcarve {
 namespace {

@@ -3,10 +3,10 @@
 
 #include <cmath>
 
-#include "sfcarve/body.h"
-#include "sfcarve/print_body.h"
-#include "sfcarve/print_model.h"
-#include "sfcarve/shell.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/print/print_body.h"
+#include "sfcarve/print/print_model.h"
+#include "sfcarve/model/shell.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

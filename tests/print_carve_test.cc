@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <fstream>
 
-#include "sfcarve/body.h"
-#include "sfcarve/carve.h"
-#include "sfcarve/print_body.h"
-#include "sfcarve/print_model.h"
-#include "sfcarve/support.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/print/print_body.h"
+#include "sfcarve/print/print_model.h"
+#include "sfcarve/lattice/support.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <random>
 
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/objectives.h"
-#include "sfcarve/print_model.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/goals/objectives.h"
+#include "sfcarve/print/print_model.h"
 
 namespace sfcarve {
 namespace {

@@ -21,10 +21,10 @@
 #include <sstream>
 #include <string>
 
-#include "sfcarve/body.h"
-#include "sfcarve/gcode.h"
-#include "sfcarve/gcode_compare.h"
-#include "sfcarve/mesh_io.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/check/gcode.h"
+#include "sfcarve/check/gcode_compare.h"
+#include "sfcarve/io/mesh_io.h"
 
 namespace sfcarve {
 namespace {

@@ -1,7 +1,7 @@
 // Tests of the post-dither refinement. Support is judged by the independent full checker
 // isSupportFree(); energies by objectives.h on the whole structure (not refine's incremental
 // sums); the hand-built cases derive the expected move from geometry, not from refine.
-#include "sfcarve/refine.h"
+#include "sfcarve/optimize/refine.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -13,10 +13,10 @@
 #include <random>
 #include <vector>
 
-#include "sfcarve/dither.h"
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
-#include "sfcarve/support.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/lattice/support.h"
 #include "test_grids.h"
 
 namespace sfcarve {

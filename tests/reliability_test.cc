@@ -24,13 +24,13 @@
 #include <thread>
 #include <vector>
 
-#include "sfcarve/cancel.h"
-#include "sfcarve/error.h"
-#include "sfcarve/estimate.h"
-#include "sfcarve/mesh_io.h"
-#include "sfcarve/mesh_readers.h"
-#include "sfcarve/prepare.h"
-#include "sfcarve/vdb_io.h"
+#include "sfcarve/core/cancel.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/model/estimate.h"
+#include "sfcarve/io/mesh_io.h"
+#include "sfcarve/io/mesh_readers.h"
+#include "sfcarve/model/prepare.h"
+#include "sfcarve/io/vdb_io.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

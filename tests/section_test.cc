@@ -1,6 +1,6 @@
 // Tests of section.{h,cc}: pixel classes on hand-made meshes with known sections, the PNG
 // writer, and `sfcarve section` on a carved sample compared with the carve's grids.
-#include "sfcarve/section.h"
+#include "sfcarve/check/section.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
@@ -15,7 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "sfcarve/error.h"
+#include "sfcarve/core/error.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

@@ -6,10 +6,10 @@
 
 #include <cmath>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
-#include "sfcarve/shell.h"
-#include "sfcarve/topology.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/model/shell.h"
+#include "sfcarve/geometry/topology.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

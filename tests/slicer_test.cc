@@ -1,6 +1,6 @@
 // Tests of the mesh slicer on boxes and prisms whose slices are known: which pixel centres lie
 // inside is decided here independently, by point-in-rectangle / point-in-polygon tests.
-#include "sfcarve/slicer.h"
+#include "sfcarve/check/slicer.h"
 
 #include <gtest/gtest.h>
 

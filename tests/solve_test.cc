@@ -1,4 +1,4 @@
-#include "sfcarve/solve.h"
+#include "sfcarve/optimize/solve.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -7,8 +7,8 @@
 #include <memory>
 #include <random>
 
-#include "sfcarve/error.h"
-#include "sfcarve/integrals.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/integrals.h"
 
 namespace sfcarve {
 namespace {

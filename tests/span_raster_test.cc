@@ -1,6 +1,6 @@
 // Tests of span rasters: row operations against per-pixel set operations on masks, and
 // connected regions against a flood fill.
-#include "sfcarve/span_raster.h"
+#include "sfcarve/check/span_raster.h"
 
 #include <gtest/gtest.h>
 

@@ -1,13 +1,13 @@
 // Spin point, table-3 figures and the goal check (spin.h), on meshes with known answers.
-#include "sfcarve/spin.h"
+#include "sfcarve/goals/spin.h"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 
-#include "sfcarve/body.h"
-#include "sfcarve/error.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/core/error.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

@@ -1,7 +1,7 @@
 // Tests of the exact support rule (docs/method.md section 8): the full checker isSupportFree() and
 // the incremental SupportState. Expected results of the hand-built cases are derived from the
 // rule in the comments, not from the code.
-#include "sfcarve/support.h"
+#include "sfcarve/lattice/support.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "sfcarve/error.h"
+#include "sfcarve/core/error.h"
 #include "test_grids.h"
 
 namespace sfcarve {

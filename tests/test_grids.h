@@ -5,7 +5,7 @@
 #include <utility>
 #include <vector>
 
-#include "sfcarve/cell_grid.h"
+#include "sfcarve/lattice/cell_grid.h"
 
 namespace sfcarve::testing {
 

@@ -6,7 +6,7 @@
 #include <map>
 #include <utility>
 
-#include "sfcarve/mesh.h"
+#include "sfcarve/core/mesh.h"
 
 namespace sfcarve::testing {
 

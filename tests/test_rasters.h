@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "sfcarve/span_raster.h"
+#include "sfcarve/check/span_raster.h"
 
 namespace sfcarve::testing {
 

@@ -1,5 +1,5 @@
 // The 3MF package writer: zip structure, CRC, PrusaSlicer per-object config, print settings.
-#include "sfcarve/threemf.h"
+#include "sfcarve/io/threemf.h"
 
 #include <gtest/gtest.h>
 #include <zlib.h>
@@ -7,8 +7,8 @@
 #include <map>
 #include <string>
 
-#include "sfcarve/error.h"
-#include "sfcarve/print_settings.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/print/print_settings.h"
 #include "test_meshes.h"
 
 namespace sfcarve {

@@ -1,4 +1,4 @@
-#include "sfcarve/topology.h"
+#include "sfcarve/geometry/topology.h"
 
 #include <gtest/gtest.h>
 

@@ -6,8 +6,8 @@
 #include <fstream>
 #include <iterator>
 
-#include "sfcarve/error.h"
-#include "sfcarve/vdb_io.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/io/vdb_io.h"
 
 namespace sfcarve {
 namespace {

@@ -1,7 +1,7 @@
 // Tests of the independent printability / mass-property checker. Every fixture is built here
 // from geometry whose expected verdict follows from the construction (angles, nesting), and
 // mass properties are compared with closed-form values computed independently.
-#include "sfcarve/verify.h"
+#include "sfcarve/check/verify.h"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -17,8 +17,8 @@
 #include <sstream>
 #include <string>
 
-#include "sfcarve/error.h"
-#include "sfcarve/lattice_geometry.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/lattice/lattice_geometry.h"
 
 namespace sfcarve {
 namespace {

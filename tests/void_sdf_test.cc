@@ -1,6 +1,6 @@
 // The void SDF on one or two cells whose boxes, distances and crossings are known by hand
 // (index space: x = N u; samples at x = v + 1/2).
-#include "sfcarve/void_sdf.h"
+#include "sfcarve/voids/void_sdf.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "sfcarve/voids.h"
+#include "sfcarve/voids/voids.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Diagnostics.h>
@@ -8,10 +8,10 @@
 #include <memory>
 #include <random>
 
-#include "sfcarve/body.h"
-#include "sfcarve/dither.h"
-#include "sfcarve/error.h"
-#include "sfcarve/topology.h"
+#include "sfcarve/geometry/body.h"
+#include "sfcarve/optimize/dither.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/geometry/topology.h"
 
 namespace sfcarve {
 namespace {
