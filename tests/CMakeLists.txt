@@ -69,8 +69,8 @@ sfcarve_test(carve     DEPS sfcarve_carve sfcarve_io sfcarve_check)
 sfcarve_test(cli       DEPS sfcarve_core sfcarve_cli OpenVDB::openvdb)
 sfcarve_test(gcode     DEPS sfcarve_check sfcarve_geometry)
 sfcarve_test(section   DEPS sfcarve_check OpenVDB::openvdb)
-sfcarve_test(reliability DEPS sfcarve_model sfcarve_io OpenVDB::openvdb
-             nlohmann_json::nlohmann_json)
+sfcarve_test(reliability DEPS sfcarve_model sfcarve_io sfcarve_carve sfcarve_check
+             OpenVDB::openvdb nlohmann_json::nlohmann_json)
 # PrusaSlicer and Blender (below) run in the Release suite only (scripts/test.sh): not built in
 # the sanitizer build.
 if(NOT SFCARVE_SANITIZE)

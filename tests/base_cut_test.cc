@@ -207,9 +207,19 @@ TEST(BaseCut, BadDepths) {
   const TriMesh m = voxelPrism({"#"}, 1, 1.0);
   BaseCutOptions o;
   o.depth_mm = -1;
-  EXPECT_THROW(cutBase(m, o), Error);
-  o.depth_mm = 1.0;  // the whole model
-  EXPECT_THROW(cutBase(m, o), Error);
+  try {
+    cutBase(m, o);
+    ADD_FAILURE() << "a negative depth is accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadOptions) << e.what();
+  }
+  o.depth_mm = 1.0;  // the whole model: nothing left (the base-cut search relies on the code)
+  try {
+    cutBase(m, o);
+    ADD_FAILURE() << "a cut of the whole model is accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kNothingToCarve) << e.what();
+  }
   o.depth_mm = 0.0;
   EXPECT_EQ(cutBase(m, o).mesh.triangles.size(), m.triangles.size());
 }

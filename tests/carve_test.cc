@@ -185,7 +185,8 @@ TEST(Carve, WithoutTheSurfaceSameSolidCarveAndThePrintModelIsRefused) {
   EXPECT_EQ(a.structure.off, b.structure.off);
   EXPECT_EQ(a.mesh.vertices, b.mesh.vertices);
   co.print.infill_fraction = 0.2;
-  expectBadOption([&] { carve(drop, co); }, "ShellOptions::keep_surface");
+  const std::string what = expectBadOption([&] { carve(drop, co); }, "");
+  EXPECT_NE(what.find("keep_surface"), std::string::npos) << what;
 }
 
 // CLI: exit 3 with a clear message for a model that cannot stand, best result still written;

@@ -1,23 +1,32 @@
 // The CLI end to end: bad inputs give a one-line error, a non-zero exit code and no output;
 // voxelize writes a .vdb that OpenVDB's own vdb_print lists with grids `shell` and `cells`.
-// And its error boundary (cli_run.h) directly: every exception maps to its exit code.
+// And its error boundary (cli_run.h) directly: every exception maps to its exit code, every
+// option field a library message names has a flag; the signal watchdog (cli_signals.h).
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
 #include <sys/wait.h>
 
 #include <array>
 #include <cctype>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <new>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "cli_run.h"
+#include "cli_signals.h"
+#include "sfcarve/core/atomic_file.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/core/mesh.h"
+#include "sfcarve/core/run_context.h"
 #include "test_cli.h"
 #include "test_meshes.h"
 
@@ -64,21 +73,22 @@ void expectBadInput(const std::string& args, const fs::path& out, const std::str
 
 // Runs `body` through the CLI's error boundary; returns the exit code, *message the reported
 // line ("" when nothing was reported).
-int guarded(const std::function<int()>& body, std::string* message) {
+int guarded(const std::function<int()>& body, std::string* message,
+            const RunContext* run = nullptr) {
   message->clear();
   int calls = 0;
   const int code = cli::runGuarded(body, [&](const std::string& m) {
     *message = m;
     ++calls;
-  });
+  }, run);
   EXPECT_LE(calls, 1) << "one error line at most";
   return code;
 }
 
 TEST(CliRun, EveryErrorCodeMapsToItsExitCode) {
-  const std::pair<ErrorCode, int> cases[] = {{ErrorCode::kBadInput, 2},       {ErrorCode::kBadOptions, 2},
-                                             {ErrorCode::kIo, 2},             {ErrorCode::kGoalNotReached, 3},
-                                             {ErrorCode::kInternal, 4}};
+  const std::pair<ErrorCode, int> cases[] = {
+      {ErrorCode::kBadInput, 2}, {ErrorCode::kBadOptions, 2},     {ErrorCode::kIo, 2},
+      {ErrorCode::kInternal, 4}, {ErrorCode::kNothingToCarve, 2}, {ErrorCode::kCancelled, 130}};
   std::string m;
   for (const auto& [code, exit] : cases) {
     EXPECT_EQ(exitCode(code), exit);
@@ -86,6 +96,29 @@ TEST(CliRun, EveryErrorCodeMapsToItsExitCode) {
     EXPECT_EQ(m, "boom");
   }
   EXPECT_EQ(exitCode(static_cast<ErrorCode>(99)), 4) << "outside the enum: internal";
+  // A cancel names its signal: 128 + it.
+  EXPECT_EQ(guarded([]() -> int { throw CancelledError(SIGTERM, "interrupted"); }, &m), 143);
+  EXPECT_EQ(guarded([]() -> int { throw CancelledError(SIGINT, "interrupted"); }, &m), 130);
+}
+
+// Once the run is cancelled it ends 128 + the signal, whatever the body did after that.
+TEST(CliRun, ACancelledRunEndsWithTheSignalsCode) {
+  RunContext run;
+  std::string m;
+  EXPECT_EQ(guarded([] { return 0; }, &m, &run), 0);
+  run.requestCancel(SIGTERM);
+  // The signal came after the last poll: the body finished, the code says it was interrupted.
+  EXPECT_EQ(guarded([] { return 0; }, &m, &run), 143);
+  EXPECT_EQ(m, "");
+  EXPECT_EQ(guarded([&] {
+              run.throwIfCancelled();
+              return 0;
+            }, &m, &run), 143);
+  EXPECT_NE(m.find("interrupted by SIGTERM"), std::string::npos) << m;
+  // An error the interruption caused (a reader's child process ended by the terminal's ^C):
+  // reported as the interruption.
+  EXPECT_EQ(guarded([]() -> int { throw Error(ErrorCode::kBadInput, "corrupt"); }, &m, &run), 143);
+  EXPECT_NE(m.find("interrupted"), std::string::npos) << m;
 }
 
 TEST(CliRun, NonSfcarveExceptionsAreInternalErrors) {
@@ -120,6 +153,130 @@ TEST(CliRun, LibraryOptionNamesBecomeFlags) {
   EXPECT_EQ(cli::cliMessage(other), "SolveOptions::max_rounds must be >= 1");
   EXPECT_EQ(cli::flagForOption("LatticeOptions::alpha_deg"), "--alpha");
   EXPECT_EQ(cli::flagForOption("alpha_deg"), "");
+}
+
+// The string literals of a C++ source (comments skipped; raw strings included).
+std::vector<std::string> stringLiterals(const std::string& s) {
+  std::vector<std::string> out;
+  auto ident = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  for (size_t i = 0; i < s.size();) {
+    if (s.compare(i, 2, "//") == 0) {
+      i = s.find('\n', i);
+      if (i == std::string::npos) break;
+    } else if (s.compare(i, 2, "/*") == 0) {
+      i = s.find("*/", i + 2);
+      if (i == std::string::npos) break;
+      i += 2;
+    } else if (s[i] == 'R' && i + 1 < s.size() && s[i + 1] == '"' && (i == 0 || !ident(s[i - 1]))) {
+      const size_t open = s.find('(', i + 2);
+      if (open == std::string::npos) break;
+      const std::string end = ")" + s.substr(i + 2, open - i - 2) + "\"";
+      const size_t close = s.find(end, open + 1);
+      if (close == std::string::npos) break;
+      out.push_back(s.substr(open + 1, close - open - 1));
+      i = close + end.size();
+    } else if (s[i] == '"' || s[i] == '\'') {
+      const char q = s[i];
+      std::string lit;
+      size_t j = i + 1;
+      for (; j < s.size() && s[j] != q; ++j) {
+        if (s[j] == '\\' && j + 1 < s.size()) ++j;
+        lit += s[j];
+      }
+      if (q == '"') out.push_back(lit);
+      i = j + 1;
+    } else {
+      ++i;
+    }
+  }
+  return out;
+}
+
+// Every "Type::field" in `text` whose Type is an option struct (`types`, or a name ending in
+// "Options").
+std::vector<std::string> optionFieldsIn(const std::string& text, const std::set<std::string>& types) {
+  std::vector<std::string> out;
+  auto up = [](char c) { return c >= 'A' && c <= 'Z'; };
+  auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
+  for (size_t at = text.find("::"); at != std::string::npos; at = text.find("::", at + 2)) {
+    size_t b = at;
+    while (b > 0 && word(text[b - 1])) --b;
+    size_t e = at + 2;
+    while (e < text.size() && word(text[e])) ++e;
+    if (b == at || e == at + 2 || !up(text[b]) || up(text[at + 2])) continue;
+    const std::string type = text.substr(b, at - b);
+    const bool options = type.size() > 7 && type.compare(type.size() - 7, 7, "Options") == 0;
+    if (options || types.count(type)) out.push_back(text.substr(b, e - b));
+  }
+  return out;
+}
+
+// Library messages name option fields ("CarveOptions::min_margin_mm must be >= 0 mm") and the
+// CLI shows its flag instead (cliMessage). So every option field named in a string of the
+// library's sources (option structs: the types with an IsValid, and every *Options) must have a
+// flag in the table, and every flag of the table must be one the CLI declares.
+TEST(CliRun, EveryOptionFieldInALibraryMessageHasAFlag) {
+  const fs::path root(SFCARVE_SOURCE_DIR);
+  std::vector<std::pair<std::string, std::string>> sources;  // (path, text)
+  for (const auto& e : fs::recursive_directory_iterator(root / "src" / "sfcarve")) {
+    const std::string ext = e.path().extension().string();
+    if (e.is_regular_file() && (ext == ".cc" || ext == ".h"))
+      sources.emplace_back(e.path().string(), testing::slurpFile(e.path()));
+  }
+  ASSERT_GT(sources.size(), 50u) << "the library's sources were not found under " << root;
+  std::set<std::string> types;
+  for (const auto& [path, text] : sources)
+    for (size_t at = text.find("::IsValid("); at != std::string::npos;
+         at = text.find("::IsValid(", at + 1)) {
+      size_t b = at;
+      while (b > 0 && (std::isalnum(static_cast<unsigned char>(text[b - 1])) || text[b - 1] == '_')) --b;
+      if (b < at) types.insert(text.substr(b, at - b));
+    }
+  EXPECT_TRUE(types.count("WorkLimits") && types.count("SpinTolerance") && types.count("CarveOptions"))
+      << "option structs not found";
+  std::set<std::string> named;
+  for (const auto& [path, text] : sources)
+    for (const std::string& lit : stringLiterals(text))
+      for (const std::string& field : optionFieldsIn(lit, types)) {
+        named.insert(field);
+        EXPECT_NE(cli::flagForOption(field), "")
+            << field << " is named in a message of " << path << " but has no flag in cli_run.cc";
+      }
+  // The scan finds what it must: fields named in messages today.
+  for (const char* f : {"CarveOptions::min_margin_mm", "BaseCutSearchOptions::max_cut_mm",
+                        "VerifyOptions::min_margin_mm", "LatticeOptions::cell_mm", "WorkLimits::max_cells"})
+    EXPECT_TRUE(named.count(f)) << f << " not found in a library message";
+  // Every flag of the table is declared by a subcommand ("name" or "name,x" in add_options).
+  std::string cli_sources;
+  for (const auto& e : fs::directory_iterator(root / "tools" / "sfcarve"))
+    cli_sources += testing::slurpFile(e.path());
+  for (const auto& [option, flag] : cli::optionFlags()) {
+    const std::string name = flag.substr(2);
+    EXPECT_TRUE(cli_sources.find("(\"" + name + "\"") != std::string::npos ||
+                cli_sources.find("(\"" + name + ",") != std::string::npos)
+        << option << " maps to " << flag << ", which no subcommand declares";
+  }
+}
+
+// A stage that does not poll: 0.7 s after SIGTERM the watchdog removes the temporaries
+// registered in the CLI's run context and ends the process with 143.
+TEST(CliSignals, WatchdogRemovesTheTemporariesAndExitsWithTheSignalsCode) {
+  const fs::path d = work();
+  const std::string partial = (d / "out.stl.partial").string(), other = (d / "keep.txt").string();
+  std::ofstream(partial) << "half a mesh";
+  std::ofstream(other) << "not ours";
+  EXPECT_EXIT(
+      {
+        auto* run = new RunContext();  // the CLI's: never destroyed
+        cli::installSignalHandlers(run);
+        const TemporaryFileGuard guard(*run, {partial});
+        std::raise(SIGTERM);
+        std::this_thread::sleep_for(std::chrono::seconds(10));  // never polls
+        std::_Exit(0);
+      },
+      ::testing::ExitedWithCode(143), "interrupted; no partial output was kept");
+  EXPECT_FALSE(fs::exists(partial)) << "the watchdog left the temporary";
+  EXPECT_TRUE(fs::exists(other));
 }
 
 TEST(Cli, HelpAndUsage) {

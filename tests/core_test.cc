@@ -1,13 +1,21 @@
-// Lattice geometry facts of docs/method.md section 2, and body integrals of simple solids.
+// Lattice geometry facts of docs/method.md section 2, body integrals of simple solids, the run
+// context (cancel, progress, temporary files) and the huge-pages decision.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <vector>
 
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/core/huge_pages.h"
 #include "sfcarve/lattice/lattice_geometry.h"
-#include "sfcarve/core/progress.h"
+#include "sfcarve/core/atomic_file.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/run_context.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -107,25 +115,139 @@ TEST(WorkProgress, SecondsLeftFollowsTheRateSoFar) {
 }
 
 TEST(WorkProgress, MeterReportsEachUnitButTheLastToTheSink) {
-  std::vector<WorkProgress> seen;
-  setWorkProgressSink([&](const WorkProgress& p) { seen.push_back(p); }, 0.0);
+  std::vector<ProgressEvent> seen;
+  const RunContext run([&](const ProgressEvent& e) { seen.push_back(e); }, 0.0);
   {
-    WorkMeter m("voids", "colours", 3);
+    WorkMeter m(run, "voids", "colours", 3);
     m.add(1);
     m.add(1);
     m.add(1);  // the last: the stage's end line follows, no progress line
   }
-  setWorkProgressSink(nullptr);
   ASSERT_EQ(seen.size(), 2u);
-  EXPECT_EQ(seen[0].stage, "voids");
-  EXPECT_EQ(seen[0].unit, "colours");
-  EXPECT_EQ(seen[0].done, 1);
-  EXPECT_EQ(seen[1].done, 2);
-  EXPECT_EQ(seen[1].total, 3);
-  EXPECT_FALSE(seen[1].total_is_bound);
-  WorkMeter quiet("solve", "iterations", 5, true);  // no sink: nothing to call
+  EXPECT_EQ(seen[0].kind, ProgressEvent::Kind::kWork);
+  EXPECT_EQ(seen[0].work.stage, "voids");
+  EXPECT_EQ(seen[0].work.unit, "colours");
+  EXPECT_EQ(seen[0].work.done, 1);
+  EXPECT_EQ(seen[1].work.done, 2);
+  EXPECT_EQ(seen[1].work.total, 3);
+  EXPECT_FALSE(seen[1].work.total_is_bound);
+  const RunContext quiet_run;  // no sink: nothing to call
+  WorkMeter quiet(quiet_run, "solve", "iterations", 5, true);
   quiet.add(2);
   EXPECT_EQ(seen.size(), 2u);
+}
+
+// One sink for the stage lines, the stage times and the work counts, in the order sent.
+TEST(RunContext, StageLinesTimesAndWorkReachTheOneSink) {
+  std::vector<ProgressEvent> seen;
+  RunContext run;
+  EXPECT_FALSE(run.reportsProgress());
+  run.progress("not seen: no sink yet");
+  run.setProgressSink([&](const ProgressEvent& e) { seen.push_back(e); }, 0.0);
+  EXPECT_TRUE(run.reportsProgress());
+  run.progress("iteration 1: dithering");
+  run.stageTime("shell", 2.5);
+  WorkMeter m(run, "refine", "passes", 4, true);
+  m.add(1);
+  ASSERT_EQ(seen.size(), 3u);
+  EXPECT_EQ(seen[0].kind, ProgressEvent::Kind::kLine);
+  EXPECT_EQ(seen[0].text, "iteration 1: dithering");
+  EXPECT_EQ(seen[1].kind, ProgressEvent::Kind::kStage);
+  EXPECT_EQ(seen[1].text, "shell");
+  EXPECT_DOUBLE_EQ(seen[1].seconds, 2.5);
+  EXPECT_EQ(seen[2].kind, ProgressEvent::Kind::kWork);
+  EXPECT_TRUE(seen[2].work.total_is_bound);
+}
+
+// The first request wins; the error carries its signal, and the exit code is 128 + it.
+TEST(RunContext, CancelThrowsCancelledErrorWithTheFirstSignal) {
+  RunContext run;
+  EXPECT_FALSE(run.cancelRequested());
+  EXPECT_NO_THROW(run.throwIfCancelled());
+  run.requestCancel(SIGTERM);
+  run.requestCancel(SIGINT);
+  EXPECT_TRUE(run.cancelRequested());
+  EXPECT_EQ(run.cancelSignal(), SIGTERM);
+  try {
+    run.throwIfCancelled();
+    ADD_FAILURE() << "no throw";
+  } catch (const CancelledError& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCancelled);
+    EXPECT_EQ(e.signal(), SIGTERM);
+    EXPECT_EQ(exitCode(e), 143);
+    EXPECT_NE(std::string(e.what()).find("SIGTERM"), std::string::npos) << e.what();
+  }
+  run.resetCancel();
+  EXPECT_NO_THROW(run.throwIfCancelled());
+  run.requestCancel();  // no signal named: 130, as for SIGINT
+  try {
+    run.throwIfCancelled();
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_EQ(exitCode(e), 130);
+  }
+  // Contexts are independent: another one is not cancelled.
+  const RunContext other;
+  EXPECT_FALSE(other.cancelRequested());
+}
+
+// writeAtomically registers its temporary in the run while it writes, and a cancelled run never
+// renames it into place (the old file stays, no temporary is left).
+TEST(RunContext, AtomicWritesRegisterTheirTemporaryAndACancelKeepsTheOldFile) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_core_test_atomic";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "out.txt").string();
+  RunContext run;
+  std::vector<std::string> during;
+  writeAtomically(path, [&](const std::string& tmp) {
+    during = run.temporaries();
+    std::ofstream(tmp) << "first";
+  }, run);
+  ASSERT_EQ(during.size(), 1u);
+  EXPECT_EQ(fs::path(during[0]).parent_path(), dir);
+  EXPECT_TRUE(run.temporaries().empty());
+  run.requestCancel(SIGINT);
+  EXPECT_THROW(writeAtomically(path, [&](const std::string& tmp) { std::ofstream(tmp) << "second"; },
+                               run),
+               CancelledError);
+  std::ifstream f(path);
+  std::string text;
+  f >> text;
+  EXPECT_EQ(text, "first");
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1u) << "a temporary was left";
+  {
+    const TemporaryFileGuard guard(run, {path + ".partial"});
+    EXPECT_EQ(run.temporaries(), std::vector<std::string>{path + ".partial"});
+  }
+  EXPECT_TRUE(run.temporaries().empty());
+  fs::remove_all(dir);
+}
+
+// A hard stop removes every registered temporary, and only those.
+TEST(RunContext, RemoveTemporaryFilesAndLockRemovesTheRegisteredFiles) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_core_test_remove";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string a = (dir / "a.partial").string(), b = (dir / "b.txt").string();
+  std::ofstream(a) << "a";
+  std::ofstream(b) << "b";
+  // In a child process: the context stays locked for good, as before an _exit.
+  EXPECT_EXIT(
+      {
+        auto* run = new RunContext();  // never destroyed, as the CLI's
+        run->addTemporary(a);
+        run->removeTemporaryFilesAndLock();
+        std::_Exit(fs::exists(a) ? 1 : 0);
+      },
+      ::testing::ExitedWithCode(0), "");
+  EXPECT_FALSE(fs::exists(a));
+  EXPECT_TRUE(fs::exists(b));
+  fs::remove_all(dir);
 }
 
 // The re-exec decision of huge_pages.h: when, and with which GLIBC_TUNABLES.

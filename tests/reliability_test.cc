@@ -24,8 +24,13 @@
 #include <thread>
 #include <vector>
 
-#include "sfcarve/core/cancel.h"
+#include "sfcarve/carve/carve.h"
+#include "sfcarve/check/gcode.h"
+#include "sfcarve/check/verify.h"
 #include "sfcarve/core/error.h"
+#include "sfcarve/core/run_context.h"
+#include "sfcarve/lattice/integrals.h"
+#include "sfcarve/optimize/solve.h"
 #include "sfcarve/model/estimate.h"
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/io/mesh_readers.h"
@@ -528,22 +533,62 @@ TEST(Reliability, AnInterruptedRunNeverReplacesACompletedOutput) {
   for (const auto& f : filesIn(out)) EXPECT_EQ(f.find(".partial"), std::string::npos) << f;
 }
 
-TEST(Cancel, ThrowsCancelledMappedToTheSignalsExitCode) {
-  resetCancel();
-  EXPECT_NO_THROW(throwIfCancelled());
-  requestCancel(SIGTERM);
-  requestCancel(SIGINT);  // the first request wins
+// A cancelled run stops every long stage with CancelledError: prepare, the shell alone
+// (meshToVolume through the OpenVDB interrupter), the lattice, the solve (Ceres through its
+// iteration callback, and the low-rank solver), dithering, refining, the void meshing, the whole
+// carve, the verifier and the G-code reader. The same calls with a fresh context run through.
+TEST(Cancel, EveryLongStageStopsWithCancelledError) {
+  RunContext run;
+  run.requestCancel(SIGTERM);
+  const std::string tower = SFCARVE_SOURCE_DIR "/vdb_samples/tower.obj";
+  PrepareOptions po;
+  po.lattice.cell_mm = 3.0;
   try {
-    throwIfCancelled();
-    ADD_FAILURE() << "no throw";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kCancelled);
-    EXPECT_EQ(exitCode(e.code()), 143);
+    prepare(tower, po, run);
+    ADD_FAILURE() << "prepare ran to the end";
+  } catch (const CancelledError& e) {
+    EXPECT_EQ(e.signal(), SIGTERM);
   }
-  resetCancel();
-  requestCancel(SIGINT);
-  EXPECT_EQ(exitCode(ErrorCode::kCancelled), 130);
-  resetCancel();
+  const PrepareResult model = prepare(tower, po);
+  const TriMesh box = testing::makeBox({0, 0, 0}, {20, 20, 20});
+  ShellOptions so;
+  so.voxel_mm = 0.5;
+  EXPECT_THROW(buildShell(box, true, so, run), CancelledError);
+  EXPECT_NO_THROW(buildShell(box, true, so));
+  LatticeOptions lo = po.lattice;
+  EXPECT_THROW(classifyCells(*model.shell.interior, lo, run), CancelledError);
+
+  SolveInput in;
+  in.body = model.body;
+  in.grid = model.lattice.grid;
+  SolveOptions sopt;
+  sopt.target = Eigen::Vector2d(5, 0);
+  for (SolveMethod method : {SolveMethod::kCeres, SolveMethod::kLowRank}) {
+    sopt.method = method;
+    EXPECT_THROW(solveContinuous(in, sopt, run), CancelledError) << int(method);
+  }
+  const SolveResult sr = solveContinuous(in, sopt);
+  DitherOptions dopt;
+  dopt.tau_min = 0.05;
+  EXPECT_THROW(dither(in.grid, sr.tau, dopt, nullptr, run), CancelledError);
+  DitherResult dr = dither(in.grid, sr.tau, dopt);
+  RefineOptions ro;
+  ro.tau_min = dopt.tau_min;
+  Structure s = dr.structure;
+  EXPECT_THROW(refine(model.body, sopt.objective(), &s, ro, nullptr, run), CancelledError);
+  VoidMeshOptions vo;
+  vo.build_grid = false;
+  ASSERT_GT(voidMoments(dr.structure).v, 0.0) << "nothing to mesh";
+  EXPECT_THROW(meshVoids(dr.structure, vo, run), CancelledError);
+  EXPECT_THROW(carve(model, CarveOptions(), run), CancelledError);
+  VerifyOptions vopt;
+  EXPECT_THROW(verifyMesh(model.outer, vopt, run), CancelledError);
+  EXPECT_NO_THROW(verifyMesh(model.outer, vopt));
+  std::string gcode = "G21\nG90\nM82\nG1 Z0.2 F600\n";
+  for (int i = 1; i <= 5000; ++i)
+    gcode += "G1 X" + std::to_string(i % 10) + " Y1 E" + std::to_string(i) + "\n";
+  EXPECT_THROW(analyzeGcode(gcode, GcodeOptions(), "test", run), CancelledError);
+  EXPECT_NO_THROW(analyzeGcode(gcode, GcodeOptions(), "test"));
 }
 
 // ---- .vdb inputs ---------------------------------------------------------------------------

@@ -124,13 +124,14 @@ TEST(Shell, WithoutTheSurfaceTheInteriorIsTheSame) {
   EXPECT_GT(n, 1000u);
 }
 
-TEST(Shell, ShellThickerThanTheModelIsABadOption) {
+TEST(Shell, ShellThickerThanTheModelLeavesNothingToCarve) {
   // The box is 6 mm thick: a 3.5 mm shell leaves nothing.
   try {
     boxShell(3.5);
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::kBadOptions);
+    EXPECT_EQ(e.code(), ErrorCode::kNothingToCarve);
+    EXPECT_EQ(exitCode(e), kExitBadInput);
     EXPECT_EQ(e.option(), "ShellOptions::shell_mm");
     EXPECT_NE(std::string(e.what()).find("thicker than the model"), std::string::npos) << e.what();
   }

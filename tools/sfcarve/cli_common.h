@@ -13,7 +13,8 @@
 #include <string>
 #include <thread>
 
-#include "sfcarve/core/progress.h"
+#include "cli_logging.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve::cli {
 
@@ -45,17 +46,21 @@ inline bool progressEnabled() {
   return ::isatty(2) != 0;
 }
 
-inline void progress(const std::string& msg) {
-  if (progressEnabled()) std::fprintf(stderr, "sfcarve: %s\n", msg.c_str());
-}
-
-// Installs the library's work-progress sink (progress.h) when progress lines are on:
-// "sfcarve: voids 3/8 colours, 4.1 s, about 6 s left" (at most once a second, for a stage
-// that has run a second). A stage whose amount of work is a bound (solver iterations, refine
-// passes) says "of at most" and "at most ... left".
-inline void installWorkProgress() {
-  if (!progressEnabled()) return;
-  sfcarve::setWorkProgressSink([](const sfcarve::WorkProgress& p) {
+// One progress event as a line on stderr:
+//   a stage line          "sfcarve: iteration 1: dithering"
+//   a stage's time        "sfcarve: read        0.071 s"
+//   a work count          "sfcarve: voids 3/8 colours, 4.1 s, about 6 s left" (at most once a
+//                         second, for a stage that has run a second); a stage whose amount of
+//                         work is a bound (solver iterations, refine passes) says "of at most"
+//                         and "at most ... left".
+inline void printProgress(const sfcarve::ProgressEvent& e) {
+  using Kind = sfcarve::ProgressEvent::Kind;
+  if (e.kind == Kind::kLine) {
+    std::fprintf(stderr, "sfcarve: %s\n", e.text.c_str());
+  } else if (e.kind == Kind::kStage) {
+    std::fprintf(stderr, "sfcarve: %-8s %8.3f s\n", e.text.c_str(), e.seconds);
+  } else {
+    const sfcarve::WorkProgress& p = e.work;
     const double left = p.secondsLeft();
     char eta[64] = "";
     if (std::isfinite(left))
@@ -64,7 +69,14 @@ inline void installWorkProgress() {
     std::fprintf(stderr, "sfcarve: %s %lld%s%lld %s, %.1f s%s\n", p.stage.c_str(),
                  static_cast<long long>(p.done), p.total_is_bound ? " of at most " : "/",
                  static_cast<long long>(p.total), p.unit.c_str(), p.seconds, eta);
-  });
+  }
+}
+
+// Sets up what a subcommand prints besides its results: progress lines (printProgress) when
+// they are on (progressEnabled()) or `verbose`, and glog's lines (Ceres) only when `verbose`.
+inline void setUpOutput(sfcarve::RunContext& run, bool verbose) {
+  if (verbose || progressEnabled()) run.setProgressSink(printProgress);
+  if (verbose) verboseThirdPartyLogging();
 }
 
 struct Stopwatch {

@@ -1,10 +1,10 @@
 #include "cli_run.h"
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <new>
 
-#include "sfcarve/core/cancel.h"
 
 namespace sfcarve::cli {
 
@@ -28,10 +28,11 @@ struct OptionFlag {
   const char* flag;
 };
 
-// Library option fields that have a flag (model_options.h, cmd_carve.cc).
+// Library option fields that have a flag (model_options.h, cmd_carve.cc, cmd_verify.cc).
 constexpr OptionFlag kOptionFlags[] = {
     {"CarveOptions::t_min_mm", "--tmin"},
     {"CarveOptions::contact_eps_mm", "--contact-eps"},
+    {"CarveOptions::min_margin_mm", "--min-margin"},
     {"CarveOptions::max_iterations", "--max-iter"},
     {"CarveOptions::target", "--target"},
     {"CarveOptions::spin_axis", "--axis"},
@@ -41,6 +42,11 @@ constexpr OptionFlag kOptionFlags[] = {
     {"CarveOptions::w_axis", "--w-axis"},
     {"SpinTolerance::axis_deg", "--spin-tol-deg"},
     {"SpinTolerance::com_mm", "--spin-tol-mm"},
+    {"VoidMeshOptions::samples_per_cell", "--samples-per-cell"},
+    {"VoidMeshOptions::adaptivity", "--adaptivity"},
+    {"BaseCutOptions::depth_mm", "--base-cut"},
+    {"BaseCutSearchOptions::max_cut_mm", "--max-base-cut"},
+    {"VerifyOptions::min_margin_mm", "--min-margin"},
     {"LatticeOptions::cell_mm", "--cell"},
     {"LatticeOptions::alpha_deg", "--alpha"},
     {"ShellOptions::voxel_mm", "--voxel"},
@@ -58,6 +64,12 @@ std::string flagForOption(const std::string& option) {
   return "";
 }
 
+std::vector<std::pair<std::string, std::string>> optionFlags() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& of : kOptionFlags) out.emplace_back(of.option, of.flag);
+  return out;
+}
+
 std::string cliMessage(const Error& e) {
   std::string m = e.what();
   for (const auto& of : kOptionFlags) {
@@ -70,16 +82,26 @@ std::string cliMessage(const Error& e) {
   return m;
 }
 
-int runGuarded(const std::function<int()>& body, const ErrorSink& sink) {
+int runGuarded(const std::function<int()>& body, const ErrorSink& sink, const RunContext* run) {
   const ErrorSink report = sink ? sink : ErrorSink(printError);
+  const auto interrupted = [&] { return 128 + (run->cancelSignal() > 0 ? run->cancelSignal() : SIGINT); };
   try {
     const int rc = body();
     // A signal that came after the last poll: the outputs are complete, the exit code says so.
-    if (cancelRequested()) return exitCode(ErrorCode::kCancelled);
+    if (run && run->cancelRequested()) return interrupted();
     return rc;
   } catch (const Error& e) {
+    if (run && run->cancelRequested() && e.code() != ErrorCode::kCancelled) {
+      // E.g. a reader's child process ended by the terminal's SIGINT: the cause is the signal.
+      try {
+        run->throwIfCancelled();
+      } catch (const Error& c) {
+        report(c.what());
+      }
+      return interrupted();
+    }
     report(cliMessage(e));
-    return exitCode(e.code());
+    return exitCode(e);
   } catch (const std::bad_alloc&) {
     report("out of memory");
     return kExitInternal;

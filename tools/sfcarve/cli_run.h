@@ -3,8 +3,11 @@
 #pragma once
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "sfcarve/core/error.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve::cli {
 
@@ -18,6 +21,10 @@ void printError(const std::string& message);
 // "" when the CLI has no flag for it.
 std::string flagForOption(const std::string& option);
 
+// The whole table: (qualified option field, flag) pairs. Every option field a library message
+// names must be in it (tests/cli_test.cc scans the library's sources for them).
+std::vector<std::pair<std::string, std::string>> optionFlags();
+
 // The message of `e` as the CLI prints it: every qualified option field named in the message
 // is replaced by its flag, and when e.option() has a flag the message does not already name,
 // "FLAG: " is prefixed ("--shell: the shell (30 mm) is thicker than the model ...").
@@ -28,10 +35,15 @@ using ErrorSink = std::function<void(const std::string& message)>;
 
 // Runs `body` and returns its exit code. Exceptions are caught here and reported to `sink`
 // (null: printError):
-//   sfcarve::Error        -> exitCode(e.code()) with cliMessage(e)        (2, 3 or 4)
+//   sfcarve::Error        -> exitCode(e) with cliMessage(e)   (2 or 4; 130 / 143 cancelled)
 //   std::bad_alloc        -> kExitInternal (4), "out of memory"
 //   other std::exception  -> kExitInternal (4), "internal error: WHAT"
 //   anything else         -> kExitInternal (4), "internal error: unknown exception"
-int runGuarded(const std::function<int()>& body, const ErrorSink& sink = nullptr);
+// `run` (may be null): the run body worked on. Once it is cancelled, the run ends 128 + its
+// signal whatever the body returned or threw (a signal after the last poll: the outputs are
+// complete, the exit code says it was interrupted; an error the interruption caused is
+// reported as the interruption).
+int runGuarded(const std::function<int()>& body, const ErrorSink& sink = nullptr,
+               const RunContext* run = nullptr);
 
 }  // namespace sfcarve::cli

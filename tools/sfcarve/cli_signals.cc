@@ -8,18 +8,18 @@
 #include <ctime>
 #include <thread>
 
-#include "sfcarve/core/atomic_file.h"
-#include "sfcarve/core/cancel.h"
-
 namespace sfcarve::cli {
 namespace {
 
+// The CLI's run context, for the handler and the watchdog (front-end state: the library has
+// none). Set once by installSignalHandlers before the handlers are installed.
+RunContext* g_run = nullptr;
 sem_t g_wake;  // posted by the handler (sem_post is async-signal-safe)
 constexpr long kGraceNs = 700L * 1000 * 1000;
 
 void onSignal(int sig) {
   const int saved = errno;
-  requestCancel(sig);
+  g_run->requestCancel(sig);  // one lock-free compare-exchange
   sem_post(&g_wake);
   errno = saved;
 }
@@ -38,20 +38,19 @@ void watchdog() {
   // (or the end of the grace time) ends it here.
   while (sem_timedwait(&g_wake, &until) != 0 && errno == EINTR) {
   }
-  removeTemporaryFilesAndLock();
+  g_run->removeTemporaryFilesAndLock();
   static const char kMsg[] = "sfcarve: error: interrupted; no partial output was kept\n";
   const ssize_t ignored = ::write(2, kMsg, sizeof kMsg - 1);
   (void)ignored;
-  const int sig = cancelSignal();
+  const int sig = g_run->cancelSignal();
   ::_exit(128 + (sig > 0 ? sig : SIGINT));
 }
 
 }  // namespace
 
-void installSignalHandlers() {
-  static bool installed = false;
-  if (installed) return;
-  installed = true;
+void installSignalHandlers(RunContext* run) {
+  if (g_run) return;
+  g_run = run;
   sem_init(&g_wake, 0, 0);
   std::thread(watchdog).detach();
   struct sigaction sa {};

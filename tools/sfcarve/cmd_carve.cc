@@ -1,6 +1,4 @@
 // sfcarve carve IN --goal stand -o OUTDIR : the whole pipeline, writing mesh + .vdb + JSON.
-#include <glog/logging.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -60,7 +58,7 @@ static void printSpinFigures(const CarveResult& r, const Eigen::Vector3d& origin
   row("mesh", m);
 }
 
-int runCarve(int argc, char** argv) {
+int runCarve(int argc, char** argv, RunContext& run) {
   ModelFlags f;
   CarveOptions co;
   std::string in, outdir, goal = "stand", format = "stl", target, spin_point, axis;
@@ -127,43 +125,37 @@ int runCarve(int argc, char** argv) {
   {
     std::error_code ec;
     std::filesystem::create_directories(outdir, ec);
-    checkWritable((std::filesystem::path(outdir) / "probe").string());
+    checkWritable((std::filesystem::path(outdir) / "probe").string(), run);
   }
   auto tc = setThreads(f.threads);
-  installWorkProgress();
-  FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' glog warnings are not for users
+  setUpOutput(run, f.verbose);
   Stopwatch total;
-  auto stage = [](const std::string& s, double sec) {
-    char b[96];
-    std::snprintf(b, sizeof b, "%-8s %8.3f s", s.c_str(), sec);
-    progress(b);
-  };
   PrepareResult model;
   CarveResult r;
   std::optional<BaseCutSearchResult> search, hint;
   if (f.base_cut_auto) {
-    search = searchBaseCut(in, f.prepare, co, bs, &model, &r, progress);
+    search = searchBaseCut(in, f.prepare, co, bs, &model, &r, run);
     for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
   } else {
-    model = prepare(in, f.prepare, stage);
+    model = prepare(in, f.prepare, run);
     for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
-    progress(std::to_string(model.lattice.grid->size()) + " cells");
-    r = carve(model, co, progress);
+    run.progress(std::to_string(model.lattice.grid->size()) + " cells");
+    r = carve(model, co, run);
   }
   if (co.goal == Goal::kStand && !r.goal_reached && !f.base_cut_auto) {
     // What would help: the smallest base cut under the maximum, from the bounds only. Cuts
     // are measured from the lowest point of the input, so an explicit cut is added to.
-    progress("goal not reached: bounding the base cut that would help");
+    run.progress("goal not reached: bounding the base cut that would help");
     PrepareOptions p0 = f.prepare;
     const double done = p0.base_cut.depth_mm;
     p0.base_cut.depth_mm = 0;
     const TriMesh* uncut = &model.outer;
     PrepareResult m0;
     if (done > 0) {
-      m0 = prepare(in, p0);
+      m0 = prepare(in, p0, run);
       uncut = &m0.outer;
     }
-    hint = boundBaseCut(in, p0, co, *uncut, bs, progress);
+    hint = boundBaseCut(in, p0, co, *uncut, bs, run);
   }
   {
     // A far model (prepare.h) keeps its input-frame coordinates: say when the mesh format
@@ -191,11 +183,15 @@ int runCarve(int argc, char** argv) {
         nlohmann::ordered_json::parse(baseCutSearchJson(search ? *search : *hint, bs));
     report = j.dump(2) + "\n";
   }
-  CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report);
+  CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report, run);
 
   std::printf("cells          %zu (cell %.4g mm, alpha %.4g deg)\n", model.lattice.grid->size(), model.cell_mm,
               model.lattice.grid->geom.alpha_deg);
   std::printf("iterations     %zu\n", r.iterations.size());
+  for (const auto& it : r.iterations)  // the report's iterations[].solver_stopped_early
+    if (!it.solver_stopped_early.empty())
+      std::printf("solver         iteration %d stopped early: %s\n", it.iteration,
+                  it.solver_stopped_early.c_str());
   if (co.refine && !r.iterations.empty()) {
     int64_t acc[kNumRefineMoves] = {};
     for (const auto& it : r.iterations)

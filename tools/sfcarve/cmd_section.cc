@@ -12,7 +12,7 @@
 
 namespace sfcarve::cli {
 
-int runSection(int argc, char** argv) {
+int runSection(int argc, char** argv, RunContext& run) {
   SectionOptions so;
   std::string in, out, axis = "z";
   po::options_description main(
@@ -47,9 +47,9 @@ int runSection(int argc, char** argv) {
   if (!at_given) so.at_mm = sectionDefaultPosition(in, so.axis);
   std::string err;
   if (!so.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
-  checkWritable(out);
-  const SectionResult r = sectionCarve(in, so);
-  writeSectionPng(out, r);
+  checkWritable(out, run);
+  const SectionResult r = sectionCarve(in, so, run);
+  writeSectionPng(out, r, run);
   std::printf("section      %c = %.3f mm, %d x %d pixels of %.4f mm, scale bar %g mm\n",
               "xyz"[r.axis], r.at_mm, r.width, r.height, r.pixel_mm, r.scale_bar_mm);
   std::printf("pixels       outside %lld  shell %lld  interior %lld  void %lld%s\n",

@@ -2,6 +2,7 @@
 #include <boost/program_options.hpp>
 #include <cstdio>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -19,14 +20,22 @@ namespace sfcarve::cli {
 
 namespace {
 // The --json report, written to a temporary name and renamed (atomic_file.h).
-void writeJsonFile(const std::string& path, const nlohmann::json& j) {
+void writeJsonFile(const std::string& path, const nlohmann::json& j, const RunContext& run) {
   const std::string text = j.dump(2) + "\n";
   writeAtomically(path, [&](const std::string& tmp) {
     std::ofstream f(tmp, std::ios::binary);
     f << text;
     f.close();
     if (!f) throw Error(ErrorCode::kIo, "cannot write " + tmp);
-  });
+  }, run);
+}
+
+// Refuses (exit 2) each of `flags` given on the command line: "--FLAG WHY".
+void refuseGiven(const boost::program_options::variables_map& vm,
+                 std::initializer_list<const char*> flags, const std::string& why) {
+  for (const char* f : flags)
+    if (vm.count(f) && !vm[f].defaulted())
+      throw Error(ErrorCode::kBadOptions, std::string("--") + f + " " + why);
 }
 }  // namespace
 namespace po = boost::program_options;
@@ -34,12 +43,12 @@ namespace po = boost::program_options;
 // verify --gcode: the analysis is gcode.h / gcode_compare.h; this prints and writes JSON.
 static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
                           const std::string& report_path, const std::string& json_path,
-                          bool quiet) {
+                          bool quiet, const RunContext& run) {
   std::string err;
   if (!options.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
-  if (!json_path.empty()) checkWritable(json_path);
+  if (!json_path.empty()) checkWritable(json_path, run);
   Stopwatch sw;
-  const GcodeResult r = analyzeGcodeFile(path, options);
+  const GcodeResult r = analyzeGcodeFile(path, options, run);
   nlohmann::json j = r.toJson();
   j["input"] = path;
   std::string compared;
@@ -50,7 +59,7 @@ static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
     compared = c.summary();
   }
   if (!json_path.empty()) {
-    writeJsonFile(json_path, j);
+    writeJsonFile(json_path, j, run);
   }
   if (quiet) {
     std::printf("%s %s\n", r.passed() ? "PASS" : "FAIL", path.c_str());
@@ -63,7 +72,7 @@ static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
   return r.passed() ? 0 : 1;
 }
 
-int runVerify(int argc, char** argv) {
+int runVerify(int argc, char** argv, RunContext& run) {
   VerifyOptions opt;
   MeshReadOptions read;
   std::string mesh_path, json_path, gcode_path, report_path, axis, spin_point;
@@ -154,23 +163,12 @@ int runVerify(int argc, char** argv) {
       throw Error(ErrorCode::kBadOptions, "--spin-tol-deg and --max-axis-angle disagree");
     opt.max_axis_angle_deg = spin_tol_deg;
   }
-  if (!gcode_path.empty()) {
-    if (!mesh_path.empty())
-      throw Error(ErrorCode::kBadOptions, "give either MESH or --gcode FILE, not both");
-    GcodeOptions g;
-    g.stand = opt.stand;
-    g.spin = opt.spin;
-    g.min_margin_mm = min_margin;
-    g.max_spin_energy = opt.max_spin_energy;
-    g.max_axis_angle_deg = opt.max_axis_angle_deg;
-    return runVerifyGcode(gcode_path, g, report_path, json_path, quiet);
-  }
-  if (!report_path.empty()) throw Error(ErrorCode::kBadOptions, "--report needs --gcode");
-  if (!vm["min-margin"].defaulted() && !opt.stand)
-    throw Error(ErrorCode::kBadOptions, "--min-margin needs --stand");
-  opt.min_margin_mm = min_margin;
-  if (mesh_path.empty())
-    throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
+  // Every option is honoured or refused: the figures an option sets need the check it is for.
+  if (!opt.spin)
+    refuseGiven(vm, {"axis", "spin-point", "max-spin-energy", "max-axis-angle", "spin-tol-deg",
+                     "spin-tol-mm"},
+                "needs --spin");
+  if (!opt.stand) refuseGiven(vm, {"min-margin"}, "needs --stand");
   if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
   else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");
   if (!spin_point.empty()) {
@@ -182,24 +180,51 @@ int runVerify(int argc, char** argv) {
       throw Error(ErrorCode::kBadOptions, "--spin-point must be X,Y,Z in mm (got '" + spin_point + "')");
     opt.spin_point = p;
   }
+  if (threads < 0) throw Error(ErrorCode::kBadOptions, "--threads must be >= 0");
+  if (!gcode_path.empty()) {
+    if (!mesh_path.empty())
+      throw Error(ErrorCode::kBadOptions, "give either MESH or --gcode FILE, not both");
+    // What only a mesh has: the slice-by-slice print check, an input frame to convert and a
+    // contact band (a print's support is its first layer, gcode.h).
+    refuseGiven(vm, {"layer", "max-overhang", "pixel", "worst"},
+                "is for a mesh: --gcode has no slice-by-slice print check");
+    refuseGiven(vm, {"up", "units", "scale"},
+                "is for a mesh: --gcode reads the G-code's own frame, in mm");
+    refuseGiven(vm, {"contact-eps"},
+                "is for a mesh: with --gcode the support is the first layer's footprint");
+    GcodeOptions g;
+    g.stand = opt.stand;
+    g.spin = opt.spin;
+    g.min_margin_mm = min_margin;
+    g.max_spin_energy = opt.max_spin_energy;
+    g.max_axis_angle_deg = opt.max_axis_angle_deg;
+    g.max_com_offset_mm = opt.max_com_offset_mm;
+    g.spin_axis = opt.spin_axis;
+    g.spin_point = opt.spin_point;
+    const auto gc = setThreads(threads);
+    return runVerifyGcode(gcode_path, g, report_path, json_path, quiet, run);
+  }
+  if (!report_path.empty()) throw Error(ErrorCode::kBadOptions, "--report needs --gcode");
+  opt.min_margin_mm = min_margin;
+  if (mesh_path.empty())
+    throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
   std::string err;
   if (!opt.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
   if (!read.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
-  if (threads < 0) throw Error(ErrorCode::kBadOptions, "--threads must be >= 0");
-  if (!json_path.empty()) checkWritable(json_path);
+  if (!json_path.empty()) checkWritable(json_path, run);
   const auto gc = setThreads(threads);
 
   Stopwatch sw;
-  const MeshReadResult in = readMesh(mesh_path, read);
+  const MeshReadResult in = readMesh(mesh_path, read, run);
   const double t_read = sw.seconds();
-  const VerifyReport rep = verifyMesh(in.mesh, opt);
+  const VerifyReport rep = verifyMesh(in.mesh, opt, run);
   const double t_all = sw.seconds();
 
   if (!json_path.empty()) {
     nlohmann::json j = rep.toJson();
     j["input"] = mesh_path;
     j["warnings"] = in.warnings;
-    writeJsonFile(json_path, j);
+    writeJsonFile(json_path, j, run);
   }
   if (quiet) {
     std::printf("%s %s\n", rep.passed() ? "PASS" : "FAIL", mesh_path.c_str());

@@ -12,7 +12,7 @@
 
 namespace sfcarve::cli {
 
-int runVoxelize(int argc, char** argv) {
+int runVoxelize(int argc, char** argv, RunContext& run) {
   ModelFlags f;
   std::string in, out;
   po::options_description main(
@@ -37,16 +37,11 @@ int runVoxelize(int argc, char** argv) {
   checkModelFlags(f, vm);
   if (f.base_cut_auto)
     throw Error(ErrorCode::kBadOptions, "--base-cut auto needs a goal: use it with sfcarve carve");
-  checkWritable(out);
+  checkWritable(out, run);
   auto tc = setThreads(f.threads);
-  installWorkProgress();
+  setUpOutput(run, f.verbose);
   Stopwatch total;
-  auto stage = [](const std::string& s, double sec) {
-    char b[96];
-    std::snprintf(b, sizeof b, "%-8s %8.3f s", s.c_str(), sec);
-    progress(b);
-  };
-  PrepareResult r = prepare(in, f.prepare, stage);
+  PrepareResult r = prepare(in, f.prepare, run);
   for (const auto& w : r.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
   Structure s = Structure::uniform(r.lattice.grid, 0.5);
   openvdb::GridPtrVec grids;
@@ -57,8 +52,8 @@ int runVoxelize(int argc, char** argv) {
   meta.insertMeta("shell_mm", openvdb::DoubleMetadata(f.prepare.shell.shell_mm));
   meta.insertMeta("voxel_mm", openvdb::DoubleMetadata(r.shell.voxel_mm));
   Stopwatch w;
-  writeVdb(out, grids, meta);
-  stage("write", w.seconds());
+  writeVdb(out, grids, meta, run);
+  run.stageTime("write", w.seconds());
   const double frac = r.lattice.carvable_volume_mm3 / r.body.v;
   std::printf("input        %s\n", in.c_str());
   std::printf("voxel        %.4g mm\n", r.shell.voxel_mm);

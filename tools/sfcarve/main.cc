@@ -3,17 +3,21 @@
 #include <cstdio>
 #include <string>
 
+#include "cli_logging.h"
 #include "cli_run.h"
 #include "cli_signals.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/core/huge_pages.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/core/version.h"
 
 namespace sfcarve::cli {
-int runVoxelize(int argc, char** argv);
-int runCarve(int argc, char** argv);
-int runVerify(int argc, char** argv);
-int runSection(int argc, char** argv);
+// Each subcommand runs its stages with `run`, the CLI's one run context (progress sink set by
+// the subcommand, cancelled by the signal handlers).
+int runVoxelize(int argc, char** argv, RunContext& run);
+int runCarve(int argc, char** argv, RunContext& run);
+int runVerify(int argc, char** argv, RunContext& run);
+int runSection(int argc, char** argv, RunContext& run);
 }  // namespace sfcarve::cli
 
 static void usage(std::FILE* f) {
@@ -35,11 +39,11 @@ static void usage(std::FILE* f) {
 
 // Runs subcommand `cmd` (argv[0] is the command name); throws Error(kBadOptions) for an
 // unknown command.
-static int dispatch(const std::string& cmd, int argc, char** argv) {
-  if (cmd == "voxelize") return sfcarve::cli::runVoxelize(argc, argv);
-  if (cmd == "carve") return sfcarve::cli::runCarve(argc, argv);
-  if (cmd == "verify") return sfcarve::cli::runVerify(argc, argv);
-  if (cmd == "section") return sfcarve::cli::runSection(argc, argv);
+static int dispatch(const std::string& cmd, int argc, char** argv, sfcarve::RunContext& run) {
+  if (cmd == "voxelize") return sfcarve::cli::runVoxelize(argc, argv, run);
+  if (cmd == "carve") return sfcarve::cli::runCarve(argc, argv, run);
+  if (cmd == "verify") return sfcarve::cli::runVerify(argc, argv, run);
+  if (cmd == "section") return sfcarve::cli::runSection(argc, argv, run);
   throw sfcarve::Error(sfcarve::ErrorCode::kBadOptions,
                        "unknown command '" + cmd + "' (try sfcarve --help)");
 }
@@ -59,6 +63,10 @@ int main(int argc, char** argv) {
     std::printf("sfcarve %s\n", sfcarve::kVersion);
     return sfcarve::kExitOk;
   }
-  sfcarve::cli::installSignalHandlers();
-  return sfcarve::cli::runGuarded([&] { return dispatch(cmd, argc - 1, argv + 1); });
+  sfcarve::cli::quietThirdPartyLogging();  // Ceres' glog lines only with --verbose
+  // The one run context: never destroyed, so the signal watchdog can use it until _exit.
+  sfcarve::RunContext* run = new sfcarve::RunContext();
+  sfcarve::cli::installSignalHandlers(run);
+  return sfcarve::cli::runGuarded([&] { return dispatch(cmd, argc - 1, argv + 1, *run); },
+                                  nullptr, run);
 }

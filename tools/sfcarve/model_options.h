@@ -17,6 +17,7 @@ struct ModelFlags {
   int threads = 0;
   std::string base_cut;     // --base-cut MM | auto ("" = none)
   bool base_cut_auto = false;
+  bool verbose = false;     // --verbose: progress lines, and the solver library's log lines
 };
 
 inline po::options_description modelOptions(ModelFlags& f) {
@@ -33,7 +34,8 @@ inline po::options_description modelOptions(ModelFlags& f) {
       ("base-cut", po::value(&f.base_cut), "cut the model flat at (lowest z + MM) first and cap the cut: the cap is the contact region (carve also takes `auto`)")
       ("max-cells", po::value(&f.prepare.limits.max_cells)->default_value(4e6, "4e6"), "refuse (exit 2, before any work) a lattice estimated above this many cells")
       ("max-voxels", po::value(&f.prepare.limits.max_voxels)->default_value(3e8, "3e8"), "refuse (exit 2, before any work) a level set estimated above this many voxels")
-      ("threads", po::value(&f.threads)->default_value(0), "worker threads (0 = all cores)");
+      ("threads", po::value(&f.threads)->default_value(0), "worker threads (0 = all cores)")
+      ("verbose", po::bool_switch(&f.verbose), "progress lines on stderr (as SFCARVE_PROGRESS=1), and the log lines of the solver library (Ceres, through glog), silenced otherwise");
   return d;
 }
 

@@ -20,8 +20,8 @@ bool BaseCutSearchOptions::IsValid(std::string* error) const {
     return false;
   };
   if (!(max_cut_mm > 0) || !std::isfinite(max_cut_mm)) return fail("BaseCutSearchOptions::max_cut_mm must be > 0 mm");
-  if (!(step_mm > 0) || !std::isfinite(step_mm)) return fail("BaseCutSearchOptions::step_mm must be > 0 mm");
-  if (max_carves < 1) return fail("BaseCutSearchOptions::max_carves must be >= 1");
+  if (!(step_mm > 0) || !std::isfinite(step_mm)) return fail("the base-cut search step must be > 0 mm");
+  if (max_carves < 1) return fail("the base-cut search needs at least one full carve (max_carves >= 1)");
   return true;
 }
 
@@ -37,15 +37,17 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Margin after the first continuous solve on the model cut at depth (every cell free).
+// Margin after the first continuous solve on the model cut at depth (every cell free); -inf
+// when nothing is left to carve at that depth.
 double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOptions& co,
-                       double depth) {
+                       double depth, const RunContext& run) {
   po.base_cut.depth_mm = depth;
   PrepareResult m;
   try {
-    m = prepare(path, po);
-  } catch (const Error&) {
-    return -std::numeric_limits<double>::infinity();  // nothing left to carve at this depth
+    m = prepare(path, po, run);
+  } catch (const Error& e) {
+    if (e.code() != ErrorCode::kNothingToCarve) throw;
+    return -std::numeric_limits<double>::infinity();
   }
   const ContactRegion c = contactRegion(m.outer, ContactOptions{co.contact_eps_mm});
   SolveOptions so;
@@ -58,23 +60,23 @@ double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOp
   SolveInput in;
   in.body = m.body;
   in.grid = std::const_pointer_cast<const CellGrid>(m.lattice.grid);
-  const SolveResult sr = solveContinuous(in, so);
+  const SolveResult sr = solveContinuous(in, so, run);
   const Moments left = m.body - voidMoments(sr.structure);
   return signedMargin(c.hull, left.centreOfMass().head<2>());
 }
 
-void say(const ProgressCallback& p, const char* kind, double d, double margin) {
-  if (!p) return;
+void say(const RunContext& run, const char* kind, double d, double margin) {
+  if (!run.reportsProgress()) return;
   char b[128];
   std::snprintf(b, sizeof b, "base cut %.3f mm: %s margin %.3f mm", d, kind, margin);
-  p(b);
+  run.progress(b);
 }
 
 }  // namespace
 
 BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& po,
                                  const CarveOptions& co, const TriMesh& mesh,
-                                 const BaseCutSearchOptions& o, const ProgressCallback& progress) {
+                                 const BaseCutSearchOptions& o, const RunContext& run) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   const auto t0 = Clock::now();
@@ -84,30 +86,32 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
   const int steps = int(std::floor(o.max_cut_mm / o.step_mm + 1e-9));
   for (int k = 1; k <= steps; ++k) {
     const double d = k * o.step_mm;
+    run.throwIfCancelled();
     double m;
     try {
       m = solidMarginAfterCut(mesh, d, co.contact_eps_mm);
-    } catch (const Error&) {
+    } catch (const Error& e) {
+      if (e.code() != ErrorCode::kNothingToCarve) throw;
       break;  // the cut removes the model
     }
     r.trials.push_back({d, "solid", m, m >= need});
     if (m >= need) {
       r.solid_depth_mm = d;
-      say(progress, "solid", d, m);
+      say(run, "solid", d, m);
       break;
     }
   }
   // 2. Idealized bisection on (0, hi]: hi is the solid depth (or the maximum).
   double hi = r.solid_depth_mm ? *r.solid_depth_mm : o.max_cut_mm;
-  const double m_hi = idealizedMargin(path, po, co, hi);
-  say(progress, "idealized", hi, m_hi);
+  const double m_hi = idealizedMargin(path, po, co, hi, run);
+  say(run, "idealized", hi, m_hi);
   r.trials.push_back({hi, "idealized", m_hi, m_hi >= need});
   if (m_hi >= need) {
     double lo = 0.0;
     while (hi - lo > 2 * o.step_mm) {
       const double mid = 0.5 * (lo + hi);
-      const double m = idealizedMargin(path, po, co, mid);
-      say(progress, "idealized", mid, m);
+      const double m = idealizedMargin(path, po, co, mid, run);
+      say(run, "idealized", mid, m);
       r.trials.push_back({mid, "idealized", m, m >= need});
       (m >= need ? hi : lo) = mid;
     }
@@ -120,23 +124,23 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
 BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions& po,
                                   const CarveOptions& co, const BaseCutSearchOptions& o,
                                   PrepareResult* model, CarveResult* result,
-                                  const ProgressCallback& progress) {
+                                  const RunContext& run) {
   const auto t0 = Clock::now();
   // Uncut first: no cut at all when the carve already reaches.
   PrepareOptions p0 = po;
   p0.base_cut.depth_mm = 0;
-  *model = prepare(path, p0);
-  *result = carve(*model, co);
+  *model = prepare(path, p0, run);
+  *result = carve(*model, co, run);
   BaseCutSearchResult r;
   const double need = co.min_margin_mm;
-  say(progress, "carved", 0.0, result->margin_mm);
+  say(run, "carved", 0.0, result->margin_mm);
   if (result->goal_reached) {
     r.trials.push_back({0.0, "carved", result->margin_mm, true});
     r.chosen_depth_mm = 0.0;
     r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return r;
   }
-  r = boundBaseCut(path, po, co, model->outer, o, progress);
+  r = boundBaseCut(path, po, co, model->outer, o, run);
   r.trials.insert(r.trials.begin(), BaseCutTrial{0.0, "carved", result->margin_mm, false});
   double best_margin = result->margin_mm;
   // Full carves upwards from the idealized bound, towards the solid depth.
@@ -149,12 +153,13 @@ BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions&
     PrepareResult m;
     CarveResult c;
     try {
-      m = prepare(path, pc);
-      c = carve(m, co);
-    } catch (const Error&) {
-      break;
+      m = prepare(path, pc, run);
+      c = carve(m, co, run);
+    } catch (const Error& e) {
+      if (e.code() != ErrorCode::kNothingToCarve) throw;
+      break;  // nothing left to carve at this depth (or above)
     }
-    say(progress, "carved", d, c.margin_mm);
+    say(run, "carved", d, c.margin_mm);
     r.trials.push_back({d, "carved", c.margin_mm, c.goal_reached});
     const bool better = c.margin_mm > best_margin;
     if (c.goal_reached || better) {

@@ -8,6 +8,10 @@
 // The search scans the solid margin in steps, bisects the idealized margin below the first
 // solid depth that reaches the margin (a quick lower bound on the cut carving needs), then runs
 // a few full carves upwards from there. Every depth tried is recorded.
+//
+// A depth at which nothing is left to carve (Error kNothingToCarve: the cut removes the model,
+// the shell fills what is left, no cell fits) ends the scan or counts as a margin of -infinity;
+// every other error (bad input, I/O, internal, a cancel of `run`) propagates.
 #pragma once
 #include <optional>
 #include <string>
@@ -46,10 +50,12 @@ double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, double eps_mm);
 // The bounds only (no full carve): the solid scan on `mesh` (the prepared, uncut outer mesh)
 // and the idealized bisection (prepare(path) with the cut + one solve per depth). Used for
 // the hint when a stand goal is not reached.
+// `run`: passed to every stage; a stage line per depth tried ("base cut 0.300 mm: idealized
+// margin 0.812 mm").
 BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& prepare_options,
                                  const CarveOptions& carve_options, const TriMesh& mesh,
                                  const BaseCutSearchOptions& options,
-                                 const ProgressCallback& progress = nullptr);
+                                 const RunContext& run = RunContext());
 
 // --base-cut auto: a carve without cut, the bounds, then full carves upwards from the
 // idealized depth: 2 step_mm up first, then along the secant of the last two carved margins
@@ -59,7 +65,7 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
 BaseCutSearchResult searchBaseCut(const std::string& path, const PrepareOptions& prepare_options,
                                   const CarveOptions& carve_options,
                                   const BaseCutSearchOptions& options, PrepareResult* model,
-                                  CarveResult* result, const ProgressCallback& progress = nullptr);
+                                  CarveResult* result, const RunContext& run = RunContext());
 
 // {"trials": [...], "solid_depth_mm", "idealized_depth_mm", "chosen_depth_mm"} (null if none).
 std::string baseCutSearchJson(const BaseCutSearchResult& r, const BaseCutSearchOptions& o);

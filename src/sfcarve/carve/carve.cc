@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <limits>
 
-#include "sfcarve/core/cancel.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/lattice/integrals.h"
 #include "sfcarve/print/print_body.h"
@@ -68,13 +67,13 @@ bool CarveOptions::IsValid(std::string* error) const {
   return voids.IsValid(error);
 }
 
-CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const ProgressCallback& progress) {
+CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const RunContext& run) {
   std::string err;
   if (!opt.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   const auto t_total = Clock::now();
   auto say = [&](const std::string& m) {
-    throwIfCancelled();
-    if (progress) progress(m);
+    run.throwIfCancelled();
+    run.progress(m);
   };
   CarveResult r;
   const auto grid = std::const_pointer_cast<const CellGrid>(model.lattice.grid);
@@ -122,8 +121,8 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
   if (!pm.solid()) {
     if (!model.shell.surface)
       throwError(ErrorCode::kBadOptions,
-                 "a print model needs the surface level set: prepare with ShellOptions::keep_surface",
-                 "ShellOptions::keep_surface");
+                 "a print model needs the surface level set: prepare the model with keep_surface "
+                 "set in its shell options");
     PrintBodyOptions pbo;
     pbo.print = opt.print;
     pbo.ground_z = r.contact.ground_z;
@@ -159,9 +158,10 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     }
     rec.free_cells = have_prev ? size_t(std::count(in.free.begin(), in.free.end(), 1)) : n;
     say("iteration " + std::to_string(it) + ": solving " + std::to_string(rec.free_cells) + " cells");
-    const SolveResult sr = solveContinuous(in, so);
+    const SolveResult sr = solveContinuous(in, so, run);
     rec.solve_seconds = sr.seconds;
     rec.solver_iterations = sr.iterations;
+    rec.solver_stopped_early = sr.stopped_early;
     r.solve_seconds += sr.seconds;
     rec.continuous = evaluate(sr.structure);
     tau = sr.tau;
@@ -178,8 +178,8 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       DitherOptions nopt = dopt;
       nopt.naive = true;
       DitherResult nr;
-      tbb::parallel_invoke([&] { nr = dither(grid, dtau, nopt); },
-                           [&] { dr = dither(grid, dtau, dopt, nullptr); });
+      tbb::parallel_invoke([&] { nr = dither(grid, dtau, nopt, nullptr, run); },
+                           [&] { dr = dither(grid, dtau, dopt, nullptr, run); });
       r.idealized = rec.continuous;
       const size_t naive_snapped = snapSmallVoids(&nr.structure, tau_min, min_width);
       r.naive = evaluate(nr.structure);
@@ -191,7 +191,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
         r.used_naive = true;
       }
     } else {
-      dr = dither(grid, dtau, dopt, &prev);
+      dr = dither(grid, dtau, dopt, &prev, run);
     }
     size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
     rec.dither_seconds = dr.seconds;
@@ -204,7 +204,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
       ro.min_void_width = min_width;
       ro.max_passes = opt.refine_max_passes;
       ro.print = pm;
-      rec.refine = refine(body, spec, &dr, ro, &refine_history);  // also recomputes dr.cavity
+      rec.refine = refine(body, spec, &dr, ro, &refine_history, run);  // also recomputes dr.cavity
       rec.refined = true;
       rec.refine_seconds = rec.refine.seconds;
       r.refine_seconds += rec.refine.seconds;
@@ -243,7 +243,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
     ro.min_void_width = min_width;
     ro.max_passes = opt.refine_max_passes;
     ro.print = pm;
-    r.polish = polishSpinGoal(body, spec, opt.spin_tol, ro, &best);
+    r.polish = polishSpinGoal(body, spec, opt.spin_tol, ro, &best, run);
     r.refine_seconds += r.polish.refine.seconds;
     if (r.polish.kept) {
       best_fig = evaluate(best);
@@ -264,7 +264,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Pro
 
   say("meshing voids");
   const auto t_mesh = Clock::now();
-  r.voids = meshVoids(r.structure, vopt);
+  r.voids = meshVoids(r.structure, vopt, run);
   r.mesh = model.outer;
   r.mesh.append(r.voids.mesh);
   r.measured = meshMoments(r.mesh);

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/optimize/dither.h"
 #include "sfcarve/goals/objectives.h"
@@ -129,6 +130,7 @@ struct IterationRecord {
   int64_t ghosts = 0, cavities = 0, opened_faces = 0, refused = 0;
   size_t changed_cells = 0;  // cells whose offsets differ from the previous dithered result
   int solver_iterations = 0;
+  std::string solver_stopped_early;  // SolveResult::stopped_early ("" = converged)
   double solve_seconds = 0.0, dither_seconds = 0.0, refine_seconds = 0.0;
 };
 
@@ -172,11 +174,11 @@ struct CarveResult {
   double refine_seconds = 0.0;  // all refine() calls
 };
 
-using ProgressCallback = std::function<void(const std::string& message)>;
-
-// Runs the loop and the void meshing on a prepared model. Throws Error(kBadOptions).
+// Runs the loop and the void meshing on a prepared model. Throws Error(kBadOptions). `run` is
+// passed to every stage (solve, dither, refine, voids): polled for a cancel, told a stage line
+// per step ("iteration 1: dithering", ...) and the stages' work counts.
 CarveResult carve(const PrepareResult& model, const CarveOptions& options,
-                  const ProgressCallback& progress = nullptr);
+                  const RunContext& run = RunContext());
 
 // Runs the goal polish (see SpinPolish) on *s (support-free, refined with `spec`). `spec` is
 // the carve's spin / yoyo objective, `refine_options` those of the carve's refine calls (its
@@ -184,7 +186,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& options,
 // print for sparse infill): the figures are those of body - removedMoments(*s, print).
 SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
                           const SpinTolerance& tol, const RefineOptions& refine_options,
-                          Structure* s);
+                          Structure* s, const RunContext& run = RunContext());
 
 // The spin / yoyo part of CarveOptions::IsValid (axis per goal, spin point, weights,
 // tolerances); true for the stand goal. carve_spin.cc.

@@ -20,7 +20,7 @@ double goalScore(const SpinFigures& f, const SpinTolerance& tol) {
 
 SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
                           const SpinTolerance& tol, const RefineOptions& refine_options,
-                          Structure* s) {
+                          Structure* s, const RunContext& run) {
   SpinPolish p;
   const PrintModel& pm = refine_options.print;
   p.before = spinFigures(body - removedMoments(*s, pm), spec.spin_point, spec.spin_axis);
@@ -40,7 +40,7 @@ SpinPolish polishSpinGoal(const Moments& body, const ObjectiveSpec& spec,
   p.w_com = ps.w_com;
   p.w_axis = ps.w_axis;
   Structure t = *s;
-  p.refine = refine(body, ps, &t, refine_options);
+  p.refine = refine(body, ps, &t, refine_options, nullptr, run);
   const SpinFigures after =
       spinFigures(body - removedMoments(t, pm), spec.spin_point, spec.spin_axis);
   if (goalScore(after, tol) < goalScore(p.before, tol)) {

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <tbb/parallel_invoke.h>
 
@@ -119,6 +120,10 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
     e["refused_openings"] = it.refused;
     e["changed_cells"] = it.changed_cells;
     e["solver_iterations"] = it.solver_iterations;
+    // Why the continuous solve stopped before converging (iteration or time limit, no valid
+    // step), null when it converged.
+    e["solver_stopped_early"] =
+        it.solver_stopped_early.empty() ? J(nullptr) : J(it.solver_stopped_early);
     if (it.refined) {
       J rf;
       rf["unrefined"] = stageJson(it.unrefined, o);
@@ -195,7 +200,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
 }
 
 CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, const PrepareResult& model,
-                               const CarveResult& r, const std::string& fmt_name, const std::string& report) {
+                               const CarveResult& r, const std::string& fmt_name, const std::string& report,
+                               const RunContext& run) {
   namespace fs = std::filesystem;
   const MeshFormat fmt = parseMeshFormat(fmt_name);
   std::error_code ec;
@@ -208,7 +214,7 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
   out.json_path = (fs::path(dir) / (name + ".json")).string();
   const std::string part = ".partial";
   const std::vector<std::string> finals{out.mesh_path, out.vdb_path, out.json_path};
-  const TemporaryFileGuard partials({finals[0] + part, finals[1] + part, finals[2] + part});
+  const TemporaryFileGuard partials(run, {finals[0] + part, finals[1] + part, finals[2] + part});
   auto cleanup = [&]() {
     for (const auto& f : finals) fs::remove(f + part, ec);
   };
@@ -221,8 +227,8 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
     const PrintSettings ps = r.print_model.solid() ? PrintSettings() : r.print;
     tbb::parallel_invoke(
         [&] {
-          if (o.isZero()) writeMesh(out.mesh_path + part, r.mesh, fmt, ps);
-          else writeMesh(out.mesh_path + part, toInputFrame(r.mesh, o), fmt, ps);
+          if (o.isZero()) writeMesh(out.mesh_path + part, r.mesh, fmt, ps, run);
+          else writeMesh(out.mesh_path + part, toInputFrame(r.mesh, o), fmt, ps, run);
         },
         [&] {
           openvdb::GridPtrVec grids;
@@ -231,13 +237,17 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name, 
           if (r.voids.grid) grids.push_back(inInputFrame(r.voids.grid, o));
           openvdb::MetaMap meta;
           addLatticeMetadata(meta, model.lattice.grid->geom, o);
-          writeVdb(out.vdb_path + part, grids, meta);
+          writeVdb(out.vdb_path + part, grids, meta, run);
         });
     writeAtomically(out.json_path + part, [&](const std::string& tmp) {
       std::ofstream f(tmp, std::ios::binary);
       f << report;
       if (!f) throwError(ErrorCode::kIo, "cannot write '" + out.json_path + "'");
-    });
+    }, run);
+    // The three renames together: a cancel (or a watchdog removing the temporaries) comes
+    // before all of them or after all of them.
+    const std::unique_lock<std::mutex> lock = run.lockTemporaries();
+    run.throwIfCancelled();
     for (const auto& f : finals) {
       fs::rename(f + part, f, ec);
       if (ec) throwError(ErrorCode::kIo, "cannot write '" + f + "': " + ec.message());

@@ -13,11 +13,13 @@ struct CarveOutputs {
   std::string mesh_path, vdb_path, json_path;
 };
 // Writes DIR/NAME.{stl|obj|3mf}, DIR/NAME.vdb (grids shell, cells, voids) and DIR/NAME.json.
-// All three are written to temporary names first and renamed only when all are complete.
-// `report` is the JSON text (see carveReportJson).
+// All three are written to temporary names first (registered in `run`) and renamed only when
+// all are complete, together, under run.lockTemporaries() and only when `run` is not
+// cancelled. `report` is the JSON text (see carveReportJson).
 CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name,
                                const PrepareResult& model, const CarveResult& result,
-                               const std::string& mesh_format, const std::string& report_json);
+                               const std::string& mesh_format, const std::string& report_json,
+                               const RunContext& run = RunContext());
 
 // The JSON report (deterministic key order). `timings` false leaves out wall-clock fields
 // (used by determinism tests).

@@ -458,21 +458,37 @@ GcodeResult Parser::finish() {
   if (opt_.spin) {
     R.has_spin = true;
     R.pointed = !(R.footprint_area_mm2 > 1e-9);
-    R.spin_point = R.pointed ? mean : R.footprint_centroid;
+    const int a = opt_.spin_axis, b = (a + 1) % 3, c = (a + 2) % 3;
+    R.spin_axis = a;
+    if (opt_.spin_point) {
+      R.axis_point = *opt_.spin_point;
+    } else if (a != 2) {
+      R.axis_point = 0.5 * (R.lo + R.hi);  // the bounding-box centre
+    } else {
+      const Eigen::Vector2d xy = R.pointed ? mean : R.footprint_centroid;
+      R.axis_point = Eigen::Vector3d(xy.x(), xy.y(), zmin);
+    }
+    R.spin_point = R.axis_point.head<2>();
     const Eigen::Matrix3d& I = R.inertia;
     R.axis_angle_deg =
-        std::acos(std::min(1.0, std::abs(R.principal_axes.col(2).z()))) * 180.0 / kPi;
-    R.com_offset_mm = (com_xy - R.spin_point).norm();
-    const double i33 = I(2, 2);
+        std::acos(std::min(1.0, std::abs(R.principal_axes.col(2)[a]))) * 180.0 / kPi;
+    Eigen::Vector3d off = R.centre_of_mass - R.axis_point;
+    off[a] = 0.0;
+    R.com_offset_mm = off.norm();
+    const double i33 = I(a, a);
     if (i33 > 0.0) {
-      R.e_spin = (I(0, 0) * I(0, 0) + I(1, 1) * I(1, 1) + 2.0 * I(0, 1) * I(0, 1)) / (i33 * i33);
-      R.e_axis = (I(0, 2) * I(0, 2) + I(1, 2) * I(1, 2)) / (i33 * i33);
+      R.e_spin = (I(b, b) * I(b, b) + I(c, c) * I(c, c) + 2.0 * I(b, c) * I(b, c)) / (i33 * i33);
+      R.e_axis = (I(b, a) * I(b, a) + I(c, a) * I(c, a)) / (i33 * i33);
     }
+    const char* axis_name = a == 0 ? "x" : a == 1 ? "y" : "z";
     if (opt_.max_spin_energy > 0.0 && !(R.e_spin <= opt_.max_spin_energy))
       R.failures.push_back(formatText("spin energy %.4f exceeds %.4f", R.e_spin, opt_.max_spin_energy));
     if (opt_.max_axis_angle_deg > 0.0 && !(R.axis_angle_deg <= opt_.max_axis_angle_deg))
-      R.failures.push_back(formatText("largest principal axis is %.3f deg from z (limit %.3f)",
-                               R.axis_angle_deg, opt_.max_axis_angle_deg));
+      R.failures.push_back(formatText("largest principal axis is %.3f deg from %s (limit %.3f)",
+                               R.axis_angle_deg, axis_name, opt_.max_axis_angle_deg));
+    if (opt_.max_com_offset_mm > 0.0 && !(R.com_offset_mm <= opt_.max_com_offset_mm))
+      R.failures.push_back(formatText("centre of mass is %.4f mm from the spin axis (limit %.4f)",
+                                      R.com_offset_mm, opt_.max_com_offset_mm));
   }
   R.segments = std::move(segments_);
   return R;
@@ -493,7 +509,11 @@ bool GcodeOptions::IsValid(std::string* error) const {
     return fail("arc chord angle must be in [0.01, 90] degrees");
   if (!std::isfinite(min_margin_mm)) return fail("minimum margin must be finite");
   if (!std::isfinite(max_spin_energy)) return fail("max spin energy must be finite");
-  if (!std::isfinite(max_axis_angle_deg)) return fail("max axis angle must be finite");
+  if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
+    return fail("max axis angle must be <= 90 degrees");
+  if (!std::isfinite(max_com_offset_mm)) return fail("max com offset must be finite");
+  if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
+  if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
   return true;
 }
 
@@ -507,7 +527,7 @@ Moments segmentMoments(const Eigen::Vector3d& a, const Eigen::Vector3d& b, doubl
 }
 
 GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options,
-                         const std::string& source) {
+                         const std::string& source, const RunContext& run) {
   std::string err;
   if (!options.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   Parser parser(options, source);
@@ -517,6 +537,7 @@ GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options,
     size_t end = text.find('\n', at);
     if (end == std::string::npos) end = text.size();
     ++number;
+    if (number % 4096 == 0) run.throwIfCancelled();
     parser.line(text.substr(at, end - at), number);
     at = end + 1;
   }
@@ -525,7 +546,8 @@ GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options,
   return r;
 }
 
-GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& options) {
+GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& options,
+                             const RunContext& run) {
   namespace fs = std::filesystem;
   auto bad = [&](const std::string& why) {
     throwError(ErrorCode::kBadInput, "cannot read G-code '" + path + "': " + why);
@@ -539,7 +561,7 @@ GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& option
   if (text.empty()) bad("file is empty");
   if (text.compare(0, 4, "GCDE") == 0)
     bad("binary G-code (.bgcode) is not supported: export plain G-code");
-  return analyzeGcode(text, options, path);
+  return analyzeGcode(text, options, path, run);
 }
 
 }  // namespace sfcarve

@@ -36,10 +36,12 @@
 #pragma once
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sfcarve/core/moments.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve {
 
@@ -59,7 +61,17 @@ struct GcodeOptions {
   double min_margin_mm = 0.0;     // with stand: fail unless the margin exceeds this, mm
   bool spin = false;              // report the spin figures
   double max_spin_energy = 0.0;     // with spin: fail when E_spin exceeds this (<= 0: off)
-  double max_axis_angle_deg = 0.0;  // with spin: fail when the largest axis is farther from z
+  // With spin: fail when the largest principal axis is farther from the spin axis, degrees, in
+  // [0, 90] (<= 0: off).
+  double max_axis_angle_deg = 0.0;
+  double max_com_offset_mm = 0.0;   // with spin: fail when the com is farther from the spin axis
+                                    // (<= 0: off)
+  // The spin axis (as verify.h): world axis 0 = x, 1 = y (a yo-yo) or 2 = z (a top, default),
+  // through spin_point (G-code frame, mm) when given, else: axis z: the footprint centroid (the
+  // mean of the first layer's endpoints when the footprint has no area, a pointed bottom);
+  // axis x or y: the centre of the bounding box of the counted segments.
+  int spin_axis = 2;
+  std::optional<Eigen::Vector3d> spin_point;
   bool IsValid(std::string* error) const;
 };
 
@@ -115,12 +127,14 @@ struct GcodeResult {
   bool has_stand = false, has_spin = false;
   double margin_mm = 0.0;  // signed distance of the com's xy to the footprint, > 0 inside
   bool stands = false;
-  // Spin (verify.h definitions): the spin axis is vertical through the footprint centroid
-  // (through the mean of the first layer's endpoints when the footprint has no area).
-  Eigen::Vector2d spin_point{0, 0};
+  // Spin (verify.h definitions) about the spin axis a = options.spin_axis through axis_point
+  // (see GcodeOptions); indices (1, 2, 3) below are (b, c, a) with (b, c) = (a+1, a+2) mod 3.
+  int spin_axis = 2;
+  Eigen::Vector3d axis_point{0, 0, 0};  // a point of the spin axis, mm
+  Eigen::Vector2d spin_point{0, 0};     // its xy (the vertical spin axis for a = z)
   bool pointed = false;
-  double axis_angle_deg = 0.0;  // largest principal axis from z, [0, 90]
-  double com_offset_mm = 0.0;   // com's xy distance from the spin axis
+  double axis_angle_deg = 0.0;  // largest principal axis from the spin axis, [0, 90]
+  double com_offset_mm = 0.0;   // distance of the com from the spin axis
   double e_spin = 0.0;          // (I11^2 + I22^2 + 2 I12^2) / I33^2
   double e_axis = 0.0;          // (I13^2 + I23^2) / I33^2
 
@@ -134,13 +148,15 @@ struct GcodeResult {
 // invalid options and Error(kBadInput) "SOURCE:LINE: ..." for malformed G-code (a word
 // without a number, a number that does not parse or is not finite, a character that starts
 // no word, an arc without centre or radius, an arc outside the XY plane), and for G-code
-// with no counted extrusion.
+// with no counted extrusion. `run` is polled for a cancel every 4096 lines.
 GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options = {},
-                         const std::string& source = "gcode");
+                         const std::string& source = "gcode",
+                         const RunContext& run = RunContext());
 
 // Reads the file and analyses it. Error(kBadInput) when it is missing, empty, or binary
 // G-code (PrusaSlicer's .bgcode).
-GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& options = {});
+GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& options = {},
+                             const RunContext& run = RunContext());
 
 // Moments of a uniform line mass of total mass m from a to b: v = m, p = m (a + b) / 2,
 // pp = m ((a a^T + b b^T) / 3 + (a b^T + b a^T) / 6).

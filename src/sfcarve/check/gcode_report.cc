@@ -46,9 +46,17 @@ nlohmann::json GcodeResult::toJson() const {
   if (has_stand) j["stand"] = {{"margin_mm", margin_mm}, {"stands", stands},
                                {"min_margin_mm", options.min_margin_mm}};
   if (has_spin)
-    j["spin"] = {{"pointed_bottom", pointed},        {"spin_point_mm", vec(spin_point)},
-                 {"axis_angle_deg", axis_angle_deg}, {"com_offset_mm", com_offset_mm},
-                 {"e_spin", e_spin},                 {"e_axis", e_axis}};
+    j["spin"] = {{"pointed_bottom", pointed},
+                 {"axis", std::string(1, char('x' + spin_axis))},
+                 {"axis_point_mm", vec(axis_point)},
+                 {"spin_point_mm", vec(spin_point)},
+                 {"axis_angle_deg", axis_angle_deg},
+                 {"com_offset_mm", com_offset_mm},
+                 {"e_spin", e_spin},
+                 {"e_axis", e_axis},
+                 {"max_spin_energy", options.max_spin_energy},
+                 {"max_axis_angle_deg", options.max_axis_angle_deg},
+                 {"max_com_offset_mm", options.max_com_offset_mm}};
   j["passed"] = passed();
   j["failures"] = failures;
   return j;
@@ -70,11 +78,16 @@ std::string GcodeResult::summary() const {
   if (has_stand)
     s += formatText("stand: com (%.3f, %.3f), margin %.3f mm: %s\n", centre_of_mass.x(),
              centre_of_mass.y(), margin_mm, stands ? "stands" : "FALLS");
-  if (has_spin)
+  if (has_spin && spin_axis == 2)
     s += formatText("spin: spin point (%.3f, %.3f)%s, axis %.3f deg from z, com offset %.4f mm, "
              "E_spin %.5f, E_axis %.3g\n",
              spin_point.x(), spin_point.y(), pointed ? " (pointed)" : "", axis_angle_deg,
              com_offset_mm, e_spin, e_axis);
+  else if (has_spin)
+    s += formatText("spin: axis %c through (%.3f, %.3f, %.3f), largest axis %.3f deg from it, "
+             "com offset %.4f mm, E_spin %.5f, E_axis %.3g\n",
+             char('x' + spin_axis), axis_point.x(), axis_point.y(), axis_point.z(),
+             axis_angle_deg, com_offset_mm, e_spin, e_axis);
   if (passed()) {
     s += "verdict: PASS\n";
   } else {

@@ -14,6 +14,7 @@
 #include "sfcarve/core/atomic_file.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/io/mesh_io.h"
+#include "sfcarve/io/vdb_io.h"
 #include "sfcarve/check/slicer.h"
 #include "sfcarve/check/span_raster.h"
 #include "sfcarve/geometry/topology.h"
@@ -84,18 +85,14 @@ class Canvas {
   SectionResult* r_;
 };
 
-openvdb::FloatGrid::Ptr readShellGrid(const std::string& path) {
-  if (path.empty() || !std::filesystem::exists(path)) return nullptr;
-  openvdb::initialize();
-  try {
-    openvdb::io::File f(path);
-    f.open(false);
-    auto base = f.readGrid("shell");
-    f.close();
-    return openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-  } catch (const std::exception&) {
-    return nullptr;
-  }
+// The "shell" grid of the .vdb at `path`: null when there is no such file or grid (or it is
+// not a float grid). A file that cannot be read is an error (readVdbGrids, vdb_io.h: the same
+// child-process probe as every .vdb read).
+openvdb::FloatGrid::Ptr readShellGrid(const std::string& path, const RunContext& run) {
+  std::error_code ec;
+  if (path.empty() || !std::filesystem::exists(path, ec)) return nullptr;
+  const openvdb::GridPtrVec grids = readVdbGrids(path, "shell", run);
+  return grids.empty() ? nullptr : openvdb::gridPtrCast<openvdb::FloatGrid>(grids.front());
 }
 
 }  // namespace
@@ -122,7 +119,8 @@ Eigen::Vector3d SectionResult::worldOf(int i, int j) const {
 }
 
 SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
-                          const std::string& vdb_path, const SectionOptions& opt) {
+                          const std::string& vdb_path, const SectionOptions& opt,
+                          const RunContext& run) {
   std::string err;
   if (!opt.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   if (input.triangles.empty()) throwError(ErrorCode::kBadInput, "mesh has no triangles");
@@ -181,7 +179,7 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
       for (int i = s->x0; i < s->x1; ++i)
         r.classes[size_t(j) * r.width + i] = uint8_t(PixelClass::kInterior);
   }
-  if (auto shell = readShellGrid(vdb_path)) {
+  if (auto shell = readShellGrid(vdb_path, run)) {
     r.has_shell_grid = true;
     openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sampler(*shell);
     for (int j = 0; j < r.height; ++j)
@@ -247,7 +245,8 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
   return r;
 }
 
-SectionResult sectionCarve(const std::string& report_path, const SectionOptions& opt) {
+SectionResult sectionCarve(const std::string& report_path, const SectionOptions& opt,
+                           const RunContext& run) {
   namespace fs = std::filesystem;
   std::ifstream f(report_path, std::ios::binary);
   if (!f) throwError(ErrorCode::kBadInput, "cannot read '" + report_path + "'");
@@ -280,8 +279,8 @@ SectionResult sectionCarve(const std::string& report_path, const SectionOptions&
   if (mesh_path.empty())
     throwError(ErrorCode::kBadInput, "no mesh beside '" + report_path + "' (" +
                                          stem.filename().string() + ".stl, .obj or .3mf)");
-  const MeshReadResult m = readMesh(mesh_path);
-  return sectionMesh(m.mesh, marks, stem.string() + ".vdb", opt);
+  const MeshReadResult m = readMesh(mesh_path, MeshReadOptions(), run);
+  return sectionMesh(m.mesh, marks, stem.string() + ".vdb", opt, run);
 }
 
 double sectionDefaultPosition(const std::string& report_path, int axis) {
@@ -297,7 +296,7 @@ double sectionDefaultPosition(const std::string& report_path, int axis) {
   }
 }
 
-void writeSectionPng(const std::string& path, const SectionResult& r) {
+void writeSectionPng(const std::string& path, const SectionResult& r, const RunContext& run) {
   if (r.rgb.size() != size_t(r.width) * r.height * 3 || r.width <= 0 || r.height <= 0)
     throwError(ErrorCode::kBadInput, "section image has no pixels");
   writeAtomically(path, [&](const std::string& tmp) {
@@ -319,7 +318,7 @@ void writeSectionPng(const std::string& path, const SectionResult& r) {
     png_write_end(png, nullptr);
     png_destroy_write_struct(&png, &info);
     if (std::fclose(fp) != 0) throwError(ErrorCode::kIo, "cannot write '" + path + "'");
-  });
+  }, run);
 }
 
 }  // namespace sfcarve

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "sfcarve/core/mesh.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve {
 
@@ -77,22 +78,27 @@ struct SectionResult {
 
 // Sections `mesh` (indexed; outer shells outward, void shells inward, as carve writes them).
 // `vdb_path`: empty, or a .vdb file holding the level set "shell" (splits material into shell
-// and interior; a missing file or grid leaves has_shell_grid false).
-// Throws Error(kBadOptions) for invalid options, Error(kBadInput) for an empty mesh or a plane
-// that misses the model.
+// and interior; a missing file or grid leaves has_shell_grid false). The file is read as every
+// .vdb is (readVdbGrids, vdb_io.h: probed in a child process first).
+// Throws Error(kBadOptions) for invalid options, Error(kBadInput) for an empty mesh, a plane
+// that misses the model or a .vdb file that cannot be read (corrupt, truncated).
 SectionResult sectionMesh(const TriMesh& mesh, const SectionMarks& marks,
-                          const std::string& vdb_path, const SectionOptions& options);
+                          const std::string& vdb_path, const SectionOptions& options,
+                          const RunContext& run = RunContext());
 
 // Reads OUTDIR/NAME.json (the carve report), the mesh beside it (NAME.stl, .obj or .3mf) and
 // NAME.vdb (when present) and sections them. Throws Error(kBadInput) for a missing or
 // malformed report or mesh.
-SectionResult sectionCarve(const std::string& report_path, const SectionOptions& options);
+SectionResult sectionCarve(const std::string& report_path, const SectionOptions& options,
+                           const RunContext& run = RunContext());
 
 // The report's measured centre of mass along `axis` (world mm): the default plane position.
 // Throws Error(kBadInput) for a missing or malformed report.
 double sectionDefaultPosition(const std::string& report_path, int axis);
 
-// Writes result.rgb as an 8-bit RGB PNG, atomically; deterministic bytes. Throws Error(kIo).
-void writeSectionPng(const std::string& path, const SectionResult& result);
+// Writes result.rgb as an 8-bit RGB PNG, atomically (the temporary registered in `run`);
+// deterministic bytes. Throws Error(kIo).
+void writeSectionPng(const std::string& path, const SectionResult& result,
+                     const RunContext& run = RunContext());
 
 }  // namespace sfcarve

@@ -37,7 +37,8 @@ bool VerifyOptions::IsValid(std::string* error) const {
   return true;
 }
 
-VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
+VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options,
+                        const RunContext& run) {
   std::string err;
   if (!options.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   if (input.triangles.empty()) throwError(ErrorCode::kBadInput, "mesh has no triangles");
@@ -97,7 +98,7 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options) {
   }
 
   // 3. Printability.
-  rep.print = checkPrintability(mesh, outer, options);
+  rep.print = checkPrintability(mesh, outer, options, run);
   const VerifyPrint& P = rep.print;
   if (P.islands_void.regions > 0)
     rep.failures.push_back(defectFailure("islands over voids", P.islands_void));

@@ -26,6 +26,7 @@
 
 #include "sfcarve/core/mesh.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve {
 
@@ -156,7 +157,9 @@ struct VerifyReport {
 // Throws Error(kBadOptions) for invalid options, Error(kBadInput) for a mesh without
 // (valid) triangles, with non-finite coordinates or invalid vertex indices, or one too large
 // for the pixel grid (over 10^6 layers or 2 * 10^5 pixels across). Parallel over layers with TBB
-// (the caller sets the thread count); the result does not depend on the thread count.
-VerifyReport verifyMesh(const TriMesh& mesh, const VerifyOptions& options = {});
+// (the caller sets the thread count); the result does not depend on the thread count. `run` is
+// polled for a cancel once per layer.
+VerifyReport verifyMesh(const TriMesh& mesh, const VerifyOptions& options = {},
+                        const RunContext& run = RunContext());
 
 }  // namespace sfcarve

@@ -67,7 +67,7 @@ DefectStats reduce(const std::vector<LayerComparison>& layers,
 }  // namespace
 
 VerifyPrint checkPrintability(const TriMesh& mesh, const std::vector<uint8_t>& outer,
-                              const VerifyOptions& options) {
+                              const VerifyOptions& options, const RunContext& run) {
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
   mesh.bounds(&lo, &hi);
   VerifyPrint P;
@@ -105,6 +105,7 @@ VerifyPrint checkPrintability(const TriMesh& mesh, const std::vector<uint8_t>& o
           LayerCheckScratch check_scratch;
           slicer.slice(r.begin() - 1, &prev, &prev_env, &slice_scratch);
           for (int n = r.begin(); n != r.end(); ++n) {
+            run.throwIfCancelled();
             slicer.slice(n, &cur, &cur_env, &slice_scratch);
             results[size_t(n)] = comparer.compare(prev, prev_env, cur, &check_scratch);
             std::swap(prev, cur);

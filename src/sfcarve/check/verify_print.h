@@ -18,8 +18,8 @@ namespace sfcarve {
 // shells. Only options.layer_mm, pixel_mm, max_overhang_deg and worst_layers are used; the
 // options are assumed valid. Throws Error(kBadInput) when the raster would exceed 10^6 layers
 // or 2 * 10^5 pixels in x or y. Parallel over layers with TBB; the result does not depend on
-// the thread count.
+// the thread count. `run` is polled for a cancel once per layer.
 VerifyPrint checkPrintability(const TriMesh& mesh, const std::vector<uint8_t>& outer,
-                              const VerifyOptions& options);
+                              const VerifyOptions& options, const RunContext& run);
 
 }  // namespace sfcarve

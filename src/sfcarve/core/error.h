@@ -20,14 +20,20 @@ enum class ErrorCode : int {
   kBadInput = 1,    // unreadable / malformed / degenerate input file
   kBadOptions,      // an option value outside its documented range, or bad usage
   kIo,              // output cannot be written
-  kGoalNotReached,  // the goal (e.g. stand) cannot be reached; results may still exist
   kInternal,        // a broken invariant: a bug
-  kCancelled,       // stopped by requestCancel() (cancel.h): SIGINT / SIGTERM in the CLI
+  kCancelled,       // stopped by RunContext::requestCancel() (run_context.h): SIGINT / SIGTERM
+                    // in the CLI; thrown as CancelledError (below)
+  // The model leaves nothing to carve: a base cut removes all of it, the shell is thicker than
+  // the model, or no lattice cell fits inside the eroded interior. The base-cut search
+  // (base_cut_search.h) treats exactly this as "no result at this depth".
+  kNothingToCarve,
 };
+// A goal that carving cannot reach is not an error: carve() reports it in
+// CarveResult::goal_reached, and the CLI exits kExitGoalNotReached (3) after writing the results.
 
-// The mapping: kBadInput, kBadOptions, kIo -> kExitBadInput (2); kGoalNotReached ->
-// kExitGoalNotReached (3); kInternal (and any value outside the enum) -> kExitInternal (4);
-// kCancelled -> 128 + cancelSignal() (130 SIGINT, 143 SIGTERM; 130 when no signal was named).
+// The mapping: kBadInput, kBadOptions, kIo, kNothingToCarve -> kExitBadInput (2); kInternal (and
+// any value outside the enum) -> kExitInternal (4); kCancelled -> 130 (128 + SIGINT: the signal
+// is not known from the code alone; exitCode(const Error&) uses the error's).
 int exitCode(ErrorCode code);
 
 // Messages name options by their qualified field ("CarveOptions::t_min_mm"), never by a
@@ -44,6 +50,22 @@ class Error : public std::runtime_error {
   ErrorCode code_;
   std::string option_;
 };
+
+// The error RunContext::throwIfCancelled() throws: code kCancelled, and the signal that asked
+// for the cancel (0 when none was named).
+class CancelledError : public Error {
+ public:
+  CancelledError(int signal_number, const std::string& message)
+      : Error(ErrorCode::kCancelled, message), signal_(signal_number) {}
+  int signal() const { return signal_; }
+
+ private:
+  int signal_;
+};
+
+// exitCode(e.code()), except for a CancelledError: 128 + its signal (130 SIGINT, 143 SIGTERM;
+// 130 when no signal was named).
+int exitCode(const Error& e);
 
 [[noreturn]] void throwError(ErrorCode code, const std::string& message,
                              const std::string& option = {});

@@ -13,7 +13,8 @@
 namespace sfcarve {
 
 void probeInChildProcess(const std::string& path, const std::string& what,
-                         const std::function<void()>& probe, unsigned timeout_seconds) {
+                         const std::function<void()>& probe, unsigned timeout_seconds,
+                         const RunContext& run) {
   const pid_t pid = ::fork();
   if (pid < 0) return;
   if (pid == 0) {
@@ -35,6 +36,7 @@ void probeInChildProcess(const std::string& path, const std::string& what,
   int st = 0;
   while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
   }
+  run.throwIfCancelled();
   // The child exits 0 (read) or 3 (the reader threw: the parent's own read reports it); any
   // other exit is a crash too (a sanitizer build ends a crashing child with exit 1, not a
   // signal).

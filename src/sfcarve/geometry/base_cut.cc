@@ -232,7 +232,7 @@ BaseCutResult cutBase(const TriMesh& mesh, const BaseCutOptions& o) {
     std::ostringstream m;
     m << "a base cut of " << o.depth_mm << " mm removes the whole model (height " << hi.z() - lo.z()
       << " mm)";
-    throwError(ErrorCode::kBadOptions, m.str());
+    throwError(ErrorCode::kNothingToCarve, m.str());
   }
   if (o.depth_mm == 0.0) {
     r.mesh = mesh;

@@ -32,7 +32,7 @@ struct BaseCutResult {
 // kept as they are; cut edges get a new vertex at z = plane_z exactly, shared by both
 // triangles of the edge. Triangles with no point above the plane are dropped (also those
 // lying in it: the cap replaces them). The result is closed and oriented when the input is.
-// Throws Error(kBadOptions) for a depth that removes the whole model, Error(kBadInput) when
+// Throws Error(kNothingToCarve) for a depth that removes the whole model, Error(kBadInput) when
 // the section loops do not close (the input is open across the plane).
 BaseCutResult cutBase(const TriMesh& mesh, const BaseCutOptions& options);
 

@@ -326,7 +326,8 @@ bool MeshReadOptions::IsValid(std::string* error) const {
   return true;
 }
 
-MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options) {
+MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options,
+                        const RunContext& run) {
   std::string why;
   if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, "mesh read options: " + why);
 
@@ -362,7 +363,8 @@ MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options)
   TriMesh soup;
   if (!readStrictFormat(path, ext, &soup)) {  // STL and PLY: our own strict readers
     if (ext == ".3mf")  // assimp's zip reader asserts on e.g. a bad CRC: probe in a child first
-      probeInChildProcess(path, "the 3MF package", [&] { Assimp::Importer().ReadFile(path, 0); });
+      probeInChildProcess(path, "the 3MF package", [&] { Assimp::Importer().ReadFile(path, 0); },
+                          120, run);
     Assimp::Importer importer;
     const aiScene* scene =
         importer.ReadFile(path, aiProcess_Triangulate | aiProcess_ValidateDataStructure);
@@ -465,7 +467,7 @@ const char* extensionOf(MeshFormat f) {
 }
 
 void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format,
-               const PrintSettings& print) {
+               const PrintSettings& print, const RunContext& run) {
   checkIndices(mesh);
   writeAtomically(path, [&](const std::string& tmp) {
     switch (format) {
@@ -479,7 +481,7 @@ void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format,
         writeBytes(tmp, threeMfBytes(mesh, print));
         break;
     }
-  });
+  }, run);
 }
 
 std::string formatMeshCoordinate(double v) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "sfcarve/core/mesh.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/print/print_settings.h"
 #include "sfcarve/geometry/topology.h"
 
@@ -31,8 +32,10 @@ struct MeshReadResult {
 // are welded (weldVertices, tol 0) after assimp converted them to float. Units written inside
 // a file (3MF) are ignored: pass options.units. A mesh whose total signed volume is negative
 // (inside out) is flipped, with a warning. Open / non-manifold / misoriented meshes and
-// zero-area triangles give warnings, not errors.
-MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options = {});
+// zero-area triangles give warnings, not errors. `run`: the cancel state polled around the
+// child-process probe (isolate.h).
+MeshReadResult readMesh(const std::string& path, const MeshReadOptions& options = {},
+                        const RunContext& run = RunContext());
 
 // The linear map readMesh applies to file coordinates: units, then scale, then the up
 // rotation (a proper rotation, so orientation is kept). Also used for .vdb inputs.
@@ -50,9 +53,10 @@ const char* extensionOf(MeshFormat f);  // ".stl" ...
 // (Metadata/Slic3r_PE_model.config), so the slicer prints the model with the infill it was
 // optimised for. STL and OBJ carry no settings and ignore `print`.
 // Throws Error(kIo) when the file cannot be written (e.g. the directory does not exist),
-// Error(kBadOptions) for invalid print settings (3MF only).
+// Error(kBadOptions) for invalid print settings (3MF only). The temporary is registered in
+// `run` (atomic_file.h).
 void writeMesh(const std::string& path, const TriMesh& mesh, MeshFormat format = MeshFormat::kStl,
-               const PrintSettings& print = PrintSettings());
+               const PrintSettings& print = PrintSettings(), const RunContext& run = RunContext());
 
 // The largest rounding (half the step between representable values), mm, that `format` applies
 // to a coordinate of magnitude `abs_mm`: float32 for STL (0.5 mm at 1e7 mm, 4 mm at 1e8 mm),

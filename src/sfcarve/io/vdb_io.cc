@@ -11,22 +11,38 @@
 
 namespace sfcarve {
 
-openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string& name) {
+openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::string& name,
+                                 const RunContext& run) {
   openvdb::initialize();
-  if (!std::filesystem::exists(path)) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': no such file");
-  if (std::filesystem::file_size(path) == 0) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': the file is empty");
-  // OpenVDB crashes on some corrupt files (found by tools/fuzz): read once in a child first.
-  probeInChildProcess(path, "the .vdb file", [&] { openvdb::io::File f(path); f.open(false); f.getGrids(); });
-  openvdb::GridPtrVecPtr grids;
-  try {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': no such file");
+  if (std::filesystem::file_size(path, ec) == 0 || ec) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': the file is empty");
+  // Reads what the real read below reads: all grids, or the named one.
+  const auto read = [&] {
     openvdb::io::File f(path);
     f.open(false);
-    grids = f.getGrids();
+    openvdb::GridPtrVec out;
+    if (name.empty()) {
+      out = *f.getGrids();
+    } else if (f.hasGrid(name)) {
+      out.push_back(f.readGrid(name));
+    }
     f.close();
+    return out;
+  };
+  // OpenVDB crashes on some corrupt files (found by tools/fuzz): read once in a child first.
+  probeInChildProcess(path, "the .vdb file", [&] { read(); }, 120, run);
+  try {
+    return read();
   } catch (const std::exception& e) {
     throwError(ErrorCode::kBadInput, "cannot read '" + path + "' as a .vdb file: " + e.what());
   }
-  for (const auto& base : *grids) {
+}
+
+openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string& name,
+                                     const RunContext& run) {
+  const openvdb::GridPtrVec grids = readVdbGrids(path, "", run);
+  for (const auto& base : grids) {
     if (!name.empty() && base->getName() != name) continue;
     auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
     if (!g) {
@@ -136,7 +152,8 @@ static void makeUuidDeterministic(const std::string& file) {
   f.write(buf, kLen);
 }
 
-void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta) {
+void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta,
+              const RunContext& run) {
   openvdb::initialize();
   writeAtomically(path, [&](const std::string& tmp) {
     try {
@@ -147,7 +164,7 @@ void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids, const o
     } catch (const std::exception& e) {
       throwError(ErrorCode::kIo, "cannot write '" + path + "': " + e.what());
     }
-  });
+  }, run);
 }
 
 }  // namespace sfcarve

@@ -5,14 +5,23 @@
 #include <string>
 
 #include "sfcarve/core/mesh.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/lattice/structure.h"
 
 namespace sfcarve {
 
-// Reads a level-set FloatGrid: the one named `grid_name`, or (empty name) the first FloatGrid
-// whose class is level set. Throws Error(kBadInput) naming the problem: unreadable file, no
-// such grid, not a float grid, not a level set, non-uniform voxels.
-openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string& grid_name = "");
+// Every .vdb read goes through readVdbGrids: OpenVDB crashes on some corrupt files (found by
+// tools/fuzz), so the file is read once in a child process first (isolate.h). Returns every
+// grid of the file (`grid_name` empty) or only the one named so (an empty vector when there is
+// none). Throws Error(kBadInput) for a missing, empty, corrupt or unreadable file.
+openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::string& grid_name = "",
+                                 const RunContext& run = RunContext());
+
+// Reads a level-set FloatGrid (through readVdbGrids): the one named `grid_name`, or (empty
+// name) the first FloatGrid whose class is level set. Throws Error(kBadInput) naming the
+// problem: unreadable file, no such grid, not a float grid, not a level set, non-uniform voxels.
+openvdb::FloatGrid::Ptr readLevelSet(const std::string& path, const std::string& grid_name = "",
+                                     const RunContext& run = RunContext());
 
 // The `cells` grid: one voxel per carvable cell on the lattice's affine transform, index
 // (i,j,k) -> world centre of cell (i,j,k) = origin + A (i+1/2, j+1/2, k+1/2); value = the
@@ -35,8 +44,9 @@ openvdb::math::Transform::Ptr latticeTransform(const LatticeGeometry& g, int sam
 void addLatticeMetadata(openvdb::MetaMap& meta, const LatticeGeometry& g,
                         const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
 
-// Writes the grids atomically (temporary + rename). Throws Error(kIo).
+// Writes the grids atomically (temporary + rename; the temporary registered in `run`). Throws
+// Error(kIo).
 void writeVdb(const std::string& path, const openvdb::GridPtrVec& grids,
-              const openvdb::MetaMap& file_meta);
+              const openvdb::MetaMap& file_meta, const RunContext& run = RunContext());
 
 }  // namespace sfcarve

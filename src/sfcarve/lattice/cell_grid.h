@@ -1,9 +1,7 @@
 // The carvable cells of a lattice (the output of lattice classification).
 //
 // Cells are unit cubes of LATTICE space, named by their lowest corner (i,j,k). Storage is a
-// sorted list plus a dense lookup over a bounding box. An adaptive (octree) refinement will
-// add cells of size 2^level lattice units: `level` is kept per cell for that (all 0 today), and
-// code that assumes unit cells checks `uniform()`.
+// sorted list plus a dense lookup over a bounding box.
 #pragma once
 #include <Eigen/Core>
 #include <algorithm>
@@ -21,11 +19,9 @@ struct CellGrid {
   Ijk box_lo = Ijk::Zero();    // lowest cell index covered by `lookup` (inclusive)
   Ijk box_dims = Ijk::Zero();  // number of cells along each axis covered by `lookup`
   std::vector<Ijk> cells;      // carvable cells, sorted lexicographically by (i, j, k)
-  std::vector<int8_t> level;   // per cell: size 2^level lattice units (0 = unit cell)
   std::vector<int32_t> lookup; // dense over the box, x fastest: cell id, or -1 if not carvable
 
   size_t size() const { return cells.size(); }
-  bool uniform() const { return true; }
 
   // Cell id of (i,j,k), or -1 when it is not a carvable cell (shell, solid, outside).
   int32_t find(const Ijk& c) const {
@@ -37,7 +33,7 @@ struct CellGrid {
   }
   bool carvable(const Ijk& c) const { return find(c) >= 0; }
 
-  // (Re)builds box_lo/box_dims/lookup/level from `cells` (sorts cells first, by cellLess,
+  // (Re)builds box_lo/box_dims/lookup from `cells` (sorts cells first, by cellLess,
   // unless they are sorted already).
   void rebuildLookup();
 };
@@ -50,7 +46,6 @@ inline bool cellLess(const Ijk& a, const Ijk& b) {
 inline void CellGrid::rebuildLookup() {
   if (!std::is_sorted(cells.begin(), cells.end(), cellLess))
     std::sort(cells.begin(), cells.end(), cellLess);
-  level.assign(cells.size(), 0);
   if (cells.empty()) {
     box_lo = box_dims = Ijk::Zero();
     lookup.clear();

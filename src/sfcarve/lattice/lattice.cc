@@ -72,7 +72,8 @@ struct Classifier {
 
 }  // namespace
 
-LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOptions& o) {
+LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOptions& o,
+                            const RunContext& run) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   if (o.cell_mm <= 0) throwError(ErrorCode::kBadOptions, "classifyCells needs a cell size");
@@ -135,6 +136,7 @@ LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOpt
     openvdb::FloatGrid::ConstAccessor acc = interior.getConstAccessor();
     Sampler s(acc, interior.transform());
     for (int kk = r.begin(); kk != r.end(); ++kk) {
+      run.throwIfCancelled();
       const int k = clo.z() + kk;
       auto& out = slabs[size_t(kk)];
       for (int j = clo.y(); j < chi.y(); ++j)

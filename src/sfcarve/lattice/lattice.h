@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/lattice/cell_grid.h"
 
 namespace sfcarve {
@@ -36,7 +37,8 @@ double cellCircumradius(const LatticeGeometry& geom);
 // tested by the 1-Lipschitz bound at the cell centre (minus a trilinear-interpolation margin),
 // subdividing cells near the boundary up to max_depth levels. Conservative by construction.
 // The lattice origin is the lowest corner of the interior's world bounding box. The result
-// does not depend on the thread count.
-LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOptions& options);
+// does not depend on the thread count. Polls run.throwIfCancelled() once per lattice slab.
+LatticeResult classifyCells(const openvdb::FloatGrid& interior, const LatticeOptions& options,
+                            const RunContext& run = RunContext());
 
 }  // namespace sfcarve

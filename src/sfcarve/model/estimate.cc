@@ -107,7 +107,7 @@ bool WorkLimits::IsValid(std::string* error) const {
   if (!(max_cells >= 1) || !std::isfinite(max_cells)) return fail("WorkLimits::max_cells must be >= 1");
   if (!(max_voxels >= 1) || !std::isfinite(max_voxels)) return fail("WorkLimits::max_voxels must be >= 1");
   if (!(max_memory_bytes >= 0) || !std::isfinite(max_memory_bytes))
-    return fail("WorkLimits::max_memory_bytes must be >= 0 (0 = available memory)");
+    return fail("the memory limit must be >= 0 bytes (0 = the available memory)");
   return true;
 }
 

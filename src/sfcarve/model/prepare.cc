@@ -7,7 +7,6 @@
 #include <sstream>
 
 #include "sfcarve/geometry/body.h"
-#include "sfcarve/core/cancel.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/io/vdb_io.h"
@@ -55,23 +54,23 @@ Eigen::Vector3d recentringOrigin(const Eigen::Vector3d& lo, const Eigen::Vector3
   return origin;
 }
 
-PrepareResult prepare(const std::string& path, const PrepareOptions& o, const StageCallback& cb) {
+PrepareResult prepare(const std::string& path, const PrepareOptions& o, const RunContext& run) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   PrepareResult r;
   r.name = std::filesystem::path(path).stem().string();
-  throwIfCancelled();
+  run.throwIfCancelled();
   auto t0 = std::chrono::steady_clock::now();
   bool mesh_ok = true;
   if (lower(std::filesystem::path(path).extension().string()) == ".vdb") {
-    auto ls = readLevelSet(path, o.grid_name);
+    auto ls = readLevelSet(path, o.grid_name, run);
     r.outer = levelSetToMesh(*ls, 0.0);
     const Eigen::Matrix3d xf = readTransform(o.read);  // --units --scale --up, as for meshes
     for (auto& v : r.outer.vertices) v = xf * v;
     if (r.outer.empty()) throwError(ErrorCode::kBadInput, "level set in '" + path + "' has an empty zero surface");
     r.outer_rebuilt = true;
   } else {
-    auto mr = readMesh(path, o.read);
+    auto mr = readMesh(path, o.read, run);
     r.outer = std::move(mr.mesh);
     r.warnings = mr.warnings;
     mesh_ok = mr.topology.closed() && mr.topology.oriented();
@@ -107,7 +106,7 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   if (!(std::abs(r.body.v) > 0) || !std::isfinite(r.body.v))
     throwError(ErrorCode::kBadInput, "'" + path + "' encloses no volume");
   r.read_seconds = since(t0);
-  if (cb) cb("read", r.read_seconds);
+  run.stageTime("read", r.read_seconds);
 
   r.cell_mm = o.lattice.cell_mm > 0 ? o.lattice.cell_mm
                                      : autoCellSize(r.body.v, o.lattice.alpha_deg, o.target_cells);
@@ -122,13 +121,13 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
     std::ostringstream m;
     m << "the shell (" << o.shell.shell_mm << " mm) is thicker than the model (smallest extent "
       << (hi - lo).minCoeff() << " mm): nothing is left to carve";
-    throwError(ErrorCode::kBadOptions, m.str(), "ShellOptions::shell_mm");
+    throwError(ErrorCode::kNothingToCarve, m.str(), "ShellOptions::shell_mm");
   }
   if (so.voxel_mm <= 0) so.voxel_mm = autoVoxelSize(hi - lo, r.cell_mm);
   so.reach_mm = cellCircumradius(g) + 2 * so.voxel_mm;
   checkWorkEstimate(r.outer, r.body.v, r.cell_mm, o.lattice.alpha_deg, so.voxel_mm, so.shell_mm,
                     o.limits, o.shell.voxel_mm <= 0);  // exit 2 before any allocation
-  r.shell = buildShell(r.outer, mesh_ok, so);
+  r.shell = buildShell(r.outer, mesh_ok, so, run);
   for (auto& w : r.shell.warnings) r.warnings.push_back(w);
   if (r.shell.outer_rebuilt || r.shell.holes_filled) {
     r.outer = r.shell.outer;
@@ -137,18 +136,18 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const St
   }
   r.shell.outer.triangles.clear();  // keep one copy
   r.shell.outer.vertices.clear();
-  if (cb) cb("shell", r.shell.seconds);
+  run.stageTime("shell", r.shell.seconds);
 
   LatticeOptions lo2 = o.lattice;
   lo2.cell_mm = r.cell_mm;
-  r.lattice = classifyCells(*r.shell.interior, lo2);
-  if (cb) cb("lattice", r.lattice.seconds);
+  r.lattice = classifyCells(*r.shell.interior, lo2, run);
+  run.stageTime("lattice", r.lattice.seconds);
   if (r.lattice.grid->size() == 0) {
     std::ostringstream m;
     m << "model is too small for one cell: no " << r.cell_mm
       << " mm cell fits inside the eroded interior (use a smaller LatticeOptions::cell_mm or "
          "ShellOptions::shell_mm)";
-    throwError(ErrorCode::kBadInput, m.str());
+    throwError(ErrorCode::kNothingToCarve, m.str());
   }
   return r;
 }

@@ -10,6 +10,7 @@
 #include "sfcarve/lattice/lattice.h"
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/model/shell.h"
 
 namespace sfcarve {
@@ -61,11 +62,11 @@ constexpr double kRecentreVoxels = 16384;
 Eigen::Vector3d recentringOrigin(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
                                  double voxel_mm);
 
-using StageCallback = std::function<void(const std::string& stage, double seconds)>;
-
-// Throws Error(kBadInput) for unreadable/degenerate input and for a model with no carvable
-// cell (smaller than one cell after the shell); Error(kBadOptions) for bad options.
+// Throws Error(kBadInput) for unreadable/degenerate input, Error(kNothingToCarve) for a model
+// with no carvable cell (a base cut removing it, a shell thicker than it, no cell inside the
+// eroded interior), Error(kBadOptions) for bad options. `run`: polled for a cancel, and told
+// when each stage ends (RunContext::stageTime: "read", "shell", "lattice").
 PrepareResult prepare(const std::string& path, const PrepareOptions& options,
-                      const StageCallback& on_stage = nullptr);
+                      const RunContext& run = RunContext());
 
 }  // namespace sfcarve

@@ -14,17 +14,18 @@
 #include "sfcarve/core/detail/cancel_hooks.h"
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/core/error.h"
-#include "sfcarve/core/progress.h"
 #include "sfcarve/geometry/topology.h"
 
 namespace sfcarve {
 
 namespace {
 
-// Polls the cancel flag (cancel_hooks.h) and counts meshToVolume's percentages on a WorkMeter
-// (progress.h).
-struct ProgressInterrupter final : openvdb::util::NullInterrupter {
-  WorkMeter meter{"shell (distance field)", "%", 100};
+// Polls the run's cancel state (cancel_hooks.h) and counts meshToVolume's percentages on a
+// WorkMeter (run_context.h).
+struct ProgressInterrupter final : CancelInterrupter {
+  explicit ProgressInterrupter(const RunContext& r)
+      : CancelInterrupter(r), meter(r, "shell (distance field)", "%", 100) {}
+  WorkMeter meter;
   std::atomic<int> last{0};
   bool wasInterrupted(int percent = -1) override {
     if (percent > 0) {
@@ -33,7 +34,7 @@ struct ProgressInterrupter final : openvdb::util::NullInterrupter {
       }
       if (percent > prev) meter.add(percent - prev);
     }
-    return cancelRequested();
+    return run.cancelRequested();
   }
 };
 
@@ -46,7 +47,7 @@ bool ShellOptions::IsValid(std::string* error) const {
   };
   if (!(voxel_mm >= 0.0) || !std::isfinite(voxel_mm)) return fail("ShellOptions::voxel_mm must be >= 0 mm (0 = automatic)");
   if (!(shell_mm >= 0.0) || !std::isfinite(shell_mm)) return fail("ShellOptions::shell_mm must be >= 0 mm");
-  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm)) return fail("ShellOptions::reach_mm must be >= 0 mm (0 = 3 voxels)");
+  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm)) return fail("the shell's reach must be >= 0 mm (0 = 3 voxels)");
   return true;
 }
 
@@ -129,7 +130,7 @@ void finishShell(ShellResult& r, const ShellOptions& o, double depth_mm) {
   const double vox = r.voxel_mm * r.voxel_mm * r.voxel_mm;
   r.interior_volume_mm3 = n * vox;
   if (n == 0)
-    throwError(ErrorCode::kBadOptions,
+    throwError(ErrorCode::kNothingToCarve,
                "the shell (" + std::to_string(o.shell_mm) +
                    " mm) is thicker than the model: nothing is left to carve",
                "ShellOptions::shell_mm");
@@ -172,7 +173,8 @@ TriMesh fillHoles(const TriMesh& mesh) {
   return out;
 }
 
-ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o) {
+ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o,
+                       const RunContext& run) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   openvdb::initialize();
@@ -201,7 +203,7 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   const float ex = 3.0f;
   const float in = float(std::ceil((o.shell_mm + reach) / r.voxel_mm) + 3.0);
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
-  ProgressInterrupter stop;
+  ProgressInterrupter stop(run);
 #if defined(SFCARVE_OPENVDB_LIBRARY_INSTANCES) && defined(OPENVDB_USE_EXPLICIT_INSTANTIATION)
   // The sanitizer build (CMakeLists.txt): passed as its base class, so the explicit instantiation
   // of meshToVolume for util::NullInterrupter& in OpenVDB's library is used (MeshToVolume.h) and
@@ -212,7 +214,7 @@ ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& o)
   ProgressInterrupter& interrupter = stop;  // compiled here, at the build's optimisation level
 #endif
   r.surface = openvdb::tools::meshToVolume<openvdb::FloatGrid>(interrupter, adapter, *xform, ex, in);
-  throwIfCancelled();
+  run.throwIfCancelled();
   r.surface->setName("surface");
   r.surface->setGridClass(openvdb::GRID_LEVEL_SET);
   MeshTopology filled;

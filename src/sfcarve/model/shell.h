@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "sfcarve/core/mesh.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve {
 
@@ -48,8 +49,10 @@ double autoVoxelSize(const Eigen::Vector3d& bbox_size_mm, double cell_mm);
 // outer surface if that is closed and oriented (the level set is built from it, so it lies
 // on the level set's zero surface); otherwise the outer surface is rebuilt from the level
 // set. A warning says which.
-// Throws Error(kBadOptions) when the shell is thicker than the model (empty interior).
-ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& options);
+// Throws Error(kNothingToCarve) when the shell is thicker than the model (empty interior).
+// `run`: meshToVolume polls its cancel state and reports its percentages (run_context.h).
+ShellResult buildShell(const TriMesh& mesh, bool mesh_ok, const ShellOptions& options,
+                       const RunContext& run = RunContext());
 
 // Closes every boundary loop of an indexed mesh with a fan around the loop's centroid
 // (orientation opposite to the loop's triangles). The result feeds meshToVolume only.

@@ -67,7 +67,8 @@ void relabelCavities(DitherResult* d) {
 }
 
 DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vector<double>& tau,
-                    const DitherOptions& options, const DitherResult* previous) {
+                    const DitherOptions& options, const DitherResult* previous,
+                    const RunContext& run) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, why);
@@ -150,6 +151,7 @@ DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vect
   std::vector<std::pair<int32_t, int>> stack;
   for (size_t seed = 0; seed < n; ++seed) {
     if (in_a[seed] || !(tau[seed] < half)) continue;
+    run.throwIfCancelled();
     ++r.num_seeds;
     in_a[seed] = 1;
     stack.emplace_back(int32_t(seed), 0);

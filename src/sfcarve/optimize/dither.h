@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "sfcarve/lattice/cell_grid.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/lattice/structure.h"
 #include "sfcarve/lattice/support.h"
 
@@ -92,8 +93,9 @@ void relabelCavities(DitherResult* d);
 // Dithers `tau` (one value per grid cell, [0, 1/2]) on `grid`. `previous`, when given (and
 // options.keep_cavities), is the result of the previous iteration on the same grid.
 // Throws Error kBadOptions for invalid options, kBadInput for a tau/grid/previous mismatch.
-// Deterministic.
+// Deterministic. `run` is polled for a cancel once per DFS start.
 DitherResult dither(const std::shared_ptr<const CellGrid>& grid, const std::vector<double>& tau,
-                    const DitherOptions& options, const DitherResult* previous = nullptr);
+                    const DitherOptions& options, const DitherResult* previous = nullptr,
+                    const RunContext& run = RunContext());
 
 }  // namespace sfcarve

@@ -11,10 +11,8 @@
 #include <limits>
 #include <utility>
 
-#include "sfcarve/core/cancel.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/lattice/integrals.h"
-#include "sfcarve/core/progress.h"
 #include "sfcarve/optimize/detail/refine_search.h"
 #include "sfcarve/lattice/support.h"
 
@@ -486,7 +484,7 @@ std::vector<double> historyKey(const Moments& body, const ObjectiveSpec& spec,
 }  // namespace
 
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
-                    const RefineOptions& options, RefineHistory* history) {
+                    const RefineOptions& options, RefineHistory* history, const RunContext& run) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, why);
@@ -506,7 +504,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
   {
     Refiner rf(body, spec, s, options);
     if (!rf.supportFree()) throwError(ErrorCode::kBadInput, "refine: input is not support-free");
-    WorkMeter meter("refine", "passes", options.max_passes, true);  // progress.h
+    WorkMeter meter(run, "refine", "passes", options.max_passes, true);  // run_context.h
     // Single-move passes: a full scan, then local passes over the dirty cells while they
     // accept moves; when one accepts nothing (or a local pass is not possible) the next is a
     // full scan again. Ends when a full scan accepts nothing, or after max_passes full scans.
@@ -514,7 +512,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
       bool full = true;
       int full_done = 0;
       while (full_done < options.max_passes) {
-        throwIfCancelled();
+        run.throwIfCancelled();
         ++r.passes;
         if (full) ++full_done;
         const int64_t acc = rf.pass(&r, full);
@@ -567,9 +565,9 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 }
 
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
-                    const RefineOptions& options, RefineHistory* history) {
+                    const RefineOptions& options, RefineHistory* history, const RunContext& run) {
   if (!d) throwError(ErrorCode::kBadInput, "refine: no dithering result");
-  RefineResult r = refine(body, spec, &d->structure, options, history);
+  RefineResult r = refine(body, spec, &d->structure, options, history, run);
   relabelCavities(d);
   return r;
 }

@@ -56,6 +56,7 @@
 
 #include "sfcarve/optimize/dither.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/goals/objectives.h"
 #include "sfcarve/print/print_model.h"
 #include "sfcarve/lattice/structure.h"
@@ -128,7 +129,7 @@ class RefineHistory {
 
  private:
   friend RefineResult refine(const Moments&, const ObjectiveSpec&, Structure*,
-                             const RefineOptions&, RefineHistory*);
+                             const RefineOptions&, RefineHistory*, const RunContext&);
   std::vector<double> key_;                       // body, spec, options, grid of the calls
   std::vector<std::vector<FaceOffsets>> rejected_;  // oldest first
 };
@@ -138,9 +139,11 @@ class RefineHistory {
 // kBadInput); the output is support-free and its energy is never higher (if rounding made the
 // exactly recomputed energy higher, *s is restored and energy_after = energy_before).
 // Throws Error kBadOptions for invalid options or spec. Deterministic for any thread count.
-// history (may be null): see RefineHistory; the result does not depend on it.
+// history (may be null): see RefineHistory; the result does not depend on it. `run` is polled
+// for a cancel once per pass; the full scans are counted on a WorkMeter.
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s,
-                    const RefineOptions& options, RefineHistory* history = nullptr);
+                    const RefineOptions& options, RefineHistory* history = nullptr,
+                    const RunContext& run = RunContext());
 
 // Same on a dithering result: refines d->structure and then recomputes d->opened_faces,
 // d->num_opened_faces, d->cavity and d->num_cavities from the refined structure (an opened face
@@ -148,6 +151,7 @@ RefineResult refine(const Moments& body, const ObjectiveSpec& spec, Structure* s
 // passed as `previous` to the next dither(). Other counters of *d (ghosts, seeds, refusals,
 // ...) describe the dithering only.
 RefineResult refine(const Moments& body, const ObjectiveSpec& spec, DitherResult* d,
-                    const RefineOptions& options, RefineHistory* history = nullptr);
+                    const RefineOptions& options, RefineHistory* history = nullptr,
+                    const RunContext& run = RunContext());
 
 }  // namespace sfcarve

@@ -15,7 +15,6 @@
 #include "sfcarve/core/error.h"
 #include "sfcarve/lattice/integrals.h"
 #include "sfcarve/print/print_model.h"
-#include "sfcarve/core/progress.h"
 
 namespace sfcarve {
 
@@ -56,7 +55,7 @@ class CostBelow final : public ceres::IterationCallback {
   double tolerance_;
 };
 
-// Counts solver iterations on a WorkMeter (progress.h).
+// Counts solver iterations on a WorkMeter (run_context.h).
 class CountIterations final : public ceres::IterationCallback {
  public:
   explicit CountIterations(WorkMeter* meter) : meter_(meter) {}
@@ -137,7 +136,25 @@ struct LowRankOutcome {
   int iterations = 0;
   bool converged = false;
   std::string message;
+  std::string stopped_early;  // SolveResult::stopped_early
 };
+
+// SolveResult::stopped_early of a Ceres solve that did not converge.
+std::string ceresStoppedEarly(const ceres::Solver::Summary& s, const ceres::Solver::Options& o,
+                              double max_seconds) {
+  const int iterations = std::max(0, static_cast<int>(s.iterations.size()) - 1);
+  if (s.termination_type == ceres::NO_CONVERGENCE) {
+    if (iterations >= o.max_num_iterations)
+      return "the iteration limit (" + std::to_string(o.max_num_iterations) + ") was reached";
+    std::ostringstream m;
+    m << "the time limit (" << max_seconds << " s) was reached";
+    return m.str();
+  }
+  if (s.message.find("consecutive invalid steps") != std::string::npos)
+    return "no step lowered the cost (" + std::to_string(o.max_num_consecutive_invalid_steps) +
+           " invalid steps in a row)";
+  return "the solver stopped without converging: " + s.message;
+}
 
 double halfSquaredNorm(const std::vector<double>& r) {
   double c = 0.0;
@@ -147,7 +164,8 @@ double halfSquaredNorm(const std::vector<double>& r) {
 
 // Minimises 0.5 |r(x)|^2 over x in [0, 1/2]^m from *x (in bounds). See solve.h.
 LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOptions& options,
-                            std::chrono::steady_clock::time_point t0, std::vector<double>* xp) {
+                            std::chrono::steady_clock::time_point t0, const RunContext& run,
+                            std::vector<double>* xp) {
   std::vector<double>& x = *xp;
   const size_t m = x.size();
   const int k = objective.numResiduals();
@@ -155,17 +173,18 @@ LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOpt
   std::vector<double> r(static_cast<size_t>(k)), rt(r), jac(r.size() * m), xt(m), step(m);
   // Per cell: 0 = held this iteration, 1 = free, 2 = free but clamped to a bound in this step.
   std::vector<uint8_t> state(m, 0);
-  WorkMeter meter("solve", "iterations", options.max_iterations, true);
+  WorkMeter meter(run, "solve", "iterations", options.max_iterations, true);
   double lambda = -1.0, nu = 2.0;
   bool need_jacobian = true;
   double cost = 0.0;
   PassSums base(k);  // sums over the free cells at the current x
   auto jcol = [&](size_t i) { return Eigen::Map<const SmallVector>(&jac[i * size_t(k)], k); };
   for (;;) {
-    throwIfCancelled();
+    run.throwIfCancelled();
     if (need_jacobian) {
       if (!objective.Evaluate(x.data(), r.data(), jac.data())) {
         out.message = "the model became degenerate";
+        out.stopped_early = out.message;
         return out;
       }
       cost = halfSquaredNorm(r);
@@ -205,12 +224,17 @@ LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOpt
     }
     if (out.iterations >= options.max_iterations) {
       out.message = "iteration limit";
+      out.stopped_early =
+          "the iteration limit (" + std::to_string(options.max_iterations) + ") was reached";
       return out;
     }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (elapsed >= options.max_seconds) {
       out.message = "time limit";
+      std::ostringstream m;
+      m << "the time limit (" << options.max_seconds << " s) was reached";
+      out.stopped_early = m.str();
       return out;
     }
     ++out.iterations;
@@ -341,7 +365,8 @@ ObjectiveSpec SolveOptions::objective() const {
   return spec;
 }
 
-SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options) {
+SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options,
+                            const RunContext& run) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   if (!options.IsValid(&why)) throwError(ErrorCode::kBadOptions, "solve: " + why);
@@ -403,11 +428,12 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
   for (double v : r) cost0 += 0.5 * v * v;
 
   if (m > 0 && low_rank) {
-    const LowRankOutcome lr = solveLowRank(objective, options, t0, &x);
+    const LowRankOutcome lr = solveLowRank(objective, options, t0, run, &x);
     result.iterations = lr.iterations;
     result.rounds = 1;
     result.converged = lr.converged;
     result.message = lr.message;
+    result.stopped_early = lr.stopped_early;
     std::vector<double> jac(size_t(objective.numResiduals()) * m);
     objective.Evaluate(x.data(), r.data(), jac.data());
     result.projected_gradient = projectedGradientOf(x, r, jac);
@@ -448,10 +474,10 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
     sopt.minimizer_progress_to_stdout = false;
     CostBelow cost_below(options.cost_tolerance);
     if (options.cost_tolerance > 0.0) sopt.callbacks.push_back(&cost_below);
-    CancelIterationCallback cancel_cb;
+    CancelIterationCallback cancel_cb(run);
     sopt.callbacks.push_back(&cancel_cb);
     // Progress: the iterations of the first round are a bound (later rounds are short).
-    WorkMeter meter("solve", "iterations", options.max_iterations, true);
+    WorkMeter meter(run, "solve", "iterations", options.max_iterations, true);
     CountIterations count_cb(&meter);
     sopt.callbacks.push_back(&count_cb);
     std::string ceres_error;
@@ -509,12 +535,14 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
       saved = x;
       ceres::Solver::Summary summary;
       ceres::Solve(sopt, &problem, &summary);
-      throwIfCancelled();
+      run.throwIfCancelled();
       result.rounds = round + 1;
       result.brief_report = summary.BriefReport();
       result.message = summary.message;
       result.converged = summary.termination_type == ceres::CONVERGENCE ||
                          summary.termination_type == ceres::USER_SUCCESS;
+      result.stopped_early =
+          result.converged ? "" : ceresStoppedEarly(summary, sopt, options.max_seconds);
       result.iterations += std::max(0, static_cast<int>(summary.iterations.size()) - 1);
       if (!summary.IsSolutionUsable()) {
         // E.g. too many consecutive invalid steps: keep the better of the start of this round

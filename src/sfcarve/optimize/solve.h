@@ -20,6 +20,7 @@
 
 #include "sfcarve/lattice/cell_grid.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/goals/objectives.h"
 #include "sfcarve/print/print_model.h"
 #include "sfcarve/lattice/structure.h"
@@ -146,12 +147,20 @@ struct SolveResult {
   // solve may sit at a positive distance (unreachable target: the best point within the bounds);
   // check distance_mm / final_cost for the goal itself.
   bool converged = false;
+  // Empty when converged; otherwise why the solve stopped early, in plain words (the carve
+  // report and summary say it): "the iteration limit (200) was reached", "the time limit (5 s)
+  // was reached", "no step lowered the cost (5 invalid steps in a row)", "the model became
+  // degenerate", or "the solver stopped without converging: ..." with Ceres' reason.
+  std::string stopped_early;
 };
 
 // Runs the bounded continuous solve. Throws Error(kBadOptions) for invalid options and
 // Error(kBadInput) for inconsistent input (sizes, null grid, non-positive volume).
 // Deterministic: the same input and options give the same tau (also across num_threads; see
-// the test for the checked tolerance).
-SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options);
+// the test for the checked tolerance). `run`: polled for a cancel once per iteration (Ceres:
+// through an IterationCallback), solver iterations counted on a WorkMeter. Ceres logs nothing
+// (Solver::Options::logging_type SILENT; what glog itself prints is the caller's to set).
+SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options,
+                            const RunContext& run = RunContext());
 
 }  // namespace sfcarve

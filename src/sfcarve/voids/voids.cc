@@ -20,7 +20,6 @@
 
 #include "sfcarve/core/error.h"
 #include "sfcarve/geometry/mesh_cleanup.h"
-#include "sfcarve/core/progress.h"
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/core/union_find.h"
 #include "sfcarve/voids/void_sdf.h"
@@ -522,11 +521,11 @@ void finishViewingGrid(const VoidContext& ctx, const LatticeGeometry& geom,
 bool VoidMeshOptions::IsValid(std::string* error) const {
   std::ostringstream e;
   if (samples_per_cell < 2 || samples_per_cell > 32) {
-    e << "samples_per_cell must be in [2, 32], got " << samples_per_cell;
+    e << "VoidMeshOptions::samples_per_cell must be in [2, 32], got " << samples_per_cell;
   } else if (!(band_samples >= 2.0 && band_samples <= 8.0)) {
     e << "band_samples must be in [2, 8], got " << band_samples;
   } else if (!(adaptivity >= 0.0 && adaptivity <= 1.0)) {
-    e << "adaptivity must be in [0, 1], got " << adaptivity;
+    e << "VoidMeshOptions::adaptivity must be in [0, 1], got " << adaptivity;
   } else if (!(max_deviation_samples > 0.0 && max_deviation_samples <= 2.0)) {
     e << "max_deviation_samples must be in (0, 2], got " << max_deviation_samples;
   }
@@ -551,7 +550,8 @@ openvdb::math::Transform::Ptr shearedTransform(const LatticeGeometry& geom,
   return openvdb::math::Transform::createLinearTransform(m);
 }
 
-VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
+VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
+                         const RunContext& run) {
   std::string err;
   if (!options.IsValid(&err)) throwError(ErrorCode::kBadOptions, "voids: " + err);
   if (!s.grid) throwError(ErrorCode::kBadInput, "voids: structure has no cell grid");
@@ -611,11 +611,12 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options) {
                      [&](int a, int b) { return cells[size_t(a)] > cells[size_t(b)]; });
   }
   std::atomic<int> nextColour{0};
-  WorkMeter meter("voids", "colours", ncol);  // progress.h
+  WorkMeter meter(run, "voids", "colours", ncol);  // run_context.h
   tbb::parallel_for(
       tbb::blocked_range<int>(0, ncol, 1),
       [&](const tbb::blocked_range<int>& cr) {
         for (int k = cr.begin(); k != cr.end(); ++k) {
+          run.throwIfCancelled();
           const int col = order[size_t(nextColour++)];
           outs[size_t(col)] =
               meshColour(ctx, col, grid.geom, options, merge_view ? &view : nullptr);

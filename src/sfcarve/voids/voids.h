@@ -47,6 +47,7 @@
 
 #include "sfcarve/core/mesh.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/lattice/structure.h"
 
 namespace sfcarve {
@@ -115,8 +116,11 @@ openvdb::math::Transform::Ptr shearedTransform(const LatticeGeometry& geom, int 
 // Builds the void grid and mesh. Throws Error(kBadOptions) for invalid options and
 // Error(kBadInput) when s has no grid, s.off does not match the grid or an offset is not in
 // [0, 1] (e.g. NaN; the Structure convention is [0, 1/2], larger offsets are meshed as given).
-// Deterministic: identical output for any TBB thread count.
-VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options = {});
+// Deterministic: identical output for any TBB thread count. `run` is polled for a cancel
+// before each colour (volumeToMesh takes no interrupter); the colours are counted on a
+// WorkMeter.
+VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options = {},
+                         const RunContext& run = RunContext());
 
 // Rounds the hollow box of every non-ghost cell (all six offsets > tau_min) that is narrower
 // than `min_width` lattice units on some axis, so that every void can be meshed faithfully (a

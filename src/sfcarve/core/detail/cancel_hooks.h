@@ -1,15 +1,17 @@
-// Adapters that let OpenVDB and Ceres poll the cancel flag (cancel.h). Header-only; include
-// only where OpenVDB / Ceres are used anyway.
+// Adapters that let OpenVDB and Ceres poll a run's cancel state (run_context.h). Header-only;
+// include only where OpenVDB / Ceres are used anyway.
 #pragma once
-#include "sfcarve/core/cancel.h"
+#include "sfcarve/core/run_context.h"
 
 #ifdef SFCARVE_CANCEL_OPENVDB
 #include <openvdb/util/NullInterrupter.h>
 namespace sfcarve {
 // Pass to openvdb::tools::meshToVolume / LevelSetFilter ...; the caller must
-// throwIfCancelled() after the call (an interrupted OpenVDB call returns a partial grid).
-struct CancelInterrupter final : openvdb::util::NullInterrupter {
-  bool wasInterrupted(int /*percent*/ = -1) override { return cancelRequested(); }
+// run.throwIfCancelled() after the call (an interrupted OpenVDB call returns a partial grid).
+struct CancelInterrupter : openvdb::util::NullInterrupter {
+  explicit CancelInterrupter(const RunContext& r) : run(r) {}
+  bool wasInterrupted(int /*percent*/ = -1) override { return run.cancelRequested(); }
+  const RunContext& run;
 };
 }  // namespace sfcarve
 #endif
@@ -17,12 +19,16 @@ struct CancelInterrupter final : openvdb::util::NullInterrupter {
 #ifdef SFCARVE_CANCEL_CERES
 #include <ceres/iteration_callback.h>
 namespace sfcarve {
-// Add to Solver::Options::callbacks; the caller must throwIfCancelled() after Solve().
+// Add to Solver::Options::callbacks; the caller must run.throwIfCancelled() after Solve().
 class CancelIterationCallback final : public ceres::IterationCallback {
  public:
+  explicit CancelIterationCallback(const RunContext& run) : run_(run) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
-    return cancelRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+    return run_.cancelRequested() ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
   }
+
+ private:
+  const RunContext& run_;
 };
 }  // namespace sfcarve
 #endif
