@@ -2,10 +2,13 @@
 // it cannot stand without a base cut (exit 3, and the message names the cut that would help);
 // with --base-cut auto it stands with the required margin, verified on the written mesh; no
 // cut much smaller than the chosen one reaches the margin; the open input keeps its own
-// triangles (the outer surface is not rebuilt from the level set).
+// triangles (the outer surface is not rebuilt from the level set). Only "nothing left to carve"
+// ends a trial quietly; every other error during the search propagates.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -17,7 +20,10 @@
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/check/verify.h"
+#include "sfcarve/core/error.h"
+#include "sfcarve/core/run_context.h"
 #include "test_cli.h"
+#include "test_meshes.h"
 
 namespace sfcarve {
 namespace {
@@ -130,6 +136,91 @@ TEST(BaseCutSearch, OpenInputKeepsItsTrianglesAndTheCutMeshIsClosed) {
   EXPECT_DOUBLE_EQ(lo.z(), c.base_cut.plane_z);
   // Removed volume: the filled input minus the cut mesh (independent of the cut's own sum).
   EXPECT_NEAR(c.base_cut.removed_volume_mm3, m.body.v - c.body.v, 1e-6 * m.body.v);
+}
+
+// A block leaning so far that no cut lets it stand with an 11 mm margin (its base is 20 mm
+// wide): every trial of a search runs, none reaches. 3 mm cells: a few hundred, quick.
+struct Leaning {
+  fs::path path;
+  PrepareOptions po;
+  CarveOptions co;
+  BaseCutSearchOptions bs;
+};
+Leaning leaning() {
+  Leaning l;
+  l.path = work() / "leaning.obj";
+  testing::writeLeaningBlockObj(l.path, 30, 12);
+  l.po.lattice.cell_mm = 3.0;
+  l.co.min_margin_mm = 11.0;
+  l.bs.max_cut_mm = 3.0;
+  l.bs.step_mm = 0.5;
+  return l;
+}
+
+// Cuts up to and beyond the model's height: the solid scan stops where the cut removes the
+// model, and a depth with nothing left counts as not reaching (no error).
+TEST(BaseCutSearch, NothingLeftToCarveEndsTheTrialsQuietly) {
+  Leaning l = leaning();
+  l.bs.max_cut_mm = 14.0;  // the block is 12 mm high
+  const PrepareResult m = prepare(l.path.string(), l.po);
+  BaseCutSearchResult r;
+  ASSERT_NO_THROW(r = boundBaseCut(l.path.string(), l.po, l.co, m.outer, l.bs));
+  EXPECT_FALSE(r.solid_depth_mm);
+  EXPECT_FALSE(r.idealized_depth_mm);
+  ASSERT_FALSE(r.trials.empty());
+  EXPECT_LT(r.trials.back().depth_mm, 14.0 + 1e-9);
+  double deepest_solid = 0;
+  for (const auto& t : r.trials)
+    if (t.kind == "solid") deepest_solid = std::max(deepest_solid, t.depth_mm);
+  EXPECT_LT(deepest_solid, 12.0) << "a solid margin after a cut that removes the model";
+  EXPECT_GT(deepest_solid, 11.0) << "the scan stopped before the top";
+  EXPECT_EQ(r.trials.back().kind, "idealized");
+  EXPECT_TRUE(std::isinf(r.trials.back().margin_mm));
+}
+
+// Any other error inside a trial (after the uncut carve, in the first idealized trial's
+// prepare) propagates out of the search: an I/O error, an internal error, a cancel, a bad
+// input (the file removed meanwhile).
+TEST(BaseCutSearch, OtherErrorsDuringTheSearchPropagate) {
+  const Leaning l = leaning();
+  enum class Inject { kIo, kInternal, kCancel, kFileGone };
+  for (Inject inject : {Inject::kIo, Inject::kInternal, Inject::kCancel, Inject::kFileGone}) {
+    const fs::path copy = work() / "leaning_copy.obj";
+    fs::copy_file(l.path, copy, fs::copy_options::overwrite_existing);
+    bool armed = false, fired = false;
+    RunContext* self = nullptr;
+    RunContext run([&](const ProgressEvent& e) {
+      if (fired) return;
+      if (!armed) {
+        // The uncut carve is done: what follows runs inside the search's trials.
+        armed = e.kind == ProgressEvent::Kind::kLine &&
+                e.text.rfind("base cut 0.000 mm: carved", 0) == 0;
+        if (armed && inject == Inject::kFileGone) {
+          fs::remove(copy);
+          fired = true;
+        }
+        return;
+      }
+      fired = true;
+      if (inject == Inject::kIo) throw Error(ErrorCode::kIo, "cannot write: disk full");
+      if (inject == Inject::kInternal) throw Error(ErrorCode::kInternal, "broken invariant");
+      self->requestCancel(SIGINT);
+    });
+    self = &run;
+    PrepareResult model;
+    CarveResult result;
+    try {
+      searchBaseCut(copy.string(), l.po, l.co, l.bs, &model, &result, run);
+      ADD_FAILURE() << "the search swallowed the error " << int(inject);
+    } catch (const Error& e) {
+      const ErrorCode want = inject == Inject::kIo         ? ErrorCode::kIo
+                             : inject == Inject::kInternal ? ErrorCode::kInternal
+                             : inject == Inject::kCancel   ? ErrorCode::kCancelled
+                                                           : ErrorCode::kBadInput;
+      EXPECT_EQ(e.code(), want) << int(inject) << ": " << e.what();
+    }
+    EXPECT_TRUE(fired) << "the error was never injected: " << int(inject);
+  }
 }
 
 }  // namespace

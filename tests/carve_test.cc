@@ -4,6 +4,8 @@
 #include <sys/wait.h>
 #include <gnu/libc-version.h>
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -21,6 +23,7 @@
 #include "sfcarve/lattice/support.h"
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/check/verify.h"
+#include "test_cli.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -289,6 +292,61 @@ TEST(CarveCli, BadOptionsFailBeforeWork) {
   EXPECT_EQ(runCli("carve " + p.string() + " --cell 3 --tmin 2 -o " + out.string(), &err), 2);
   EXPECT_NE(err.find("--tmin is thicker than half a cell: use a larger --cell"), std::string::npos)
       << err;
+  // Fields checked by the library's IsValid: the message names the flag, not the C++ field.
+  for (const std::string bad : {"--min-margin -1", "--max-base-cut -1", "--samples-per-cell 50",
+                                "--adaptivity 2"}) {
+    EXPECT_EQ(runCli("carve " + p.string() + " " + bad + " -o " + out.string(), &err), 2) << bad;
+    EXPECT_NE(err.find("sfcarve: error: " + bad.substr(0, bad.find(' ')) + " must be"),
+              std::string::npos) << bad << ": " << err;
+    EXPECT_EQ(err.find("::"), std::string::npos) << bad << ": " << err;
+  }
+}
+
+// True for a line glog writes: a severity letter, the date as MMDD (or YYYYMMDD, glog 0.6's
+// default) and a space ("E20261223 14:40:19.507606 12053 file.cc:95] ..."), or its "Logging
+// before InitGoogleLogging()" warning.
+bool isGlogLine(const std::string& line) {
+  if (line.find("Logging before InitGoogleLogging") != std::string::npos) return true;
+  if (line.empty() || std::string("WEIF").find(line[0]) == std::string::npos) return false;
+  size_t digits = 0;
+  while (1 + digits < line.size() && std::isdigit(static_cast<unsigned char>(line[1 + digits])))
+    ++digits;
+  return (digits == 4 || digits == 8) && 1 + digits < line.size() && line[1 + digits] == ' ';
+}
+
+// The ellipsoid sample at 3 mm cells makes Ceres stop on invalid steps in the second solve
+// (glog's "E... trust_region_minimizer.cc:95] Terminating: ..." and "Logging before
+// InitGoogleLogging()" when not silenced, shown by --verbose): no glog line reaches stderr, and
+// the report and the summary say in our words that the solver stopped early.
+TEST(CarveCli, NoSolverLogLinesOnStderrAndTheEarlyStopIsReported) {
+  const fs::path out = work() / "out";
+  fs::remove_all(out);
+  const std::string args = "carve " SFCARVE_SOURCE_DIR "/vdb_samples/ellipsoid.obj --cell 3 -o " +
+                           out.string();
+  const testing::CliRun quiet = testing::runSfcarve(args, work());
+  EXPECT_EQ(quiet.code, 3) << quiet.err;  // this lattice is too coarse to balance it
+  std::istringstream lines(quiet.err);
+  for (std::string line; std::getline(lines, line);)
+    EXPECT_FALSE(isGlogLine(line)) << "a glog line on stderr: " << line;
+  EXPECT_EQ(quiet.err.find("trust_region"), std::string::npos) << quiet.err;
+  EXPECT_NE(quiet.out.find("solver         iteration 2 stopped early: no step lowered the cost"),
+            std::string::npos) << quiet.out;
+  const nlohmann::json j = nlohmann::json::parse(testing::slurpFile(out / "ellipsoid.json"));
+  size_t stopped = 0;
+  for (const auto& it : j.at("iterations"))
+    if (!it.at("solver_stopped_early").is_null()) {
+      ++stopped;
+      EXPECT_NE(it["solver_stopped_early"].get<std::string>().find("invalid steps"),
+                std::string::npos);
+    }
+  EXPECT_EQ(stopped, 1u);
+  // The premise: this run does make Ceres log (shown with --verbose).
+  const testing::CliRun verbose = testing::runSfcarve(args + " --verbose", work());
+  EXPECT_NE(verbose.err.find("trust_region_minimizer.cc"), std::string::npos) << verbose.err;
+  bool glog = false;
+  std::istringstream vlines(verbose.err);
+  for (std::string line; std::getline(vlines, line);) glog = glog || isGlogLine(line);
+  EXPECT_TRUE(glog) << verbose.err;
 }
 
 // ---- spin and yo-yo ---------------------------------------------------------------------------

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/check/gcode_compare.h"
+#include "sfcarve/io/mesh_io.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -389,6 +391,48 @@ TEST(GcodeCompare, MeshSectionFootprint) {
   EXPECT_NEAR(area, 2 * 0.5 * 0.5, 1e-12);
 }
 
+// Two square loops of equal mass, the second shifted 0.1 mm in x: the centre of mass is at
+// (5.05, 5), 0.05 mm off the default spin axis (vertical through the first layer's footprint
+// centroid, (5, 5) by symmetry), and on the yo-yo axis x through the bounding-box centre.
+const char kOffAxis[] =
+    "G21\nG90\nM82\nG92 E0\nG1 Z0.2 F600\nG1 X0 Y0\n"
+    "G1 X10 Y0 E1\nG1 X10 Y10 E2\nG1 X0 Y10 E3\nG1 X0 Y0 E4\n"
+    "G1 Z0.4\nG1 X0.1 Y0\n"
+    "G1 X10.1 Y0 E5\nG1 X10.1 Y10 E6\nG1 X0.1 Y10 E7\nG1 X0.1 Y0 E8\n";
+
+TEST(Gcode, SpinAxisPointAndComTolerance) {
+  GcodeOptions o = unitArea();
+  o.spin = true;
+  o.max_com_offset_mm = 0.001;
+  GcodeResult r = run(kOffAxis, o);
+  EXPECT_NEAR(r.centre_of_mass.x(), 5.05, 1e-12);
+  EXPECT_NEAR((r.spin_point - Eigen::Vector2d(5, 5)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(r.com_offset_mm, 0.05, 1e-9);
+  EXPECT_FALSE(r.passed());
+  o.max_com_offset_mm = 0.06;
+  EXPECT_TRUE(run(kOffAxis, o).passed());
+  // Through a given point: on the axis.
+  o.max_com_offset_mm = 0.001;
+  o.spin_point = Eigen::Vector3d(5.05, 5, 0);
+  r = run(kOffAxis, o);
+  EXPECT_NEAR(r.com_offset_mm, 0.0, 1e-9);
+  EXPECT_TRUE(r.passed()) << r.summary();
+  // About x through the bounding-box centre (y 5, z between the two beads): on the axis; the
+  // figures use the permuted indices (a = x).
+  o.spin_point.reset();
+  o.spin_axis = 0;
+  r = run(kOffAxis, o);
+  EXPECT_EQ(r.spin_axis, 0);
+  EXPECT_NEAR(r.axis_point.y(), 5.0, 1e-12);
+  EXPECT_NEAR(r.com_offset_mm, 0.0, 1e-9);
+  const Eigen::Matrix3d& I = r.inertia;
+  EXPECT_NEAR(r.e_spin, (I(1, 1) * I(1, 1) + I(2, 2) * I(2, 2) + 2 * I(1, 2) * I(1, 2)) /
+                            (I(0, 0) * I(0, 0)), 1e-12);
+  o.spin_axis = 3;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+}
+
 // The CLI: verify --gcode exits 0 when the print stands, 1 when it falls or the margin is
 // below --min-margin, 2 for malformed G-code (one-line message with the line number).
 int cli(const std::string& args, std::string* out) {
@@ -427,6 +471,47 @@ TEST(GcodeCli, VerifyGcodeExitCodes) {
   EXPECT_NE(out.find("bad.gcode':3: word 'E' has no number"), std::string::npos) << out;
   EXPECT_EQ(cli("verify --gcode " + square + " " + square, &out), 2) << out;
   for (const std::string& f : {square, falls, bad, json}) std::remove(f.c_str());
+}
+
+// verify --gcode honours every spin option it accepts (docs/cli.md) and refuses, exit 2 with a
+// one-line error, the options that are only for a mesh; a limit without its check is refused
+// for a mesh too.
+TEST(GcodeCli, VerifyGcodeHonoursOrRefusesEveryOption) {
+  const std::string dir = ::testing::TempDir();
+  const std::string g = dir + "/sfcarve_gcode_off_axis.gcode";
+  std::ofstream(g) << kOffAxis;
+  const std::string base = "verify --gcode " + g;
+  std::string out;
+  // The centre of mass is 0.05 mm off the spin axis.
+  EXPECT_EQ(cli(base + " --spin --spin-tol-mm 0.001", &out), 1) << out;
+  EXPECT_NE(out.find("centre of mass is 0.0500 mm from the spin axis"), std::string::npos) << out;
+  EXPECT_EQ(cli(base + " --spin --spin-tol-mm 0.1", &out), 0) << out;
+  EXPECT_EQ(cli(base + " --spin --spin-tol-mm 0.001 --spin-point 5.05,5,0", &out), 0) << out;
+  EXPECT_EQ(cli(base + " --spin --spin-tol-mm 0.001 --axis x", &out), 0) << out;
+  EXPECT_NE(out.find("axis x"), std::string::npos) << out;
+  EXPECT_EQ(cli(base + " --spin --axis w", &out), 2) << out;
+  // The shifted loop tilts the largest principal axis by a few hundredths of a degree.
+  EXPECT_EQ(cli(base + " --spin --spin-tol-deg 0.0001", &out), 1) << out;
+  for (const std::string opt : {"--layer 0.1", "--max-overhang 30", "--pixel 0.1", "--worst 2",
+                                 "--up y", "--units cm", "--scale 2", "--contact-eps 0.3"}) {
+    EXPECT_EQ(cli(base + " --stand --spin " + opt, &out), 2) << opt << ": " << out;
+    EXPECT_EQ(out.rfind("sfcarve: error: --", 0), 0u) << opt << ": " << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << opt << ": " << out;
+  }
+  for (const std::string opt : {"--spin-tol-mm 0.1", "--spin-tol-deg 1", "--max-axis-angle 1",
+                                 "--max-spin-energy 1", "--axis x", "--spin-point 1,2,3"}) {
+    EXPECT_EQ(cli(base + " " + opt, &out), 2) << opt << ": " << out;
+    EXPECT_NE(out.find("needs --spin"), std::string::npos) << opt << ": " << out;
+  }
+  EXPECT_EQ(cli(base + " --min-margin 1", &out), 2) << out;
+  EXPECT_NE(out.find("needs --stand"), std::string::npos) << out;
+  const std::string mesh = dir + "/sfcarve_gcode_cube.stl";
+  writeMesh(mesh, testing::makeBox({0, 0, 0}, {10, 10, 10}));
+  EXPECT_EQ(cli("verify " + mesh + " --spin-tol-mm 0.1", &out), 2) << out;
+  EXPECT_NE(out.find("needs --spin"), std::string::npos) << out;
+  EXPECT_EQ(cli("verify " + mesh + " --spin --spin-tol-mm 0.1", &out), 0) << out;
+  std::remove(g.c_str());
+  std::remove(mesh.c_str());
 }
 
 }  // namespace

@@ -54,6 +54,41 @@ TEST(Section, CubeWithCentredVoidCounts) {
   EXPECT_EQ(r.rgb.size(), size_t(r.width) * r.height * 3);
 }
 
+// The .vdb beside a mesh is read like every .vdb (vdb_io.h): a corrupt file that makes OpenVDB
+// abort in-process (a fuzz finding) is an error naming it, not a crash and not "no shell grid";
+// a missing file is "no shell grid"; a readable file without a `shell` grid too.
+TEST(Section, ShellGridIsReadThroughTheProbingReader) {
+  SectionOptions o;
+  o.at_mm = 5.0;
+  o.pixel_mm = 0.25;
+  const TriMesh m = cubeWithVoid({3, 3, 3}, {7, 7, 7});
+  const fs::path corrupt =
+      fs::path(SFCARVE_SOURCE_DIR) / "tests/data/fuzz/vdb_corrupt_openvdb_invalid_free.vdb";
+  ASSERT_TRUE(fs::exists(corrupt));
+  try {
+    sectionMesh(m, {}, corrupt.string(), o);
+    ADD_FAILURE() << "a corrupt .vdb was taken as no shell grid";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(sectionMesh(m, {}, (work() / "missing.vdb").string(), o).has_shell_grid);
+  openvdb::initialize();
+  auto other = openvdb::FloatGrid::create(1.0f);
+  other->setName("cells");
+  const fs::path no_shell = work() / "no_shell.vdb";
+  openvdb::io::File(no_shell.string()).write({other});
+  EXPECT_FALSE(sectionMesh(m, {}, no_shell.string(), o).has_shell_grid);
+  auto shell = openvdb::FloatGrid::create(1.0f);  // background +1: everything is "shell"
+  shell->setName("shell");
+  const fs::path with_shell = work() / "with_shell.vdb";
+  openvdb::io::File(with_shell.string()).write({shell});
+  const SectionResult r = sectionMesh(m, {}, with_shell.string(), o);
+  EXPECT_TRUE(r.has_shell_grid);
+  EXPECT_GT(r.counts[int(PixelClass::kShell)], 0);
+  EXPECT_EQ(r.counts[int(PixelClass::kInterior)], 0);
+}
+
 // Off-centre void; every axis: a void pixel's world point lies in the void box, a material
 // pixel's in the cube but not in the box (checks the plane frames and worldOf).
 TEST(Section, FramesMapPixelsToWorld) {

@@ -257,7 +257,7 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
-  FLAGS_minloglevel = google::GLOG_ERROR;
+  FLAGS_minloglevel = google::GLOG_FATAL;  // Ceres' glog lines are not part of the table
 
   // Calibration: one prepare at the auto cell size for 16k cells, in a child (keeps the parent
   // free of TBB threads and of the memory of the calibration).

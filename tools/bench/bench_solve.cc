@@ -7,7 +7,7 @@
 //   cmake --build build --target bench_solve -j2
 //   build/bin/bench_solve
 #include <benchmark/benchmark.h>
-
+#include <glog/logging.h>
 #include <tbb/global_control.h>
 
 #include <memory>
@@ -67,4 +67,12 @@ BENCHMARK(BM_SolveStand)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// BENCHMARK_MAIN(), with glog quiet (Ceres logs through it; its lines are not for the table).
+int main(int argc, char** argv) {
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -17,8 +17,14 @@ openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::string& nam
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': no such file");
   if (std::filesystem::file_size(path, ec) == 0 || ec) throwError(ErrorCode::kBadInput, "cannot read '" + path + "': the file is empty");
-  // Reads what the real read below reads: all grids, or the named one.
-  const auto read = [&] {
+  // OpenVDB crashes on some corrupt files (found by tools/fuzz): the whole file is read once in
+  // a child first (a named read in the parent reads a part of what the child read).
+  probeInChildProcess(path, "the .vdb file", [&] {
+    openvdb::io::File f(path);
+    f.open(false);
+    f.getGrids();
+  }, 120, run);
+  try {
     openvdb::io::File f(path);
     f.open(false);
     openvdb::GridPtrVec out;
@@ -29,11 +35,6 @@ openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::string& nam
     }
     f.close();
     return out;
-  };
-  // OpenVDB crashes on some corrupt files (found by tools/fuzz): read once in a child first.
-  probeInChildProcess(path, "the .vdb file", [&] { read(); }, 120, run);
-  try {
-    return read();
   } catch (const std::exception& e) {
     throwError(ErrorCode::kBadInput, "cannot read '" + path + "' as a .vdb file: " + e.what());
   }

@@ -11,9 +11,9 @@
 namespace sfcarve {
 
 // Every .vdb read goes through readVdbGrids: OpenVDB crashes on some corrupt files (found by
-// tools/fuzz), so the file is read once in a child process first (isolate.h). Returns every
-// grid of the file (`grid_name` empty) or only the one named so (an empty vector when there is
-// none). Throws Error(kBadInput) for a missing, empty, corrupt or unreadable file.
+// tools/fuzz), so the whole file is read once in a child process first (isolate.h). Returns
+// every grid of the file (`grid_name` empty) or only the one named so (an empty vector when
+// there is none). Throws Error(kBadInput) for a missing, empty, corrupt or unreadable file.
 openvdb::GridPtrVec readVdbGrids(const std::string& path, const std::string& grid_name = "",
                                  const RunContext& run = RunContext());
 
