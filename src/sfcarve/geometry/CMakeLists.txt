@@ -1,2 +1,3 @@
 # Mesh geometry: moments and contact (body), mesh clean-up and topology, the planar base cut.
-sfcarve_module(SOURCES body.cc mesh_cleanup.cc topology.cc base_cut.cc DEPS sfcarve_core TBB::tbb)
+sfcarve_module(SOURCES body.cc mesh_weld.cc mesh_faces.cc mesh_simplify.cc topology.cc base_cut.cc
+               DEPS sfcarve_core TBB::tbb)

@@ -13,6 +13,7 @@
 
 #include "sfcarve/core/detail/blocks.h"
 #include "sfcarve/core/error.h"
+#include "sfcarve/core/format_text.h"
 #include "sfcarve/lattice/integrals.h"
 #include "sfcarve/print/print_model.h"
 
@@ -135,25 +136,20 @@ struct PassSums {
 struct LowRankOutcome {
   int iterations = 0;
   bool converged = false;
-  std::string message;
-  std::string stopped_early;  // SolveResult::stopped_early
+  std::string message, stopped_early;  // why it stopped; SolveResult::stopped_early
 };
 
-// SolveResult::stopped_early of a Ceres solve that did not converge.
-std::string ceresStoppedEarly(const ceres::Solver::Summary& s, const ceres::Solver::Options& o,
-                              double max_seconds) {
-  const int iterations = std::max(0, static_cast<int>(s.iterations.size()) - 1);
-  if (s.termination_type == ceres::NO_CONVERGENCE) {
-    if (iterations >= o.max_num_iterations)
-      return "the iteration limit (" + std::to_string(o.max_num_iterations) + ") was reached";
-    std::ostringstream m;
-    m << "the time limit (" << max_seconds << " s) was reached";
-    return m.str();
-  }
-  if (s.message.find("consecutive invalid steps") != std::string::npos)
-    return "no step lowered the cost (" + std::to_string(o.max_num_consecutive_invalid_steps) +
-           " invalid steps in a row)";
-  return "the solver stopped without converging: " + s.message;
+// SolveResult::stopped_early texts: "the iteration limit (200) was reached", ...
+std::string limitReached(const char* limit, double value, const char* unit = "") {
+  return formatText("the %s limit (%g%s) was reached", limit, value, unit);
+}
+std::string ceresStoppedEarly(const ceres::Solver::Summary& s, const SolveOptions& o) {
+  if (s.termination_type == ceres::NO_CONVERGENCE)  // an iteration or time limit
+    return int(s.iterations.size()) > o.max_iterations ? limitReached("iteration", o.max_iterations)
+                                                       : limitReached("time", o.max_seconds, " s");
+  return s.message.find("consecutive invalid steps") != std::string::npos
+             ? "no step lowered the cost (too many invalid steps in a row)"
+             : "the solver stopped without converging: " + s.message;
 }
 
 double halfSquaredNorm(const std::vector<double>& r) {
@@ -183,8 +179,7 @@ LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOpt
     run.throwIfCancelled();
     if (need_jacobian) {
       if (!objective.Evaluate(x.data(), r.data(), jac.data())) {
-        out.message = "the model became degenerate";
-        out.stopped_early = out.message;
+        out.message = out.stopped_early = "the model became degenerate";
         return out;
       }
       cost = halfSquaredNorm(r);
@@ -224,17 +219,14 @@ LowRankOutcome solveLowRank(const UniformTauObjective& objective, const SolveOpt
     }
     if (out.iterations >= options.max_iterations) {
       out.message = "iteration limit";
-      out.stopped_early =
-          "the iteration limit (" + std::to_string(options.max_iterations) + ") was reached";
+      out.stopped_early = limitReached("iteration", options.max_iterations);
       return out;
     }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (elapsed >= options.max_seconds) {
       out.message = "time limit";
-      std::ostringstream m;
-      m << "the time limit (" << options.max_seconds << " s) was reached";
-      out.stopped_early = m.str();
+      out.stopped_early = limitReached("time", options.max_seconds, " s");
       return out;
     }
     ++out.iterations;
@@ -541,8 +533,7 @@ SolveResult solveContinuous(const SolveInput& input, const SolveOptions& options
       result.message = summary.message;
       result.converged = summary.termination_type == ceres::CONVERGENCE ||
                          summary.termination_type == ceres::USER_SUCCESS;
-      result.stopped_early =
-          result.converged ? "" : ceresStoppedEarly(summary, sopt, options.max_seconds);
+      if (!result.converged) result.stopped_early = ceresStoppedEarly(summary, options);
       result.iterations += std::max(0, static_cast<int>(summary.iterations.size()) - 1);
       if (!summary.IsSolutionUsable()) {
         // E.g. too many consecutive invalid steps: keep the better of the start of this round
