@@ -17,7 +17,8 @@ function(sfcarve_test name)
   endforeach()
   add_executable(${name}_test ${name}_test.cc)
   add_dependencies(${name}_test sfcarve)  # tests that run the CLI need it built
-  target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest sfcarve_test_main sfcarve_warnings)
+  target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest sfcarve_test_main
+                        sfcarve_warnings)
   # The test code itself at -O1 in a Release build (the library it tests stays at -O3): about a
   # fifth less compile time for the 30-odd test files, which are most of the build. In the
   # sanitizer build (still instrumented) at -O0, the library staying at -O1: an instrumented

@@ -194,7 +194,8 @@ std::vector<std::string> stringLiterals(const std::string& s) {
 
 // Every "Type::field" in `text` whose Type is an option struct (`types`, or a name ending in
 // "Options").
-std::vector<std::string> optionFieldsIn(const std::string& text, const std::set<std::string>& types) {
+std::vector<std::string> optionFieldsIn(const std::string& text,
+                                        const std::set<std::string>& types) {
   std::vector<std::string> out;
   auto up = [](char c) { return c >= 'A' && c <= 'Z'; };
   auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
@@ -229,10 +230,12 @@ TEST(CliRun, EveryOptionFieldInALibraryMessageHasAFlag) {
     for (size_t at = text.find("::IsValid("); at != std::string::npos;
          at = text.find("::IsValid(", at + 1)) {
       size_t b = at;
-      while (b > 0 && (std::isalnum(static_cast<unsigned char>(text[b - 1])) || text[b - 1] == '_')) --b;
+      while (b > 0 && (std::isalnum(static_cast<unsigned char>(text[b - 1])) || text[b - 1] == '_'))
+        --b;
       if (b < at) types.insert(text.substr(b, at - b));
     }
-  EXPECT_TRUE(types.count("WorkLimits") && types.count("SpinTolerance") && types.count("CarveOptions"))
+  EXPECT_TRUE(types.count("WorkLimits") && types.count("SpinTolerance") &&
+              types.count("CarveOptions"))
       << "option structs not found";
   std::set<std::string> named;
   for (const auto& [path, text] : sources)
@@ -244,7 +247,8 @@ TEST(CliRun, EveryOptionFieldInALibraryMessageHasAFlag) {
       }
   // The scan finds what it must: fields named in messages today.
   for (const char* f : {"CarveOptions::min_margin_mm", "BaseCutSearchOptions::max_cut_mm",
-                        "VerifyOptions::min_margin_mm", "LatticeOptions::cell_mm", "WorkLimits::max_cells"})
+                        "VerifyOptions::min_margin_mm", "LatticeOptions::cell_mm",
+                        "WorkLimits::max_cells"})
     EXPECT_TRUE(named.count(f)) << f << " not found in a library message";
   // Every flag of the table is declared by a subcommand ("name" or "name,x" in add_options).
   std::string cli_sources;

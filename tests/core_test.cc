@@ -209,9 +209,8 @@ TEST(RunContext, AtomicWritesRegisterTheirTemporaryAndACancelKeepsTheOldFile) {
   EXPECT_EQ(fs::path(during[0]).parent_path(), dir);
   EXPECT_TRUE(run.temporaries().empty());
   run.requestCancel(SIGINT);
-  EXPECT_THROW(writeAtomically(path, [&](const std::string& tmp) { std::ofstream(tmp) << "second"; },
-                               run),
-               CancelledError);
+  const auto second = [&](const std::string& tmp) { std::ofstream(tmp) << "second"; };
+  EXPECT_THROW(writeAtomically(path, second, run), CancelledError);
   std::ifstream f(path);
   std::string text;
   f >> text;

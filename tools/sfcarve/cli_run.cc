@@ -84,7 +84,9 @@ std::string cliMessage(const Error& e) {
 
 int runGuarded(const std::function<int()>& body, const ErrorSink& sink, const RunContext* run) {
   const ErrorSink report = sink ? sink : ErrorSink(printError);
-  const auto interrupted = [&] { return 128 + (run->cancelSignal() > 0 ? run->cancelSignal() : SIGINT); };
+  const auto interrupted = [&] {
+    return 128 + (run->cancelSignal() > 0 ? run->cancelSignal() : SIGINT);
+  };
   try {
     const int rc = body();
     // A signal that came after the last poll: the outputs are complete, the exit code says so.

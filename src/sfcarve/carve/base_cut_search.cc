@@ -20,8 +20,10 @@ bool BaseCutSearchOptions::IsValid(std::string* error) const {
     return false;
   };
   if (!(max_cut_mm > 0) || !std::isfinite(max_cut_mm)) return fail("BaseCutSearchOptions::max_cut_mm must be > 0 mm");
-  if (!(step_mm > 0) || !std::isfinite(step_mm)) return fail("the base-cut search step must be > 0 mm");
-  if (max_carves < 1) return fail("the base-cut search needs at least one full carve (max_carves >= 1)");
+  if (!(step_mm > 0) || !std::isfinite(step_mm))
+    return fail("the base-cut search step must be > 0 mm");
+  if (max_carves < 1)
+    return fail("the base-cut search needs at least one full carve (max_carves >= 1)");
   return true;
 }
 

@@ -36,9 +36,9 @@ enum class ErrorCode : int {
 // is not known from the code alone; exitCode(const Error&) uses the error's).
 int exitCode(ErrorCode code);
 
-// Messages name options by their qualified field ("CarveOptions::t_min_mm"), never by a
-// command-line flag; `option` optionally names the one field the error is about, so a front
-// end can attribute the error to its own flag (the CLI prints "--tmin: ...").
+// Messages name options by their qualified field ("CarveOptions::t_min_mm"), never by a flag,
+// and only fields the CLI has a flag for (cli_test checks; others are described in words);
+// `option` optionally names the field the error is about (the CLI prints "--tmin: ...").
 class Error : public std::runtime_error {
  public:
   Error(ErrorCode code, const std::string& message, std::string option = {})

@@ -47,7 +47,8 @@ bool ShellOptions::IsValid(std::string* error) const {
   };
   if (!(voxel_mm >= 0.0) || !std::isfinite(voxel_mm)) return fail("ShellOptions::voxel_mm must be >= 0 mm (0 = automatic)");
   if (!(shell_mm >= 0.0) || !std::isfinite(shell_mm)) return fail("ShellOptions::shell_mm must be >= 0 mm");
-  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm)) return fail("the shell's reach must be >= 0 mm (0 = 3 voxels)");
+  if (!(reach_mm >= 0.0) || !std::isfinite(reach_mm))
+    return fail("the shell's reach must be >= 0 mm (0 = 3 voxels)");
   return true;
 }
 
