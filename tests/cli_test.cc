@@ -119,6 +119,8 @@ TEST(CliRun, ACancelledRunEndsWithTheSignalsCode) {
   // reported as the interruption.
   EXPECT_EQ(guarded([]() -> int { throw Error(ErrorCode::kBadInput, "corrupt"); }, &m, &run), 143);
   EXPECT_NE(m.find("interrupted"), std::string::npos) << m;
+  EXPECT_EQ(guarded([]() -> int { throw std::runtime_error("worker gone"); }, &m, &run), 143);
+  EXPECT_NE(m.find("interrupted"), std::string::npos) << m;
 }
 
 TEST(CliRun, NonSfcarveExceptionsAreInternalErrors) {

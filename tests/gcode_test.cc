@@ -437,7 +437,9 @@ TEST(Gcode, SpinAxisPointAndComTolerance) {
 // below --min-margin, 2 for malformed G-code (one-line message with the line number).
 int cli(const std::string& args, std::string* out) {
   const std::string dir = ::testing::TempDir();
-  const std::string o = dir + "/sfcarve_gcode_cli_out.txt";
+  // One file per test: ctest runs the tests of this file in parallel processes.
+  const std::string o = dir + "/sfcarve_gcode_cli_" +
+                        ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".txt";
   const std::string cmd =
       std::string(SFCARVE_BINARY_DIR) + "/bin/sfcarve " + args + " >" + o + " 2>&1";
   const int st = std::system(cmd.c_str());
@@ -510,6 +512,9 @@ TEST(GcodeCli, VerifyGcodeHonoursOrRefusesEveryOption) {
   EXPECT_EQ(cli("verify " + mesh + " --spin-tol-mm 0.1", &out), 2) << out;
   EXPECT_NE(out.find("needs --spin"), std::string::npos) << out;
   EXPECT_EQ(cli("verify " + mesh + " --spin --spin-tol-mm 0.1", &out), 0) << out;
+  EXPECT_EQ(cli("verify " + mesh + " --contact-eps 0.3", &out), 2) << out;
+  EXPECT_NE(out.find("needs --stand or --spin"), std::string::npos) << out;
+  EXPECT_EQ(cli("verify " + mesh + " --stand --contact-eps 0.3", &out), 0) << out;
   std::remove(g.c_str());
   std::remove(mesh.c_str());
 }

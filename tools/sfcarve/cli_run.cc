@@ -84,33 +84,36 @@ std::string cliMessage(const Error& e) {
 
 int runGuarded(const std::function<int()>& body, const ErrorSink& sink, const RunContext* run) {
   const ErrorSink report = sink ? sink : ErrorSink(printError);
+  // Once the run is cancelled, whatever ended the body (e.g. a reader's child process ended by
+  // the terminal's SIGINT) is reported as the interruption.
+  const auto cancelled = [&] { return run && run->cancelRequested(); };
   const auto interrupted = [&] {
+    try {
+      run->throwIfCancelled();
+    } catch (const Error& c) {
+      report(c.what());
+    }
     return 128 + (run->cancelSignal() > 0 ? run->cancelSignal() : SIGINT);
   };
   try {
     const int rc = body();
     // A signal that came after the last poll: the outputs are complete, the exit code says so.
-    if (run && run->cancelRequested()) return interrupted();
+    if (cancelled()) return 128 + (run->cancelSignal() > 0 ? run->cancelSignal() : SIGINT);
     return rc;
   } catch (const Error& e) {
-    if (run && run->cancelRequested() && e.code() != ErrorCode::kCancelled) {
-      // E.g. a reader's child process ended by the terminal's SIGINT: the cause is the signal.
-      try {
-        run->throwIfCancelled();
-      } catch (const Error& c) {
-        report(c.what());
-      }
-      return interrupted();
-    }
+    if (cancelled()) return interrupted();
     report(cliMessage(e));
     return exitCode(e);
   } catch (const std::bad_alloc&) {
+    if (cancelled()) return interrupted();
     report("out of memory");
     return kExitInternal;
   } catch (const std::exception& e) {
+    if (cancelled()) return interrupted();
     report(std::string("internal error: ") + e.what());
     return kExitInternal;
   } catch (...) {
+    if (cancelled()) return interrupted();
     report("internal error: unknown exception");
     return kExitInternal;
   }

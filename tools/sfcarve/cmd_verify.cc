@@ -169,6 +169,7 @@ int runVerify(int argc, char** argv, RunContext& run) {
                      "spin-tol-mm"},
                 "needs --spin");
   if (!opt.stand) refuseGiven(vm, {"min-margin"}, "needs --stand");
+  if (!opt.stand && !opt.spin) refuseGiven(vm, {"contact-eps"}, "needs --stand or --spin");
   if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
   else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");
   if (!spin_point.empty()) {
