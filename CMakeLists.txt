@@ -24,7 +24,7 @@ if(CMAKE_LIBRARY_ARCHITECTURE)
   list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
 endif()
 find_package(Ceres REQUIRED)
-find_package(glog REQUIRED)  # tools/sfcarve/cmd_carve.cc silences Ceres' glog output
+find_package(glog REQUIRED)  # the mains set glog's flags (tools/sfcarve/cli_logging.cc, tests, benches)
 find_package(TBB REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
