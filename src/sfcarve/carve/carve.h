@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/optimize/dither.h"
 #include "sfcarve/goals/goal.h"
@@ -96,6 +97,7 @@ struct IterationRecord {
   int64_t ghosts = 0, cavities = 0, opened_faces = 0, refused = 0;
   size_t changed_cells = 0;  // cells whose offsets differ from the previous dithered result
   int solver_iterations = 0;
+  std::string solver_stopped_early;  // SolveResult::stopped_early ("" = converged)
   double solve_seconds = 0.0, dither_seconds = 0.0, refine_seconds = 0.0;
 };
 
@@ -138,11 +140,11 @@ struct CarveResult {
   double refine_seconds = 0.0;  // all refine() calls
 };
 
-using ProgressCallback = std::function<void(const std::string& message)>;
-
-// Runs the loop and the void meshing on a prepared model. Throws Error(kBadOptions).
+// Runs the loop and the void meshing on a prepared model. Throws Error(kBadOptions). `run` is
+// passed to every stage (solve, dither, refine, voids): polled for a cancel, told a stage line
+// per step ("iteration 1: dithering", ...) and the stages' work counts.
 CarveResult carve(const PrepareResult& model, const CarveOptions& options,
-                  const ProgressCallback& progress = nullptr);
+                  const RunContext& run = RunContext());
 
 // The figures a goal reports and summarises (goal.h), positions shifted by `origin_mm` (model
 // frame -> input frame) when the goal writes them.
