@@ -44,6 +44,7 @@ endfunction()
 
 sfcarve_test(core      DEPS sfcarve_core sfcarve_geometry sfcarve_lattice)
 sfcarve_test(body      DEPS sfcarve_geometry)
+sfcarve_test(hydrostatics DEPS sfcarve_geometry)
 sfcarve_test(topology  DEPS sfcarve_geometry)
 sfcarve_test(mesh_io   DEPS sfcarve_io sfcarve_geometry)
 sfcarve_test(threemf   DEPS sfcarve_io ZLIB::ZLIB)

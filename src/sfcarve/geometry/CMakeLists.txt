@@ -1,3 +1,5 @@
-# Mesh geometry: moments and contact (body), mesh clean-up and topology, the planar base cut.
-sfcarve_module(SOURCES body.cc mesh_weld.cc mesh_faces.cc mesh_simplify.cc topology.cc base_cut.cc
+# Mesh geometry: moments and contact (body), hydrostatics, mesh clean-up and topology, the planar
+# base cut.
+sfcarve_module(SOURCES body.cc hydrostatics.cc mesh_weld.cc mesh_faces.cc mesh_simplify.cc topology.cc
+                       base_cut.cc
                DEPS sfcarve_core TBB::tbb)
