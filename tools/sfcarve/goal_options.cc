@@ -7,6 +7,7 @@
 
 #include "cli_common.h"
 #include "sfcarve/core/error.h"
+#include "sfcarve/goals/float.h"
 #include "sfcarve/goals/spin.h"
 #include "sfcarve/goals/spin_objective.h"
 #include "sfcarve/goals/stand.h"
@@ -46,6 +47,8 @@ struct GoalFlags::Values {
   std::string spin_point;      // spin / yoyo: --spin-point X,Y,Z
   StandGoal::Options stand;
   SpinningGoal::Options spin;
+  FloatGoal::Options floating;
+  double min_gm_mm = -1.0;     // float: --min-gm (negative: the goal's default)
 };
 
 namespace {
@@ -89,6 +92,12 @@ const std::vector<GoalEntry>& goalTable() {
          if (f.axis.empty()) throw Error(ErrorCode::kBadOptions, "--goal yoyo needs --axis x or y");
          return std::make_shared<YoyoGoal>(parseSpinAxis(f.axis), spinOptions(f));
        }},
+      {"float", "floats upright in a fluid", {"density", "fluid-density", "float-tol-mm", "min-gm"},
+       [](const Values& f) {
+         FloatGoal::Options o = f.floating;
+         if (f.min_gm_mm >= 0.0) o.min_gm_mm = f.min_gm_mm;
+         return std::make_shared<FloatGoal>(o);
+       }},
   };
   return table;
 }
@@ -120,7 +129,11 @@ po::options_description GoalFlags::options() {
       ("w-com", numberValue(&f->spin.weights.w_com, f->spin.weights.w_com), "spin/yoyo: weight of E_com, the squared distance (mm^2) of the centre of mass from the spin axis, per mm^2")
       ("w-axis", numberValue(&f->spin.weights.w_axis, f->spin.weights.w_axis), "spin/yoyo: weight of E_axis = (I13^2 + I23^2) / I33^2 (the spin axis is a principal axis)")
       ("spin-tol-deg", numberValue(&f->spin.tolerance.axis_deg, f->spin.tolerance.axis_deg), "spin/yoyo goal: the largest-moment principal axis at most this far from the spin axis, degrees")
-      ("spin-tol-mm", numberValue(&f->spin.tolerance.com_mm, f->spin.tolerance.com_mm), "spin/yoyo goal: the centre of mass at most this far from the spin axis, mm");
+      ("spin-tol-mm", numberValue(&f->spin.tolerance.com_mm, f->spin.tolerance.com_mm), "spin/yoyo goal: the centre of mass at most this far from the spin axis, mm")
+      ("density", numberValue(&f->floating.density_g_cm3, f->floating.density_g_cm3), "float: the print's material density, g/cm^3 (PLA 1.24)")
+      ("fluid-density", numberValue(&f->floating.fluid_density_g_cm3, f->floating.fluid_density_g_cm3), "float: the fluid's density, g/cm^3 (fresh water 1)")
+      ("float-tol-mm", numberValue(&f->floating.tol_mm, f->floating.tol_mm), "float: the centre of mass at most this far beside the centre of buoyancy (heel and trim free), mm")
+      ("min-gm", po::value(&f->min_gm_mm)->default_value(-1.0, "2 % of the height"), "float: the least metacentric height about every horizontal axis, mm");
   return d;
 }
 

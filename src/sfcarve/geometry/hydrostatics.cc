@@ -64,7 +64,7 @@ bool FloatOptions::IsValid(std::string* error) const {
   else if (!(fluid_density_g_cm3 > 0.0) || !std::isfinite(fluid_density_g_cm3))
     why = "FloatOptions::fluid_density_g_cm3 must be > 0 g/cm^3";
   else if (!(heel_step_deg > 0.0 && heel_step_deg <= 45.0))
-    why = "FloatOptions::heel_step_deg must be in (0, 45] degrees";
+    why = "float: the heel step of the righting-arm curve must be in (0, 45] degrees";
   if (error) *error = why;
   return why.empty();
 }
