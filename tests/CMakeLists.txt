@@ -1,5 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# The main() of every test executable (GoogleTest's, with glog quiet: test_main.cc).
+add_library(sfcarve_test_main STATIC test_main.cc)
+target_link_libraries(sfcarve_test_main PUBLIC GTest::gtest PRIVATE glog::glog sfcarve_warnings)
 # One executable per module test file. A declared test whose file or sfcarve_* dependency is
 # missing is a configure error: a test must not disappear silently.
 function(sfcarve_test name)
@@ -14,7 +17,8 @@ function(sfcarve_test name)
   endforeach()
   add_executable(${name}_test ${name}_test.cc)
   add_dependencies(${name}_test sfcarve)  # tests that run the CLI need it built
-  target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main sfcarve_warnings)
+  target_link_libraries(${name}_test PRIVATE ${T_DEPS} GTest::gtest sfcarve_test_main
+                        sfcarve_warnings)
   # The test code itself at -O1 in a Release build (the library it tests stays at -O3): about a
   # fifth less compile time for the 30-odd test files, which are most of the build. In the
   # sanitizer build (still instrumented) at -O0, the library staying at -O1: an instrumented
@@ -40,6 +44,7 @@ endfunction()
 
 sfcarve_test(core      DEPS sfcarve_core sfcarve_geometry sfcarve_lattice)
 sfcarve_test(body      DEPS sfcarve_geometry)
+sfcarve_test(hydrostatics DEPS sfcarve_geometry)
 sfcarve_test(topology  DEPS sfcarve_geometry)
 sfcarve_test(mesh_io   DEPS sfcarve_io sfcarve_geometry)
 sfcarve_test(threemf   DEPS sfcarve_io ZLIB::ZLIB)
@@ -67,12 +72,13 @@ sfcarve_test(slicer HEAVY_LOOPS DEPS sfcarve_check)
 sfcarve_test(layer_check DEPS sfcarve_check)
 sfcarve_test(verify    DEPS sfcarve_check)
 sfcarve_test(spin      DEPS sfcarve_goals)
+sfcarve_test(float     DEPS sfcarve_goals)
 sfcarve_test(carve     DEPS sfcarve_carve sfcarve_io sfcarve_check)
 sfcarve_test(cli       DEPS sfcarve_core sfcarve_cli OpenVDB::openvdb)
 sfcarve_test(gcode     DEPS sfcarve_check sfcarve_geometry)
 sfcarve_test(section   DEPS sfcarve_check OpenVDB::openvdb)
-sfcarve_test(reliability DEPS sfcarve_model sfcarve_io OpenVDB::openvdb
-             nlohmann_json::nlohmann_json)
+sfcarve_test(reliability DEPS sfcarve_model sfcarve_io sfcarve_carve sfcarve_check
+             OpenVDB::openvdb nlohmann_json::nlohmann_json)
 # PrusaSlicer and Blender (below) run in the Release suite only (scripts/test.sh): not built in
 # the sanitizer build.
 if(NOT SFCARVE_SANITIZE)

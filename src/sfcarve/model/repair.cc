@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <numeric>
 
-#include "sfcarve/core/cancel.h"
 #include "sfcarve/core/error.h"
+#include "sfcarve/core/run_context.h"
 #include "sfcarve/core/union_find.h"
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/geometry/mesh_cleanup.h"
@@ -91,7 +91,8 @@ namespace {
 
 // The zero surface of the level set (meshToVolume: its flood fill makes it the union) of the
 // given meshes, outward oriented, not decimated.
-TriMesh levelSetSurface(const std::vector<const TriMesh*>& parts, double voxel_mm) {
+TriMesh levelSetSurface(const std::vector<const TriMesh*>& parts, double voxel_mm,
+                        const RunContext& run) {
   openvdb::initialize();
   auto xform = openvdb::math::Transform::createLinearTransform(voxel_mm);
   std::vector<openvdb::Vec3s> pts;
@@ -105,7 +106,7 @@ TriMesh levelSetSurface(const std::vector<const TriMesh*>& parts, double voxel_m
   }
   openvdb::tools::QuadAndTriangleDataAdapter<openvdb::Vec3s, openvdb::Vec3I> adapter(pts, tris);
   const auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(adapter, *xform, 3.0f, 3.0f);
-  throwIfCancelled();
+  run.throwIfCancelled();
   return levelSetToMesh(*grid, 0.0);
 }
 
@@ -124,13 +125,13 @@ TriMesh decimateLevelSet(const TriMesh& surface, double max_distance_mm) {
 }  // namespace
 
 TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
-                      double max_distance_mm) {
-  return decimateLevelSet(levelSetSurface(parts, voxel_mm), max_distance_mm);
+                      double max_distance_mm, const RunContext& run) {
+  return decimateLevelSet(levelSetSurface(parts, voxel_mm, run), max_distance_mm);
 }
 
 namespace {
 
-RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
+RepairResult repairRound(const TriMesh& input, const RepairOptions& o, const RunContext& run) {
   RepairResult r;
   r.input_triangles = input.triangles.size();
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
@@ -165,7 +166,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
       r.warnings.push_back(std::to_string(topo.nonmanifold_edges) +
                            " non-manifold edges split into manifold pieces");
   }
-  throwIfCancelled();
+  run.throwIfCancelled();
 
   // 2. Pieces: holes closed, zero-volume sheets dropped.
   const MeshTopology wt = sound_topology ? topo : analyzeTopology(work);
@@ -240,7 +241,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
                "mesh encloses no volume: its " + std::to_string(wt.shells.size()) +
                    (wt.shells.size() == 1 ? " piece is a sheet" : " pieces are sheets") +
                    " (open or of zero thickness) that bound nothing");
-  throwIfCancelled();
+  run.throwIfCancelled();
 
   // 3. Orientation of closed shells (voids kept), shells that intersect themselves.
   std::vector<size_t> positive;
@@ -266,7 +267,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
     r.warnings.push_back(std::to_string(r.flipped_shells) + " inside-out shells turned outward");
   for (auto& p : parts) {
     if (!detail::selfIntersects(p.mesh)) continue;
-    TriMesh ls = levelSetSurface({&p.mesh}, voxel);
+    TriMesh ls = levelSetSurface({&p.mesh}, voxel, run);
     const double v_ls = std::abs(meshMoments(ls).v);
     if (std::abs(std::abs(p.volume) - v_ls) <= o.self_intersection_volume_tol * v_ls) {
       p.self_intersects = true;
@@ -287,7 +288,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
     p.void_shell = false;
     ++r.level_set_parts;
   }
-  throwIfCancelled();
+  run.throwIfCancelled();
 
   // 4. Overlapping outward shells -> their union.
   UnionFind groups(parts.size());
@@ -335,7 +336,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o) {
       } else {
         std::vector<const TriMesh*> src;
         for (const size_t i : ids) src.push_back(&parts[i].mesh);
-        u.mesh = levelSetUnion(src, voxel, 0.25 * voxel);
+        u.mesh = levelSetUnion(src, voxel, 0.25 * voxel, run);
         u.from_level_set = true;
         ++r.level_set_parts;
         r.warnings.push_back(std::to_string(ids.size()) +
@@ -380,7 +381,7 @@ void add(RepairResult* r, const RepairResult& n) {
 
 }  // namespace
 
-RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
+RepairResult repairMesh(const TriMesh& input, const RepairOptions& o, const RunContext& run) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   const auto t0 = std::chrono::steady_clock::now();
@@ -388,9 +389,9 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
   // of repair_cgal.cc are an input this stage cannot repair (exit 2), not an internal error.
   const auto once = [&](const TriMesh& m) {
     try {
-      return repairRound(m, o);
+      return repairRound(m, o, run);
     } catch (const Error&) {
-      throw;
+      throw;  // ours, a cancel included
     } catch (const std::exception& e) {
       std::string what = e.what();
       std::replace(what.begin(), what.end(), '\n', ' ');
@@ -416,7 +417,7 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o) {
       break;
     }
     if (pass == 3) {
-      r.mesh = levelSetUnion({&welded}, r.voxel_mm, 0.25 * r.voxel_mm);
+      r.mesh = levelSetUnion({&welded}, r.voxel_mm, 0.25 * r.voxel_mm, run);
       r.level_set_parts = 1;
       r.level_set_triangles = r.mesh.triangles.size();
       r.warnings.push_back("the repaired pieces do not form a closed surface: the outer surface "

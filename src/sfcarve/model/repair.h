@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sfcarve/core/mesh.h"
+#include "sfcarve/core/run_context.h"
 
 namespace sfcarve {
 
@@ -63,13 +64,14 @@ struct RepairResult {
 //      (meshToVolume's flood fill is a union), decimated (decimateWithin).
 // Throws Error(kBadInput) naming the defect when a piece cannot be closed ("412 boundary edges
 // in 9 holes, the largest 30 mm across: cannot be closed") or nothing solid is left;
-// Error(kBadOptions) for invalid options.
-RepairResult repairMesh(const TriMesh& mesh, const RepairOptions& options = {});
+// Error(kBadOptions) for invalid options. `run`: polled for a cancel between the steps.
+RepairResult repairMesh(const TriMesh& mesh, const RepairOptions& options = {},
+                        const RunContext& run = RunContext());
 
 // The level-set surface of the union of the given closed (or nearly closed) meshes at `voxel_mm`:
 // meshToVolume, volumeToMesh, made manifold and decimated with every vertex within
 // max_distance_mm of the level set's surface. Outward oriented, closed.
 TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
-                      double max_distance_mm);
+                      double max_distance_mm, const RunContext& run = RunContext());
 
 }  // namespace sfcarve
