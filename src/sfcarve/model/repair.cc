@@ -19,18 +19,20 @@
 
 namespace sfcarve {
 
+// The messages name the fields without the struct: the CLI has no flag for them (its --voxel
+// sets the shell's voxel, which prepare passes on), so they reach library callers only.
 bool RepairOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
     if (error) *error = m;
     return false;
   };
   if (!(voxel_mm >= 0) || !std::isfinite(voxel_mm))
-    return fail("RepairOptions::voxel_mm must be >= 0 mm (0 = automatic)");
+    return fail("repair options: voxel_mm must be >= 0 mm (0 = automatic)");
   if (!(self_intersection_volume_tol >= 0 && self_intersection_volume_tol < 1))
-    return fail("RepairOptions::self_intersection_volume_tol must be in [0, 1)");
+    return fail("repair options: self_intersection_volume_tol must be in [0, 1)");
   if (!(max_dropped_area_fraction >= 0 && max_dropped_area_fraction < 1))
-    return fail("RepairOptions::max_dropped_area_fraction must be in [0, 1)");
-  if (max_cubic_hole_edges < 3) return fail("RepairOptions::max_cubic_hole_edges must be >= 3");
+    return fail("repair options: max_dropped_area_fraction must be in [0, 1)");
+  if (max_cubic_hole_edges < 3) return fail("repair options: max_cubic_hole_edges must be >= 3");
   return true;
 }
 
@@ -131,7 +133,7 @@ TriMesh levelSetUnion(const std::vector<const TriMesh*>& parts, double voxel_mm,
 
 namespace {
 
-RepairResult repairRound(const TriMesh& input, const RepairOptions& o, const RunContext& run) {
+RepairResult repairPass(const TriMesh& input, const RepairOptions& o, const RunContext& run) {
   RepairResult r;
   r.input_triangles = input.triangles.size();
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
@@ -198,7 +200,7 @@ RepairResult repairRound(const TriMesh& input, const RepairOptions& o, const Run
         p.mesh = weldVertices(p.mesh);  // the copies of split points, see fillHoles
         p.mesh.triangles = dropDegenerateAndCancelling(p.mesh.triangles);
         // Still open: a loop CGAL could not close. (Edges the weld made non-manifold are
-        // left to the next round, repairMesh.)
+        // left to the next pass, repairMesh.)
         const size_t left = analyzeTopology(p.mesh).boundary_edges;
         if (failed > 0 || left > 0) {
           if (area(p.mesh) <= o.max_dropped_area_fraction * total_area) {
@@ -389,7 +391,7 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o, const RunC
   // of repair_cgal.cc are an input this stage cannot repair (exit 2), not an internal error.
   const auto once = [&](const TriMesh& m) {
     try {
-      return repairRound(m, o, run);
+      return repairPass(m, o, run);
     } catch (const Error&) {
       throw;  // ours, a cancel included
     } catch (const std::exception& e) {
@@ -402,7 +404,7 @@ RepairResult repairMesh(const TriMesh& input, const RepairOptions& o, const RunC
   // orient_polygon_soup gives each piece meeting at a non-manifold point a copy of the point;
   // where hole patches end on the same points again, the surface touches itself once the
   // copies are welded, as every reader of the written file welds them. The welded mesh goes
-  // through another round where that leaves it open or non-manifold (at most three rounds),
+  // through another pass where that leaves it open or non-manifold (at most three passes),
   // then the level set is the last resort.
   for (int pass = 1; r.changed; ++pass) {
     TriMesh welded = weldVertices(r.mesh);
