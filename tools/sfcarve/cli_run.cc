@@ -49,6 +49,8 @@ constexpr OptionFlag kOptionFlags[] = {
     {"BaseCutOptions::depth_mm", "--base-cut"},
     {"BaseCutSearchOptions::max_cut_mm", "--max-base-cut"},
     {"VerifyOptions::min_margin_mm", "--min-margin"},
+    {"GcodeOptions::filament_diameter_mm", "--filament-diameter"},
+    {"GcodeOptions::default_width_mm", "--line-width"},
     {"LatticeOptions::cell_mm", "--cell"},
     {"LatticeOptions::alpha_deg", "--alpha"},
     {"ShellOptions::voxel_mm", "--voxel"},

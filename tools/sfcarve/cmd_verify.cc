@@ -76,7 +76,7 @@ int runVerify(int argc, char** argv, RunContext& run) {
   VerifyOptions opt;
   MeshReadOptions read;
   std::string mesh_path, json_path, gcode_path, report_path, axis, spin_point;
-  double min_margin = 0.0, spin_tol_deg = 0.0;
+  double min_margin = 0.0, spin_tol_deg = 0.0, filament_diameter = 0.0, line_width = 0.0;
   int threads = 0;
   bool quiet = false;
 
@@ -132,9 +132,16 @@ int runVerify(int argc, char** argv, RunContext& run) {
       ("threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")
       ("quiet,q", po::bool_switch(&quiet), "print only the verdict line")
       ("gcode", po::value(&gcode_path),
-       "check a sliced G-code file instead of a mesh: mass properties of the extruded "
-       "filament (skirt, brim, wipe and custom G-code left out by PrusaSlicer's ;TYPE: "
-       "comments), first-layer footprint, --stand and --spin as for a mesh")
+       "check a sliced G-code file instead of a mesh: mass properties of the object's "
+       "extrusions (PrusaSlicer's and Cura's ;TYPE: labels, Slic3r's --gcode-comments; purge "
+       "lines, skirt, brim, wipe and custom G-code left out), first-layer footprint, --stand "
+       "and --spin as for a mesh")
+      ("filament-diameter", numberValue(&filament_diameter, 0.0),
+       "with --gcode: filament diameter, mm (0 = the file's filament_diameter comment, else "
+       "1.75; Cura writes none)")
+      ("line-width", numberValue(&line_width, 0.0),
+       "with --gcode: extrusion width for the footprint where the file has no ;WIDTH: "
+       "comment, mm (0 = the slicer's default: Cura 0.4, else 0.45)")
       ("report", po::value(&report_path),
        "with --gcode: a carve's JSON report; prints predicted vs printed centre of mass, the "
        "G-code placed by matching the footprint centroid to the carve's contact region")
@@ -202,10 +209,13 @@ int runVerify(int argc, char** argv, RunContext& run) {
     g.max_com_offset_mm = opt.max_com_offset_mm;
     g.spin_axis = opt.spin_axis;
     g.spin_point = opt.spin_point;
+    g.filament_diameter_mm = filament_diameter;
+    g.default_width_mm = line_width;
     const auto gc = setThreads(threads);
     return runVerifyGcode(gcode_path, g, report_path, json_path, quiet, run);
   }
   if (!report_path.empty()) throw Error(ErrorCode::kBadOptions, "--report needs --gcode");
+  refuseGiven(vm, {"filament-diameter", "line-width"}, "is for --gcode (a mesh has no filament)");
   opt.min_margin_mm = min_margin;
   if (mesh_path.empty())
     throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");

@@ -9,15 +9,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <iterator>
 #include <map>
 #include <optional>
 #include <set>
 
-#include "sfcarve/geometry/body.h"
+#include "sfcarve/check/detail/gcode_labels.h"
 #include "sfcarve/core/error.h"
+#include "sfcarve/geometry/body.h"
 #include "sfcarve/core/format_text.h"
 
 namespace sfcarve {
@@ -78,9 +77,12 @@ struct Word {
   double value;
 };
 
+using detail::GcodeFlavour;
+
 class Parser {
  public:
-  Parser(const GcodeOptions& o, const std::string& source) : opt_(o), source_(source) {
+  Parser(const GcodeOptions& o, const std::string& source, GcodeFlavour flavour)
+      : opt_(o), source_(source), flavour_(flavour) {
     for (const auto& t : o.excluded_types) excluded_.insert(lower(trim(t)));
   }
 
@@ -90,8 +92,10 @@ class Parser {
     if (!code.empty() && code.back() == '\r') code.pop_back();
     // ';' comments carry the slicer's tags.
     const size_t semi = code.find(';');
+    line_comment_.clear();
     if (semi != std::string::npos) {
-      comment(trim(code.substr(semi + 1)));
+      line_comment_ = trim(code.substr(semi + 1));
+      comment(line_comment_);
       code.erase(semi);
     }
     // '(' ... ')' comments (RS274); an unclosed one runs to the end of the line.
@@ -103,6 +107,7 @@ class Parser {
     if (star != std::string::npos) code.erase(star);
     code = trim(code);
     if (code.empty() || code == "%") return;
+    if (code.find_first_of("{[") != std::string::npos && template_(code)) return;
     command(code);
   }
 
@@ -114,10 +119,48 @@ class Parser {
                "malformed G-code '" + source_ + "':" + std::to_string(line_) + ": " + what);
   }
 
+  // Whether an extrusion here is the object (detail/gcode_labels.h).
+  bool counting() const {
+    if (opt_.exclude_wipe && in_wipe_) return false;
+    switch (flavour_) {
+      case GcodeFlavour::kUnlabelled:
+      case GcodeFlavour::kSlic3rUnlabelled: return true;
+      case GcodeFlavour::kSlic3r: return detail::slic3rCommentIsObject(line_comment_);
+      default: return label_open_ && !type_excluded_;
+    }
+  }
+
+  // A slicer template left unresolved ("Y{machine_depth}", "S[first_layer_temperature]"):
+  // an error inside the object's moves, else the line is skipped with a warning (true).
+  bool template_(const std::string& code) {
+    const size_t open = code.find_first_of("{[");
+    const size_t close = code.find(code[open] == '{' ? '}' : ']', open);
+    const std::string word =
+        code.substr(open, close == std::string::npos ? std::string::npos : close - open + 1);
+    if (counting() && flavour_ != GcodeFlavour::kUnlabelled &&
+        flavour_ != GcodeFlavour::kSlic3rUnlabelled)
+      fail(formatText("the slicer left the template '%s' unresolved in '%s', inside the object's "
+                      "moves (fill it in the slicer's printer G-code and slice again)",
+                      word.c_str(), code.c_str()));
+    if (flavour_ == GcodeFlavour::kUnlabelled || flavour_ == GcodeFlavour::kSlic3rUnlabelled)
+      fail(formatText("the slicer left the template '%s' unresolved in '%s' (fill it in the "
+                      "slicer's printer G-code and slice again; without feature labels no line "
+                      "is known to be outside the object)",
+                      word.c_str(), code.c_str()));
+    if (++templates_ <= 10)
+      warnings_.push_back(formatText("line %d: the slicer left the template '%s' unresolved in "
+                                     "'%s'; skipped (outside the object's moves)",
+                                     line_, word.c_str(), code.c_str()));
+    return true;
+  }
+
   void comment(const std::string& c) {
     if (c.compare(0, 5, "TYPE:") == 0) {
       type_ = lower(trim(c.substr(5)));
       type_excluded_ = excluded_.count(type_) > 0;
+      label_open_ = true;
+    } else if (flavour_ == GcodeFlavour::kCura && c.compare(0, 13, "TIME_ELAPSED:") == 0) {
+      label_open_ = false;  // a layer ends; the end G-code follows the last one
     } else if (c == "WIPE_START") {
       in_wipe_ = true;
     } else if (c == "WIPE_END") {
@@ -309,7 +352,7 @@ class Parser {
     }
     const bool xy = (to.head<2>() - from.head<2>()).squaredNorm() > 0.0;
     if (!(de > 0.0) || !xy) return;  // travel, or E without XY motion (unretract, prime)
-    if (type_excluded_ || (opt_.exclude_wipe && in_wipe_)) {
+    if (!counting()) {
       ++stats_.excluded_extrusions;
       stats_.excluded_filament_mm += de;
       levels_.insert(quantize(to.z()));
@@ -329,7 +372,10 @@ class Parser {
     s.a = from - down;
     s.b = to - down;
     s.filament_mm = de;
-    s.width_mm = width_ > 0.0 ? width_ : opt_.default_width_mm;
+    s.width_mm = width_ > 0.0                  ? width_
+                 : opt_.default_width_mm > 0.0 ? opt_.default_width_mm
+                 : flavour_ == GcodeFlavour::kCura ? 0.4
+                                                   : 0.45;
     s.nozzle_z_mm = z;
     s.line = line_;
     segments_.push_back(s);
@@ -345,6 +391,11 @@ class Parser {
 
   const GcodeOptions& opt_;
   std::string source_;
+  GcodeFlavour flavour_;
+  std::string line_comment_;  // the current line's ';' comment (Slic3r's per-move labels)
+  bool label_open_ = false;   // inside a ;TYPE: label (closed by Cura's ;TIME_ELAPSED:)
+  int templates_ = 0;         // unresolved templates skipped
+  std::vector<std::string> warnings_;
   std::set<std::string> excluded_;
   int line_ = 0;
   // Machine state.
@@ -387,16 +438,28 @@ GcodeResult Parser::finish() {
   GcodeResult R;
   R.options = opt_;
   R.stats = stats_;
+  R.slicer = detail::flavourSlicerName(flavour_);
+  R.object_rule = detail::flavourRule(flavour_);
+  if (flavour_ == GcodeFlavour::kUnlabelled || flavour_ == GcodeFlavour::kSlic3rUnlabelled ||
+      flavour_ == GcodeFlavour::kLabelled)
+    R.warnings.push_back(R.object_rule);
+  R.warnings.insert(R.warnings.end(), warnings_.begin(), warnings_.end());
+  if (templates_ > 10)
+    R.warnings.push_back(formatText("%d more unresolved templates skipped outside the object",
+                                    templates_ - 10));
   R.stats.extrusions = segments_.size();
   R.stats.layers = counted_levels_.size();
   if (segments_.empty())
     throwError(ErrorCode::kBadInput,
                formatText("G-code '%s' has no extrusion that counts as the object (%zu extruding "
-                   "moves left out as skirt/brim/wipe/custom)",
-                   source_.c_str(), stats_.excluded_extrusions));
+                   "moves left out: %s)",
+                   source_.c_str(), stats_.excluded_extrusions, R.object_rule.c_str()));
   R.filament_diameter_mm = opt_.filament_diameter_mm > 0.0 ? opt_.filament_diameter_mm
                            : file_diameter_ > 0.0           ? file_diameter_
                                                             : 1.75;
+  if (!(opt_.filament_diameter_mm > 0.0) && !(file_diameter_ > 0.0))
+    R.warnings.push_back("the file does not state the filament diameter: 1.75 mm assumed for the "
+                         "volume (GcodeOptions::filament_diameter_mm)");
   const double area = kPi * R.filament_diameter_mm * R.filament_diameter_mm / 4.0;
   // Moments about a point near the object (the first segment's start) for precision.
   const Eigen::Vector3d ref = segments_.front().a;
@@ -496,41 +559,11 @@ GcodeResult Parser::finish() {
 
 }  // namespace
 
-bool GcodeOptions::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = "gcode options: " + m;
-    return false;
-  };
-  if (!(filament_diameter_mm >= 0.0 && filament_diameter_mm <= 100.0))
-    return fail("filament diameter must be in [0, 100] mm (0 = from the file)");
-  if (!(default_width_mm > 0.0 && default_width_mm <= 100.0))
-    return fail("default extrusion width must be in (0, 100] mm");
-  if (!(arc_chord_deg >= 0.01 && arc_chord_deg <= 90.0))
-    return fail("arc chord angle must be in [0.01, 90] degrees");
-  if (!std::isfinite(min_margin_mm)) return fail("minimum margin must be finite");
-  if (!std::isfinite(max_spin_energy)) return fail("max spin energy must be finite");
-  if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
-    return fail("max axis angle must be <= 90 degrees");
-  if (!std::isfinite(max_com_offset_mm)) return fail("max com offset must be finite");
-  if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
-  if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
-  return true;
-}
-
-Moments segmentMoments(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double m) {
-  Moments M;
-  M.v = m;
-  M.p = m * (a + b) / 2.0;
-  M.pp = m * ((a * a.transpose() + b * b.transpose()) / 3.0 +
-              (a * b.transpose() + b * a.transpose()) / 6.0);
-  return M;
-}
-
 GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options,
                          const std::string& source, const RunContext& run) {
   std::string err;
   if (!options.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
-  Parser parser(options, source);
+  Parser parser(options, source, detail::detectGcodeFlavour(text));
   size_t at = 0;
   int number = 0;
   while (at < text.size()) {
@@ -544,24 +577,6 @@ GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options,
   GcodeResult r = parser.finish();
   r.stats.lines = size_t(number);
   return r;
-}
-
-GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& options,
-                             const RunContext& run) {
-  namespace fs = std::filesystem;
-  auto bad = [&](const std::string& why) {
-    throwError(ErrorCode::kBadInput, "cannot read G-code '" + path + "': " + why);
-  };
-  std::error_code ec;
-  if (!fs::exists(path, ec)) bad("file does not exist");
-  if (!fs::is_regular_file(path, ec)) bad("not a regular file");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) bad("file cannot be opened");
-  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  if (text.empty()) bad("file is empty");
-  if (text.compare(0, 4, "GCDE") == 0)
-    bad("binary G-code (.bgcode) is not supported: export plain G-code");
-  return analyzeGcode(text, options, path, run);
 }
 
 }  // namespace sfcarve

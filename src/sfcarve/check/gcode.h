@@ -23,11 +23,17 @@
 // What is mass: a move with XY motion whose E increases. E moves without XY motion
 // (retraction, unretraction, priming) and moves with decreasing E (retraction while
 // wiping) contribute no mass.
-// What is left out (PrusaSlicer comments, case-insensitive, other slicers' too):
-//   ";TYPE:<name>" with a name in options.excluded_types (skirt, brim, wipe tower, custom
-//   start/end G-code such as purge lines, support material: not part of the standing
-//   object); moves between ";WIPE_START" and ";WIPE_END". A file without ";TYPE:" counts
-//   every extrusion.
+// What is the object (detail/gcode_labels.h; docs/verify.md): the slicer is recognised from
+// the header and its feature labels decide. PrusaSlicer, Cura and any file with ";TYPE:"
+// labels: extrusions under a label not in options.excluded_types (skirt, brim, wipe tower,
+// prime tower, custom start/end G-code, support), nothing before the first label (purge
+// lines) and, for Cura, nothing after a layer's ";TIME_ELAPSED:" until the next label (the
+// end G-code); moves between ";WIPE_START" and ";WIPE_END" are left out. Slic3r with
+// --gcode-comments: each move's own comment. A file without labels counts every extrusion,
+// and the result's warnings say so (GcodeResult::object_rule names the rule applied).
+// Templates the slicer left unresolved ("G1 X0 Y{machine_depth}", "M104 S[temp]"): an error
+// inside the object's moves; outside them (start / end G-code) the line is skipped with a
+// warning.
 // Where the mass sits (documented choice): at the centre of the bead, half a layer height
 // below the nozzle. The layer height is the last ";HEIGHT:" comment (PrusaSlicer writes one
 // per layer and per change); without them it is the distance from the nozzle z down to the
@@ -49,13 +55,17 @@ struct GcodeOptions {
   // ;TYPE: names whose extrusions are not part of the object (compared case-insensitively).
   std::vector<std::string> excluded_types = {
       "Skirt/Brim", "Skirt",   "Brim",    "Wipe tower",         "Custom", "Support material",
-      "Support material interface", "SUPPORT", "SUPPORT-INTERFACE", "PRIME-TOWER"};
+      "Support material interface", "SUPPORT", "SUPPORT-INTERFACE", "SUPPORT-INFILL",
+      "SUPPORT-ROOF", "SUPPORT-BOTTOM", "PRIME-TOWER", "Prime tower"};
   bool exclude_wipe = true;       // leave out moves between ;WIPE_START and ;WIPE_END
   bool bead_at_nozzle = false;    // mass at the nozzle z instead of half a layer below it
-  // Filament diameter, mm; 0 = the file's "; filament_diameter = D" comment, else 1.75.
+  // Filament diameter, mm; 0 = the file's "; filament_diameter = D" comment, else 1.75 (Cura
+  // writes none: a warning says that 1.75 was assumed).
   double filament_diameter_mm = 0.0;
-  // Width of an extrusion for the footprint where the file has no ";WIDTH:" comment, mm.
-  double default_width_mm = 0.45;
+  // Width of an extrusion for the footprint where the file has no ";WIDTH:" comment, mm; 0 =
+  // the slicer's default line width (Cura: 0.4, its line_width for a 0.4 mm nozzle; else
+  // 0.45, PrusaSlicer's).
+  double default_width_mm = 0.0;
   double arc_chord_deg = 5.0;     // arcs are split into chords of at most this angle, [0.01, 90]
   bool stand = false;             // check the centre of mass against the footprint
   double min_margin_mm = 0.0;     // with stand: fail unless the margin exceeds this, mm
@@ -88,7 +98,7 @@ struct GcodeStats {
   size_t lines = 0;              // lines read
   size_t moves = 0;              // G0-G3 commands
   size_t extrusions = 0;         // segments counted as mass (arc chords counted one by one)
-  size_t excluded_extrusions = 0;  // extruding moves left out by ;TYPE: or wipe
+  size_t excluded_extrusions = 0;  // extruding moves left out (outside the object's labels)
   size_t retractions = 0;        // E decreases (with or without XY motion)
   size_t arcs = 0;               // G2/G3 commands
   double excluded_filament_mm = 0.0;   // filament of the left-out extrusions
@@ -99,6 +109,11 @@ struct GcodeStats {
 struct GcodeResult {
   GcodeOptions options;
   GcodeStats stats;
+  std::string slicer;       // recognised from the header: prusaslicer, cura, slic3r, unknown
+  std::string object_rule;  // which extrusions counted as the object (one sentence)
+  // Fallbacks and assumptions the figures depend on: no feature labels, filament diameter
+  // assumed, unresolved templates skipped outside the object (at most 10, then a count).
+  std::vector<std::string> warnings;
   std::vector<GcodeSegment> segments;  // counted extrusions in file order
   double filament_mm = 0.0;            // total filament of the counted extrusions, mm
   double filament_diameter_mm = 1.75;  // used for the volume
@@ -147,8 +162,8 @@ struct GcodeResult {
 // Analyses G-code text. `source` names it in error messages. Throws Error(kBadOptions) for
 // invalid options and Error(kBadInput) "SOURCE:LINE: ..." for malformed G-code (a word
 // without a number, a number that does not parse or is not finite, a character that starts
-// no word, an arc without centre or radius, an arc outside the XY plane), and for G-code
-// with no counted extrusion. `run` is polled for a cancel every 4096 lines.
+// no word, an arc without centre or radius, an arc outside the XY plane, a template the slicer
+// left unresolved inside the object's moves), and for G-code with no counted extrusion. `run` is polled for a cancel every 4096 lines.
 GcodeResult analyzeGcode(const std::string& text, const GcodeOptions& options = {},
                          const std::string& source = "gcode",
                          const RunContext& run = RunContext());

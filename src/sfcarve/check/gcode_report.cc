@@ -1,8 +1,14 @@
-// The JSON and text forms of a GcodeResult (see gcode.h).
+// The options' check, the file reader, segment moments and the JSON and text forms of a
+// GcodeResult (see gcode.h).
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "sfcarve/core/format_text.h"
 #include "sfcarve/check/gcode.h"
+#include "sfcarve/core/error.h"
 
 namespace sfcarve {
 namespace {
@@ -19,6 +25,9 @@ nlohmann::json mat(const Eigen::Matrix3d& m) {
 
 nlohmann::json GcodeResult::toJson() const {
   nlohmann::json j;
+  j["slicer"] = slicer;
+  j["object_rule"] = object_rule;
+  j["warnings"] = warnings;
   j["filament_mm"] = filament_mm;
   j["filament_diameter_mm"] = filament_diameter_mm;
   j["volume_mm3"] = volume_mm3;
@@ -64,8 +73,10 @@ nlohmann::json GcodeResult::toJson() const {
 
 std::string GcodeResult::summary() const {
   std::string s;
+  s += "slicer: " + slicer + "; the object is: " + object_rule + "\n";
+  for (const auto& w : warnings) s += "warning: " + w + "\n";
   s += formatText("filament: %.2f mm (%.6g mm^3 at %.3g mm diameter), %zu extrusions in %zu layers; "
-           "left out %zu extrusions (%.2f mm: skirt/brim/wipe/custom), %zu retractions\n",
+           "left out %zu extrusions (%.2f mm outside the object), %zu retractions\n",
            filament_mm, volume_mm3, filament_diameter_mm, stats.extrusions, stats.layers,
            stats.excluded_extrusions, stats.excluded_filament_mm, stats.retractions);
   s += formatText("mass: centre of mass (%.4f, %.4f, %.4f) mm, principal moments %.6g %.6g %.6g mm^5\n",
@@ -95,6 +106,54 @@ std::string GcodeResult::summary() const {
     for (const auto& f : failures) s += "  - " + f + "\n";
   }
   return s;
+}
+
+bool GcodeOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = "gcode options: " + m;
+    return false;
+  };
+  if (!(filament_diameter_mm >= 0.0 && filament_diameter_mm <= 100.0))
+    return fail("filament diameter must be in [0, 100] mm (0 = from the file)");
+  if (!(default_width_mm >= 0.0 && default_width_mm <= 100.0))
+    return fail("default extrusion width must be in [0, 100] mm (0 = the slicer's)");
+  if (!(arc_chord_deg >= 0.01 && arc_chord_deg <= 90.0))
+    return fail("arc chord angle must be in [0.01, 90] degrees");
+  if (!std::isfinite(min_margin_mm)) return fail("minimum margin must be finite");
+  if (!std::isfinite(max_spin_energy)) return fail("max spin energy must be finite");
+  if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
+    return fail("max axis angle must be <= 90 degrees");
+  if (!std::isfinite(max_com_offset_mm)) return fail("max com offset must be finite");
+  if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
+  if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
+  return true;
+}
+
+Moments segmentMoments(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double m) {
+  Moments M;
+  M.v = m;
+  M.p = m * (a + b) / 2.0;
+  M.pp = m * ((a * a.transpose() + b * b.transpose()) / 3.0 +
+              (a * b.transpose() + b * a.transpose()) / 6.0);
+  return M;
+}
+
+GcodeResult analyzeGcodeFile(const std::string& path, const GcodeOptions& options,
+                             const RunContext& run) {
+  namespace fs = std::filesystem;
+  auto bad = [&](const std::string& why) {
+    throwError(ErrorCode::kBadInput, "cannot read G-code '" + path + "': " + why);
+  };
+  std::error_code ec;
+  if (!fs::exists(path, ec)) bad("file does not exist");
+  if (!fs::is_regular_file(path, ec)) bad("not a regular file");
+  std::ifstream f(path, std::ios::binary);
+  if (!f) bad("file cannot be opened");
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (text.empty()) bad("file is empty");
+  if (text.compare(0, 4, "GCDE") == 0)
+    bad("binary G-code (.bgcode) is not supported: export plain G-code");
+  return analyzeGcode(text, options, path, run);
 }
 
 }  // namespace sfcarve
