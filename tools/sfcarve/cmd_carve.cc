@@ -185,6 +185,16 @@ int runCarve(int argc, char** argv, RunContext& run) {
     if (!r.goal_reached)
       how = stand ? "goal missed: do not print (it may fall), see README.md"
                   : "goal missed: do not print (it misses the " + gf.name() + " goal), see README.md";
+    else if (!r.print_model.solid() && p.cura())
+      how = formatText("in Cura: infill_sparse_density=%.6g, infill_pattern=%s, "
+                       "infill_line_distance=%.4g, wall_line_count=%d, line_width=%.3g, "
+                       "top_layers=%d, bottom_layers=%d, layer_height=%.3g (as carved; a 3MF "
+                       "carries no Cura settings)",
+                       p.infill_fraction * 100.0, p.fill_pattern.c_str(),
+                       curaLinesPerLayer(p.fill_pattern) * p.extrusion_width_mm /
+                           p.infill_fraction,
+                       p.perimeters, p.extrusion_width_mm, p.top_solid_layers,
+                       p.bottom_solid_layers, p.layer_height_mm);
     else if (!r.print_model.solid() && format == "3mf")
       how = formatText("slice %s as it is (it carries the %s infill, %d perimeters it was "
                        "carved for)", m, p.fillDensityPercent().c_str(), p.perimeters);

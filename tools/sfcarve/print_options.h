@@ -1,9 +1,11 @@
 // Command-line options of `sfcarve carve` that describe how the model will be printed
-// (print_model.h): --infill --perimeters --extrusion-width --solid-layers --layer-height
-// --slicer-config.
+// (print_model.h): --slicer --infill --perimeters --extrusion-width --solid-layers
+// --layer-height --slicer-config --slicer-setting.
 #pragma once
 #include <boost/program_options.hpp>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -22,6 +24,8 @@ struct PrintFlags {
   int perimeters = 0, solid_layers = 0;
   double extrusion_width = 0.0, layer_height = 0.0;
   std::string slicer_config;
+  std::string slicer = "prusaslicer";
+  std::vector<std::string> slicer_settings;  // KEY=VALUE in the slicer's own names
 };
 
 inline po::options_description printOptions(PrintFlags& f) {
@@ -34,7 +38,9 @@ inline po::options_description printOptions(PrintFlags& f) {
       ("extrusion-width", numberValue(&f.extrusion_width, ps.extrusion_width_mm), "perimeter extrusion width, mm (PrusaSlicer: 1.125 x the 0.4 mm nozzle)")
       ("solid-layers", po::value(&f.solid_layers)->default_value(ps.top_solid_layers), "top and bottom solid layers")
       ("layer-height", numberValue(&f.layer_height, ps.layer_height_mm), "layer height, mm")
-      ("slicer-config", po::value(&f.slicer_config), "PrusaSlicer .ini: fill_density, perimeters, perimeter_extrusion_width / extrusion_width, top/bottom_solid_layers, layer_height (explicit options override)");
+      ("slicer", po::value(&f.slicer)->default_value(f.slicer), "whose rules the print model follows: prusaslicer (PrusaSlicer 2.5) or cura (CuraEngine 4.13; defaults 2 walls of 0.4 mm, 4/4 skin layers, 0.2 mm layers, grid infill)")
+      ("slicer-config", po::value(&f.slicer_config), "the slicer's settings: PrusaSlicer .ini (fill_density, perimeters, perimeter_extrusion_width / extrusion_width, top/bottom_solid_layers, layer_height) or, with --slicer cura, a Cura profile's resolved values (layer_height, wall_line_count, line_width, top_layers, bottom_layers, infill_sparse_density, infill_line_distance, infill_pattern); explicit options override")
+      ("slicer-setting", po::value(&f.slicer_settings)->composing(), "KEY=VALUE in the slicer's own setting names (as in --slicer-config; repeatable), e.g. --slicer cura --slicer-setting infill_line_distance=4");
   return d;
 }
 
@@ -44,10 +50,28 @@ inline bool given(const po::variables_map& vm, const char* name) {
 
 // Defaults <- --slicer-config <- explicit options. Throws Error(kBadOptions / kBadInput).
 inline PrintSettings resolvePrintSettings(const PrintFlags& f, const po::variables_map& vm) {
-  PrintSettings ps = f.defaults;
-  ps.fill_pattern = "stars";  // PrusaSlicer's default (replaced below when the fill is solid)
+  if (f.slicer != "prusaslicer" && f.slicer != "cura")
+    throw Error(ErrorCode::kBadOptions,
+                "--slicer must be prusaslicer or cura (got '" + f.slicer + "')");
+  const bool cura = f.slicer == "cura";
+  PrintSettings ps = cura ? curaDefaults() : f.defaults;
+  // The slicer's default pattern unless a setting names one: PrusaSlicer's stars, Cura's grid
+  // (rectilinear and lines when solid, below).
+  ps.fill_pattern = cura ? "grid" : "stars";
+  ps.infill_fraction = std::numeric_limits<double>::quiet_NaN();  // unless a setting gives it
   if (!f.slicer_config.empty()) readSlicerConfig(f.slicer_config, &ps);
-  if (given(vm, "infill") || f.slicer_config.empty()) ps.infill_fraction = f.infill;
+  if (!f.slicer_settings.empty()) {
+    std::vector<std::pair<std::string, std::string>> values;
+    for (const auto& kv : f.slicer_settings) {
+      const size_t eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0)
+        throw Error(ErrorCode::kBadOptions, "--slicer-setting needs KEY=VALUE (got '" + kv + "')");
+      values.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+    }
+    applySlicerSettings(values, "--slicer-setting", &ps);
+  }
+  if (given(vm, "infill") || std::isnan(ps.infill_fraction)) ps.infill_fraction = f.infill;
+  if (cura && ps.infill_fraction >= 1.0 && ps.fill_pattern == "grid") ps.fill_pattern = "lines";
   if (given(vm, "perimeters")) ps.perimeters = f.perimeters;
   if (given(vm, "extrusion-width")) ps.extrusion_width_mm = f.extrusion_width;
   if (given(vm, "solid-layers")) ps.top_solid_layers = ps.bottom_solid_layers = f.solid_layers;

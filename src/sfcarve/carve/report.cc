@@ -37,9 +37,14 @@ nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult
   using J = nlohmann::ordered_json;
   const PrintSettings& ps = opt.print;
   J j;
-  j["assumes"] = "FDM print as sliced by PrusaSlicer 2.5: perimeters around every contour (outer "
-                 "surface and void walls), top/bottom skins under/over the outer surface, sparse "
-                 "infill elsewhere";
+  j["assumes"] = ps.cura()
+                    ? "FDM print as sliced by CuraEngine 4.13: walls around every contour (outer "
+                      "surface and void walls), top/bottom skins under/over the outer surface and "
+                      "at each void's lowest and highest points, sparse infill elsewhere"
+                    : "FDM print as sliced by PrusaSlicer 2.5: perimeters around every contour "
+                      "(outer surface and void walls), top/bottom skins under/over the outer "
+                      "surface, sparse infill elsewhere";
+  j["slicer"] = ps.slicer;
   j["infill_fraction"] = ps.infill_fraction;
   j["perimeters"] = ps.perimeters;
   j["extrusion_width_mm"] = ps.extrusion_width_mm;

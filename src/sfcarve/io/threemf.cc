@@ -174,7 +174,9 @@ std::string prusaModelConfig(size_t triangles, const PrintSettings& print) {
 }
 
 std::string threeMfBytes(const TriMesh& mesh, const PrintSettings& print) {
-  const std::string config = prusaModelConfig(mesh.triangles.size(), print);
+  // Carved for Cura: no PrusaSlicer settings (Cura reads none of them; the carve's output
+  // says which Cura settings to use).
+  const std::string config = print.cura() ? "" : prusaModelConfig(mesh.triangles.size(), print);
   std::string model;
   model.reserve(mesh.vertices.size() * 64 + mesh.triangles.size() * 48 + 1024);
   model +=
@@ -219,10 +221,10 @@ std::string threeMfBytes(const TriMesh& mesh, const PrintSettings& print) {
       " <Relationship Target=\"/3D/3dmodel.model\" Id=\"rel0\" "
       "Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/>\n"
       "</Relationships>\n";
-  return zipArchive({{"[Content_Types].xml", types},
-                     {"_rels/.rels", rels},
-                     {"3D/3dmodel.model", model},
-                     {"Metadata/Slic3r_PE_model.config", config}});
+  std::vector<std::pair<std::string, std::string>> entries = {
+      {"[Content_Types].xml", types}, {"_rels/.rels", rels}, {"3D/3dmodel.model", model}};
+  if (!print.cura()) entries.emplace_back("Metadata/Slic3r_PE_model.config", config);
+  return zipArchive(entries);
 }
 
 }  // namespace sfcarve

@@ -26,6 +26,7 @@ namespace sfcarve {
 // The whole 3MF package. The object has no name of its own: PrusaSlicer names it after the
 // 3MF file, so the bytes do not depend on the file name. Throws Error(kBadOptions) for
 // invalid settings, Error(kIo) for a mesh too large for a zip archive without zip64 (4 GiB).
+// Settings for slicer "cura" are not carried (no PrusaSlicer config; Cura reads none).
 std::string threeMfBytes(const TriMesh& mesh, const PrintSettings& print);
 
 // Metadata/Slic3r_PE_model.config for one object with id 1 made of `triangles` triangles.

@@ -1,10 +1,7 @@
 #include "sfcarve/print/print_model.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <utility>
 #include <vector>
 
@@ -14,40 +11,6 @@
 namespace sfcarve {
 
 namespace {
-
-std::string trim(const std::string& s) {
-  size_t a = 0, b = s.size();
-  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
-  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
-  return s.substr(a, b - a);
-}
-
-[[noreturn]] void badValue(const std::string& path, const std::string& key,
-                           const std::string& value) {
-  throwError(ErrorCode::kBadInput,
-             "slicer config '" + path + "': cannot read " + key + " = '" + value + "'");
-}
-
-double number(const std::string& path, const std::string& key, const std::string& value) {
-  std::istringstream in(value);
-  double x = 0.0;
-  if (!(in >> x) || !(in >> std::ws).eof() || !std::isfinite(x)) badValue(path, key, value);
-  return x;
-}
-
-int integer(const std::string& path, const std::string& key, const std::string& value) {
-  const double x = number(path, key, value);
-  if (x != std::floor(x) || std::abs(x) > 1e6) badValue(path, key, value);
-  return int(x);
-}
-
-// A PrusaSlicer width: "0" = default (returns 0), "0.45" mm, "112.5%" of the layer height.
-double width(const std::string& path, const std::string& key, const std::string& value,
-             double layer_height) {
-  if (!value.empty() && value.back() == '%')
-    return number(path, key, value.substr(0, value.size() - 1)) / 100.0 * layer_height;
-  return number(path, key, value);
-}
 
 bool hasVoid(const FaceOffsets& o) {
   return o[0] + o[1] < 1.0 && o[2] + o[3] < 1.0 && o[4] + o[5] < 1.0;
@@ -130,7 +93,59 @@ Moments scaled(Moments m, double k) {
   return m;
 }
 
+// Cura's caps of the void `off` of `cell` (print_model.h, "Cura"): the void box moved down by
+// cap_below_mm within [z_low - cap_below_mm, z_low] and up by cap_above_mm within [z_high,
+// z_high + cap_above_mm], less the part inside the void's own perimeter box E.
+Moments curaCaps(const LatticeGeometry& geom, const Ijk& cell, const FaceOffsets& off,
+                 const PrintModel& pm, const Eigen::Vector3d& ref) {
+  const Eigen::Vector3d lo = lowCorner(cell, off), hi = highCorner(cell, off);
+  const auto [zl, zh] = zRange(geom, lo, hi);
+  FaceOffsets e;
+  for (int k = 0; k < 6; ++k) e[size_t(k)] = std::max(off[size_t(k)] - pm.wall_lat, 0.0);
+  const Eigen::Vector3d elo = lowCorner(cell, e), ehi = highCorner(cell, e);
+  const Eigen::Matrix3d inv = geom.A.inverse();
+  Moments m;
+  for (const double t : {-pm.cap_below_mm, pm.cap_above_mm}) {
+    if (t == 0.0) continue;
+    const Eigen::Vector3d shift = inv * Eigen::Vector3d(0.0, 0.0, t);
+    const Eigen::Vector3d clo = lo + shift, chi = hi + shift;
+    const double z1 = t < 0.0 ? zl + t : zh, z2 = t < 0.0 ? zl : zh + t;
+    m += boxBandMoments(geom, clo, chi, z1, z2, ref);
+    m -= boxBandMoments(geom, clo.cwiseMax(elo), chi.cwiseMin(ehi), z1, z2, ref);
+  }
+  return m;
+}
+
 }  // namespace
+
+PrintSettings curaDefaults(double infill_fraction) {
+  PrintSettings ps;
+  ps.slicer = "cura";
+  ps.infill_fraction = infill_fraction;
+  ps.perimeters = 2;
+  ps.extrusion_width_mm = 0.4;
+  ps.top_solid_layers = 4;
+  ps.bottom_solid_layers = 4;
+  ps.layer_height_mm = 0.2;
+  ps.fill_pattern = infill_fraction < 1.0 ? "grid" : "lines";
+  return ps;
+}
+
+double curaInfillFraction(const std::string& pattern, double line_width_mm,
+                          double line_distance_mm) {
+  if (!(line_distance_mm > 0.0)) return 0.0;
+  return std::min(1.0, curaLinesPerLayer(pattern) * line_width_mm / line_distance_mm);
+}
+
+double curaLinesPerLayer(const std::string& pattern) {
+  double lines = 1.0;
+  if (pattern == "grid" || pattern == "tetrahedral" || pattern == "quarter_cubic") lines = 2.0;
+  if (pattern == "triangles" || pattern == "trihexagon" || pattern == "cubic" ||
+      pattern == "cubicsubdiv")
+    lines = 3.0;
+  if (pattern == "lightning") lines = 1.6;
+  return lines;
+}
 
 PrintSettings prusaSlicerDefaults(double infill_fraction) {
   PrintSettings ps;
@@ -144,53 +159,9 @@ PrintSettings prusaSlicerDefaults(double infill_fraction) {
   return ps;
 }
 
-void readSlicerConfig(const std::string& path, PrintSettings* ps) {
-  std::ifstream f(path);
-  if (!f) throwError(ErrorCode::kBadInput, "cannot read slicer config '" + path + "'");
-  std::string line, perimeter_width, general_width;
-  while (std::getline(f, line)) {
-    const std::string t = trim(line);
-    if (t.empty() || t[0] == '#' || t[0] == ';' || t[0] == '[') continue;
-    const size_t eq = t.find('=');
-    if (eq == std::string::npos) continue;
-    const std::string key = trim(t.substr(0, eq)), value = trim(t.substr(eq + 1));
-    if (key == "fill_density") {
-      const bool pct = !value.empty() && value.back() == '%';
-      const double x = number(path, key, pct ? value.substr(0, value.size() - 1) : value);
-      ps->infill_fraction = pct ? x / 100.0 : x;
-    } else if (key == "perimeters") {
-      ps->perimeters = integer(path, key, value);
-    } else if (key == "top_solid_layers") {
-      ps->top_solid_layers = integer(path, key, value);
-    } else if (key == "bottom_solid_layers") {
-      ps->bottom_solid_layers = integer(path, key, value);
-    } else if (key == "layer_height") {
-      ps->layer_height_mm = number(path, key, value);
-    } else if (key == "fill_pattern") {
-      ps->fill_pattern = value;
-    } else if (key == "perimeter_extrusion_width") {
-      perimeter_width = value;
-    } else if (key == "extrusion_width") {
-      general_width = value;
-    }
-  }
-  // PrusaSlicer: perimeter_extrusion_width, else extrusion_width, else 1.125 x nozzle (the
-  // value already in *ps). Percentages are of the layer height.
-  for (const auto& [key, value] : {std::pair<std::string, std::string>{"perimeter_extrusion_width",
-                                                                       perimeter_width},
-                                   {"extrusion_width", general_width}}) {
-    if (value.empty()) continue;
-    const double w = width(path, key, value, ps->layer_height_mm);
-    if (w < 0.0) badValue(path, key, value);
-    if (w > 0.0) {
-      ps->extrusion_width_mm = w;
-      break;
-    }
-  }
-}
-
 double perimeterThicknessMm(const PrintSettings& ps) {
   const double h = ps.layer_height_mm, w = ps.extrusion_width_mm;
+  if (ps.cura()) return ps.perimeters * w;  // rectangular beads
   return ps.perimeters * std::max(0.0, w - h * (1.0 - M_PI / 4.0));
 }
 
@@ -221,6 +192,7 @@ PrintModel PrintModel::make(const PrintSettings& ps, const LatticeGeometry& geom
   if (!pm.solid()) {
     pm.cap_below_mm = topSkinMm(ps);
     pm.cap_above_mm = bottomSkinMm(ps);
+    pm.cura_caps = ps.cura();
   }
   return pm;
 }
@@ -274,8 +246,12 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
   }
   const bool own = hasVoid(off);
   std::vector<std::pair<double, double>> bands;  // solid caps of this and the neighbours' voids
-  if (own) addCaps(geom, cell, off, pm, &bands);
-  for (int q = 0; q < 6; ++q) {
+  // Cura's caps are counted whole for their own void (curaCaps), not as bands across cells.
+  const double k = 1.0 - pm.infill;
+  const Moments cura =
+      own && pm.cura_caps ? scaled(curaCaps(geom, cell, off, pm, ref), k) : Moments();
+  if (own && !pm.cura_caps) addCaps(geom, cell, off, pm, &bands);
+  for (int q = 0; q < 6 && !pm.cura_caps; ++q) {
     const FaceOffsets* n = nb[size_t(q)];
     if (!n || !hasVoid(*n)) continue;
     Ijk c = cell;
@@ -295,7 +271,7 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
   Moments outside;
   if (own) {
     std::vector<std::pair<double, double>> own_bands;
-    addCaps(geom, cell, off, pm, &own_bands);
+    if (!pm.cura_caps) addCaps(geom, cell, off, pm, &own_bands);
     own_bands = merged(own_bands);
     for (int q = 0; q < 6; ++q) {
       if (nb[size_t(q)]) continue;
@@ -315,9 +291,8 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
     }
   }
   if (!any && bands.empty())
-    return own ? removedMoments(geom, cell, off, pm, ref) - scaled(outside, 1.0 - pm.infill)
+    return own ? removedMoments(geom, cell, off, pm, ref) - scaled(outside, k) - cura
                : Moments();
-  const double k = 1.0 - pm.infill;
   const Moments whole = hollowBoxMoments(geom, cell, FaceOffsets{}, ref);
   const Moments bs = hollowBoxMoments(geom, cell, slab, ref);
   Moments solid = whole - bs;  // C - B_s
@@ -336,7 +311,7 @@ Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, const FaceO
     for (const auto& [z1, z2] : merged(bands))
       solid += boxBandMoments(geom, lowCorner(cell, slab), highCorner(cell, slab), z1, z2, ref);
   }
-  return v - scaled(solid + outside, k);
+  return v - scaled(solid + outside, k) - cura;
 }
 
 Moments removedMoments(const LatticeGeometry& geom, const Ijk& cell, double tau,

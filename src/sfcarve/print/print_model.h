@@ -74,6 +74,22 @@
 // opens into the void below gets none in the print). The continuous solve's uniform factors
 // (cellFactors) do not have the caps; dither, refine and every reported figure do.
 //
+// Cura (PrintSettings::slicer "cura"; measured on CuraEngine 4.13 G-code, docs/method.md
+// section 15.1). Walls: K loops of rectangular beads (E per mm = w h / filament area), so the
+// mass-equivalent thickness is K w. Skins: a region of a layer under air on any of the next
+// top_layers layers (over air on any of the bottom_layers layers below) is a skin, grown into
+// the infill (top/bottom_skin_expand_distance) but not into walls; strips narrower than the skin
+// removal width are dropped, which on inclined faces leaves only the void's lowest and highest
+// points. Between the lattice's voids the infill region is mostly other voids' walls, so the
+// growth adds little: a void's caps are its own section T above its lowest point (below its
+// highest), i.e. the void box moved down by T_top within [z_low - T_top, z_low] and up by T_bot
+// within [z_high, z_high + T_bot], less its overlap with the void's own perimeter box E. A cap
+// is counted whole for its own void (no reach into face neighbours, no 3 mm margin). Neglected:
+// the growth (an isolated void's caps are grown by the 1 mm expand distance; in a carve the
+// model with the growth over-predicted the printed volume by 23%, without it within 2.3%), the
+// caps' overlap with other voids' solid and the engine's extra infill under skin edges
+// (skin_edge_support_thickness).
+//
 // Perimeter thickness. A PrusaSlicer line of width w and height h extrudes h (w - h (1 - pi/4))
 // mm^3 per mm (its Flow model: a rectangle with semicircular ends), so K loops are the mass of a
 // solid layer p = K (w - h (1 - pi/4)) mm thick, measured HORIZONTALLY in the layer. A lattice
@@ -84,6 +100,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "sfcarve/lattice/cell_grid.h"
 #include "sfcarve/lattice/lattice_geometry.h"
@@ -93,20 +111,44 @@
 
 namespace sfcarve {
 
+// Cura's settings as the test and docs slice with (CuraEngine 4.13 with the GUI's resolved values
+// for an Ender 3 at 0.2 mm): 2 walls of 0.4 mm, 4 top and 4 bottom layers, 0.2 mm layers,
+// pattern grid (lines at fill 1). slicer = "cura".
+PrintSettings curaDefaults(double infill_fraction = 1.0);
+
+// Cura's sparse infill fraction from its settings: lines per layer (grid 2, triangles /
+// trihexagon / cubic / cubicsubdiv 3, tetrahedral / quarter_cubic 2, lightning 1.6 as in
+// fdmprinter.def.json, others 1) x line_width / infill_line_distance, at most 1.
+double curaInfillFraction(const std::string& pattern, double line_width_mm,
+                          double line_distance_mm);
+// The lines per layer of that rule (grid 2, ...): infill_line_distance = lines x w / fraction.
+double curaLinesPerLayer(const std::string& pattern);
+
 // PrusaSlicer 2.5's built-in print settings (what `prusa-slicer --export-gcode` uses without a
 // config file; `prusa-slicer --help-fff`): 3 perimeters, 0.45 mm lines (1.125 x the 0.4 mm
 // nozzle), 3 top and 3 bottom solid layers, 0.3 mm layers, fill pattern "stars" (rectilinear
 // at fill 1, which stars cannot print). `infill_fraction` is set by the caller (default 1).
 PrintSettings prusaSlicerDefaults(double infill_fraction = 1.0);
 
-// Reads a PrusaSlicer .ini config (key = value lines; '#' / ';' comments) into *settings:
-// fill_density ("20%" or 0.2), perimeters, perimeter_extrusion_width (else extrusion_width;
-// "0" keeps the default, "N%" is relative to the layer height), top_solid_layers,
-// bottom_solid_layers, layer_height, fill_pattern. Keys not present keep their value.
-// Throws Error(kBadInput) for an unreadable file or a malformed value of one of these keys.
+// Reads a slicer config (key = value lines; '#' / ';' comments, [section] lines skipped) into
+// *settings, by settings->slicer:
+//   prusaslicer (.ini): fill_density ("20%" or 0.2), perimeters, perimeter_extrusion_width
+//     (else extrusion_width; "0" keeps the default, "N%" is relative to the layer height),
+//     top_solid_layers, bottom_solid_layers, layer_height, fill_pattern.
+//   cura (a profile's resolved values, e.g. the [values] of a .inst.cfg): layer_height,
+//     wall_line_count, line_width (wall_line_width_x / wall_line_width take precedence),
+//     top_layers, bottom_layers, infill_pattern, infill_sparse_density (percent), and
+//     infill_line_distance (then the fraction is curaInfillFraction's, as the engine prints
+//     it). A formula ("=...") is refused: give the resolved value.
+// Keys not present keep their value. Throws Error(kBadInput) for an unreadable file or a
+// malformed value of one of these keys.
 void readSlicerConfig(const std::string& path, PrintSettings* settings);
 
-// Mass-equivalent horizontal thickness of the perimeters, mm: K (w - h (1 - pi/4)).
+// The same for "key=value" texts one by one (`source` names them in messages).
+void applySlicerSettings(const std::vector<std::pair<std::string, std::string>>& values,
+                         const std::string& source, PrintSettings* settings);
+
+// Mass-equivalent horizontal thickness of the perimeters, mm: K (w - h (1 - pi/4)); Cura: K w.
 double perimeterThicknessMm(const PrintSettings& ps);
 // Geometric depth of the perimeter loops from the contour, mm: K w (>= perimeterThicknessMm).
 double perimeterDepthMm(const PrintSettings& ps);
@@ -135,6 +177,9 @@ struct PrintModel {
   // layer height). 0 = no caps (the perimeter-only model).
   double cap_below_mm = 0.0;
   double cap_above_mm = 0.0;
+  // Cura's caps (see "Cura"): the void box moved by the cap thickness; false: PrusaSlicer's
+  // bands across the face neighbours.
+  bool cura_caps = false;
   bool solid() const { return !(infill < 1.0); }
 
   // p' = perimeterThicknessMm(ps) * |n_xy| / delta with n the unit normal of face u_0 = 0;
