@@ -3,10 +3,11 @@
 # ASan+UBSan build of the suite. Exit code non-zero when any test fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# The slicer the suite checks prints against (tests/prusa_slicer_test.cc) and Blender with
-# OpenVDB's Python module (ctest Blender.inspect, tests/blender/); not in setup.sh, to keep the
-# first build light. Same dpkg check as setup.sh: installed only when missing.
-TEST_PKGS=(prusa-slicer blender python3-openvdb)
+# The slicers the suite checks prints against (tests/prusa_slicer_test.cc; CuraEngine and
+# Cura's printer definitions for tests/cura_slicer_test.cc) and Blender with OpenVDB's Python
+# module (ctest Blender.inspect, tests/blender/); not in setup.sh, to keep the first build
+# light. Same dpkg check as setup.sh: installed only when missing.
+TEST_PKGS=(prusa-slicer cura-engine cura blender python3-openvdb)
 bash scripts/install-missing.sh test "${TEST_PKGS[@]}"
 # The benchmarks are not part of the test command (setup.sh builds them; docs/performance.md).
 bash scripts/setup.sh build -DSFCARVE_BUILD_BENCH=OFF
@@ -22,8 +23,9 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # there, and it covers the same code paths); spheres and ellipsoid (44 s and 40 s sanitized)
 # run in the Release suite above only, to keep the whole command within its budget (25 minutes
 # on 2 cores; docs/build.md).
-# The slicer tests (PrusaSlicer.*: a tower carve and two PrusaSlicer runs) run in the Release
-# suite only; the G-code reader they use is covered sanitized by gcode_test. Blender.inspect
+# The slicer tests (PrusaSlicer.*: a tower carve and two PrusaSlicer runs; Cura.*: two tower
+# carves sliced by CuraEngine) run in the Release suite only; the G-code reader they use is
+# covered sanitized by gcode_test. Blender.inspect
 # (Blender headless on a coarse carve) runs in the Release suite only.
 # The full-size spin/yo-yo sample carves (Samples/CarveSpinSample.*, about 20 s each in Release)
 # and the base-cut search on the scan sample (BaseCutSearch.AutoCut*: about 15 full carves) run in the
@@ -41,4 +43,4 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
    LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp":print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j"$(nproc)" \
-     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrintModel\..*BruteForce|PrusaSlicer\.|Blender\.')
+     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrintModel\..*BruteForce|PrusaSlicer\.|Cura\.|Blender\.')

@@ -75,10 +75,11 @@ sfcarve_test(gcode     DEPS sfcarve_check sfcarve_geometry)
 sfcarve_test(section   DEPS sfcarve_check OpenVDB::openvdb)
 sfcarve_test(reliability DEPS sfcarve_model sfcarve_io sfcarve_carve sfcarve_check
              OpenVDB::openvdb nlohmann_json::nlohmann_json)
-# PrusaSlicer and Blender (below) run in the Release suite only (scripts/test.sh): not built in
-# the sanitizer build.
+# PrusaSlicer, Cura and Blender (below) run in the Release suite only (scripts/test.sh): not
+# built in the sanitizer build.
 if(NOT SFCARVE_SANITIZE)
   sfcarve_test(prusa_slicer DEPS sfcarve_check sfcarve_io sfcarve_geometry)
+  sfcarve_test(cura_slicer DEPS nlohmann_json::nlohmann_json)
 endif()
 
 # Costs of the longest tests, so a fresh build directory runs them first (test_costs.cmake).

@@ -18,6 +18,8 @@ set(_sfcarve_costs
   "Samples/CarveSample.StandsAfterCarving/\"tower\"" 17
   "Reliability.FarFromTheOriginCarvesLikeAtTheOrigin" 15
   "PrusaSlicer.SparseInfillCarvePrintsWherePredicted" 13
+  "Cura.CarveForCuraStandsAsPrintedAtTwentyPercent" 14
+  "Cura.SolidCarveStandsAsPrintedAtFullInfill" 12
   "PrintCarve.InfillModelBeatsTheSolidOptimumUnderTheInfillModel" 11
   "PrintModel.BoxBandMomentsMatchMidpointRule" 10
   "Refine.LocalPassesMatchFullRescans" 9
