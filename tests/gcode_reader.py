@@ -4,8 +4,9 @@
 Written apart from src/sfcarve/check/gcode*.cc (no shared code, standard library only) to check
 `sfcarve verify --gcode` against: it reads the object's extrusions only and prints, as JSON,
 the slicer it recognised, the extruded volume, the centre of mass, the first layer's footprint
-(area of the convex hull of the first layer's extrusions widened by half a line width, exactly:
-a convex polygon grown by a disc) and the signed margin of the centre of mass inside it.
+(the convex hull of the first layer's extrusions, each widened by half its line width: ";WIDTH:"
+where the slicer writes it, else 0.4 mm for Cura and 0.45 mm otherwise; circles as 720-gons)
+and the signed margin of the centre of mass inside it.
 
     gcode_reader.py FILE.gcode [--diameter 1.75] [--width W] [--layers]
 
@@ -97,6 +98,7 @@ def read(path, diameter, width_override):
     label = None            # the current feature label (lower case), None = outside any
     in_wipe = False
     height_tag = 0.0
+    width_tag = 0.0
     file_diameter = None
     levels = []             # distinct nozzle z of extrusions, ascending
     segs = []               # (x0, y0, x1, y1, nozzle z, filament mm, label)
@@ -109,6 +111,11 @@ def read(path, diameter, width_override):
             in_wipe = True
         elif comment == "WIPE_END":
             in_wipe = False
+        elif comment.startswith("WIDTH:"):
+            try:
+                width_tag = float(comment[6:])
+            except ValueError:
+                pass
         elif comment.startswith("HEIGHT:"):
             try:
                 height_tag = float(comment[7:])
@@ -147,7 +154,7 @@ def read(path, diameter, width_override):
                     counted = label is not None and label not in excluded and not in_wipe
                     name = label or "unlabelled"
                 if counted:
-                    segs.append((x, y, nx, ny, nz, de, name, height_tag))
+                    segs.append((x, y, nx, ny, nz, de, name, height_tag, width_tag or width))
             x, y, z, e = nx, ny, nz, ne
         elif cmd == ("G", 92):
             if not args:
@@ -174,7 +181,7 @@ def read(path, diameter, width_override):
     vol = 0.0
     m = [0.0, 0.0, 0.0]
     per_layer = {}
-    for (x0, y0, x1, y1, nz, de, name, htag) in segs:
+    for (x0, y0, x1, y1, nz, de, name, htag, _w) in segs:
         v = de * area
         h = htag if htag > 0 else nz - below[round(nz, 4)]
         zc = nz - h / 2
@@ -187,27 +194,31 @@ def read(path, diameter, width_override):
         per_layer[key][name] += v
     com = [c / vol for c in m]
     z0 = zs[0]
-    pts = []
-    for (x0, y0, x1, y1, nz, *_rest) in segs:
+    by_width = {}
+    for (x0, y0, x1, y1, nz, _de, _n, _h, w) in segs:
         if round(nz, 4) == z0:
-            pts += [(x0, y0), (x1, y1)]
+            by_width.setdefault(w, []).extend([(x0, y0), (x1, y1)])
+    pts = []
+    for w, group in by_width.items():
+        r = w / 2
+        for (px, py) in hull(group):
+            for k in range(720):
+                a = 2 * math.pi * k / 720
+                pts.append((px + r * math.cos(a), py + r * math.sin(a)))
     poly = hull(pts)
     a = 0.0
-    per = 0.0
     for i in range(len(poly)):
         p, q = poly[i], poly[(i + 1) % len(poly)]
         a += p[0] * q[1] - q[0] * p[1]
-        per += math.hypot(q[0] - p[0], q[1] - p[1])
     a = abs(a) / 2
-    r = width / 2
     out = {
         "slicer": flavour,
         "filament_diameter_mm": d,
         "volume_mm3": vol,
         "centre_of_mass": com,
         "first_layer_nozzle_z_mm": z0,
-        "footprint_area_mm2": a + per * r + math.pi * r * r,
-        "margin_mm": (signed_distance_inside(poly, com[:2]) + r) if len(poly) >= 3 else -1.0,
+        "footprint_area_mm2": a,
+        "margin_mm": signed_distance_inside(poly, com[:2]) if len(poly) >= 3 else -1.0,
         "layers": len(zs),
     }
     return out, per_layer

@@ -7,7 +7,8 @@
 //       the 3MF's per-object settings are applied (solid interior, not the default 20%), and
 //       `verify --gcode --stand` passes with at least half the predicted margin.
 //   (c) The tower carved for 20% sparse infill (--infill 0.2 --cell 3) and sliced at 20%: the
-//       printed centre of mass and volume are the print model's (print_model.h).
+//       printed centre of mass and volume are the print model's (print_model.h), and an
+//       independent G-code reader (tests/gcode_reader.py) agrees with verify --gcode.
 // Without prusa-slicer the tests fail and say how to get it (scripts/test.sh installs it).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -214,6 +215,18 @@ TEST(PrusaSlicer, SparseInfillCarvePrintsWherePredicted) {
   EXPECT_LT(xy, 0.3);
   EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.10);
   EXPECT_NEAR(printed_on_contact, predicted_margin, 0.3);
+  // The independent G-code reader (tests/gcode_reader.py, no shared code) agrees with verify on
+  // the margin and the footprint.
+  const fs::path ind = dir / "reader.json";
+  const std::string read = "python3 " SFCARVE_SOURCE_DIR "/tests/gcode_reader.py " +
+                           gcode.string();
+  ASSERT_EQ(sh(read, ind), 0) << read << "\n" << slurp(ind);
+  const nlohmann::json r = nlohmann::json::parse(slurp(ind));
+  EXPECT_EQ(r.at("slicer").get<std::string>(), "prusaslicer");
+  EXPECT_NEAR(r.at("margin_mm").get<double>(), j.at("stand").at("margin_mm").get<double>(), 0.2);
+  EXPECT_NEAR(r.at("footprint_area_mm2").get<double>() /
+                  j.at("first_layer").at("footprint_area_mm2").get<double>(),
+              1.0, 0.02);
   if (!HasFailure()) clean(dir);
 }
 
