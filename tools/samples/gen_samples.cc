@@ -26,18 +26,17 @@
 #include <vector>
 
 #include "sfcarve/geometry/body.h"
+#include "sfcarve/geometry/hydrostatics.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/goals/spin_figures.h"
 #include "sfcarve/geometry/topology.h"
+#include "sample_shapes.h"
 
 namespace {
 
-using Eigen::Vector2d;
-using Eigen::Vector3d;
-using Sdf = std::function<double(const Vector3d&)>;
+using namespace samples;  // NOLINT: the shapes and their description
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kMeshVoxelMm = 0.6;   // SDF sampling for the mesh extraction
 constexpr double kAdaptivity = 0.005;  // volumeToMesh adaptivity (fewer triangles, closed)
 constexpr double kVdbVoxelMm = 0.5;    // voxel size of the shipped level sets
@@ -45,71 +44,6 @@ constexpr float kVdbHalfWidth = 3.0f;  // narrow band half width, voxels
 constexpr double kCheckVoxelMm = 0.4;  // voxel sum of the carving-feasibility check
 constexpr double kErodeMm = 1.5;       // wall kept by the check
 constexpr double kContactEpsMm = 0.1;  // contact band (ContactOptions default)
-
-double deg(double d) { return d * kPi / 180.0; }
-
-// Exact distance to a capsule (segment a-b, radius r).
-double capsule(const Vector3d& p, const Vector3d& a, const Vector3d& b, double r) {
-  const Vector3d ab = b - a;
-  const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-  return (p - (a + t * ab)).norm() - r;
-}
-
-double sphere(const Vector3d& p, const Vector3d& c, double r) { return (p - c).norm() - r; }
-
-// Ellipsoid with semi-axes `s` in the frame `rot` (columns = axes), centred at c. The bound
-// k0 (k0 - 1) / k1 is exact on the surface and a good distance estimate near it.
-double ellipsoid(const Vector3d& p, const Vector3d& c, const Eigen::Matrix3d& rot,
-                 const Vector3d& s) {
-  const Vector3d q = rot.transpose() * (p - c);
-  const double k0 = q.cwiseQuotient(s).norm();
-  const double k1 = q.cwiseQuotient(s.cwiseProduct(s)).norm();
-  return k1 > 0 ? k0 * (k0 - 1.0) / k1 : -s.minCoeff();
-}
-
-// Intersection with the half-space above the ground plane z = 0.
-double aboveGround(double d, const Vector3d& p) { return std::max(d, -p.z()); }
-
-// Signed distance (2D) to a simple closed polygon: exact distance to its edges, negative
-// inside (crossing number).
-double polygonSdf(const std::vector<Vector2d>& poly, const Vector2d& q) {
-  double d2 = std::numeric_limits<double>::infinity();
-  bool inside = false;
-  for (size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Vector2d a = poly[j], b = poly[i], ab = b - a;
-    const double t = std::clamp((q - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-    d2 = std::min(d2, (q - (a + t * ab)).squaredNorm());
-    if ((a.y() > q.y()) != (b.y() > q.y()) &&
-        q.x() < a.x() + (q.y() - a.y()) / (b.y() - a.y()) * ab.x())
-      inside = !inside;
-  }
-  return inside ? -std::sqrt(d2) : std::sqrt(d2);
-}
-
-// Body of revolution about the local z axis: `profile` lists (r, z) points with r >= 0 from
-// the bottom of the axis to its top (first and last on the axis); the polygon is closed by its
-// mirror image, so the distance is exact. p is in the local frame.
-double revolved(const std::vector<Vector2d>& profile, const Vector3d& p) {
-  std::vector<Vector2d> poly = profile;
-  for (size_t i = profile.size(); i-- > 0;)
-    if (profile[i].x() > 0) poly.emplace_back(-profile[i].x(), profile[i].y());
-  return polygonSdf(poly, Vector2d(std::hypot(p.x(), p.y()), p.z()));
-}
-
-// Sample kinds: stand, spin (a top, axis z) or yoyo (axis x through the bounding-box centre).
-enum class Kind { kStand, kSpin, kYoyo };
-
-struct Sample {
-  std::string name;
-  std::string what;
-  bool stand;  // stand sample (else spin)
-  Sdf sdf;
-  Vector3d lo, hi;  // bounds of the solid, world mm
-  Kind kind = Kind::kStand;
-  // Spin / yoyo samples added with the spin goal: checked against the spin goal (the solid
-  // misses it), written without a .vdb.
-  bool strict_spin = false;
-};
 
 // ---- the models ------------------------------------------------------------------------------
 
@@ -487,7 +421,11 @@ int run(const std::string& dir) {
       "voxel %.2f mm (mesh, adaptivity %.3f), %.2f mm (.vdb, half width %.0f), "
       "contact eps %.2f mm, check erosion %.1f mm\n",
       kMeshVoxelMm, kAdaptivity, kVdbVoxelMm, kVdbHalfWidth, kContactEpsMm, kErodeMm);
-  for (const Sample& s : {tower(), spheres(), ellipsoidSample(), topBump(), topTilted(), yoyo(), scan()}) {
+  std::vector<Sample> all = {tower(),     spheres(), ellipsoidSample(), topBump(),
+                             topTilted(), yoyo(),    scan()};
+  for (const Sample& f : floatSamples()) all.push_back(f);
+  for (const Sample& s : all) {
+    const bool is_float = s.kind == Kind::kFloat;
     const bool is_scan = s.name == "scan";
     sfcarve::TriMesh mesh = extractMesh(*sampleSdf(s, kMeshVoxelMm));
     if (is_scan) {
@@ -516,6 +454,13 @@ int run(const std::string& dir) {
       // Open (3 holes), and the solid falls on its contact patch.
       std::printf("  holes: %zu boundary edges\n", topo.boundary_edges);
       good = topo.boundary_edges == 9 && topo.oriented() && margin < -1.0;
+    } else if (is_float) {
+      // Solid PLA sinks in fresh water (carve --goal float carves it to float upright).
+      const sfcarve::FloatFigures f =
+          sfcarve::floatFigures(mesh, mom, sfcarve::FloatOptions{});
+      std::printf("  float (PLA 1.24 g/cm^3 in water): %.2f g, envelope %.1f mm^3, %s\n",
+                  f.mass_g, f.envelope_mm3, f.floats ? "floats" : "sinks");
+      good = good && !f.floats;
     } else if (s.strict_spin) {
       // The spin goal (sfcarve carve --goal spin|yoyo, default tolerances) is missed solid.
       const int axis = s.kind == Kind::kYoyo ? 0 : 2;
@@ -560,7 +505,7 @@ int run(const std::string& dir) {
       ok = false;
     }
     sfcarve::writeMesh(dir + "/" + s.name + ".obj", mesh, sfcarve::MeshFormat::kObj);
-    if (s.strict_spin || is_scan) {  // spin samples and the scan ship as meshes only
+    if (s.strict_spin || is_scan || is_float) {  // spin, float and scan: meshes only
       std::printf("  wrote %s.obj (%ju bytes)\n", s.name.c_str(),
                   static_cast<uintmax_t>(std::filesystem::file_size(dir + "/" + s.name + ".obj")));
       continue;

@@ -41,6 +41,7 @@ constexpr OptionFlag kOptionFlags[] = {
     {"SpinningGoal::spin_point", "--spin-point"},
     {"FloatGoal::tol_mm", "--float-tol-mm"},
     {"FloatGoal::min_gm_mm", "--min-gm"},
+    {"FloatGoal::reserve", "--reserve"},
     {"FloatOptions::density_g_cm3", "--density"},
     {"FloatOptions::fluid_density_g_cm3", "--fluid-density"},
     {"SpinWeights::w_spin", "--w-spin"},

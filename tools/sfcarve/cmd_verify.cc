@@ -139,7 +139,19 @@ int runVerify(int argc, char** argv, RunContext& run) {
        "with --gcode: a carve's JSON report; prints predicted vs printed centre of mass, the "
        "G-code placed by matching the footprint centroid to the carve's contact region")
       ("min-margin", numberValue(&min_margin, 0.0),
-       "with --stand (mesh or --gcode): fail unless the support margin reaches this, mm");
+       "with --stand (mesh or --gcode): fail unless the support margin reaches this, mm")
+      ("float", po::bool_switch(&opt.floating),
+       "check that it floats upright: heel-free, metacentric height, righting arm up to 45 "
+       "degrees of heel (the outer shells displace the fluid; voids are sealed air)")
+      ("density", numberValue(&opt.float_options.density_g_cm3, opt.float_options.density_g_cm3),
+       "with --float: the material's density, g/cm^3 (PLA 1.24)")
+      ("fluid-density",
+       numberValue(&opt.float_options.fluid_density_g_cm3, opt.float_options.fluid_density_g_cm3),
+       "with --float: the fluid's density, g/cm^3 (fresh water 1)")
+      ("float-tol-mm", numberValue(&opt.float_tol_mm, opt.float_tol_mm),
+       "with --float: the centre of mass at most this far beside the centre of buoyancy, mm")
+      ("min-gm", po::value(&opt.min_gm_mm)->default_value(-1.0, "2 % of the height"),
+       "with --float: the least metacentric height, mm");
   po::options_description hidden;
   hidden.add_options()("mesh", po::value(&mesh_path), "input mesh");
   // clang-format on
@@ -169,6 +181,8 @@ int runVerify(int argc, char** argv, RunContext& run) {
                      "spin-tol-mm"},
                 "needs --spin");
   if (!opt.stand) refuseGiven(vm, {"min-margin"}, "needs --stand");
+  if (!opt.floating)
+    refuseGiven(vm, {"density", "fluid-density", "float-tol-mm", "min-gm"}, "needs --float");
   if (!opt.stand && !opt.spin) refuseGiven(vm, {"contact-eps"}, "needs --stand or --spin");
   if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
   else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");
@@ -193,6 +207,9 @@ int runVerify(int argc, char** argv, RunContext& run) {
                 "is for a mesh: --gcode reads the G-code's own frame, in mm");
     refuseGiven(vm, {"contact-eps"},
                 "is for a mesh: with --gcode the support is the first layer's footprint");
+    refuseGiven(vm, {"float"},
+                "is for a mesh: a G-code file does not hold the closed outer surface that "
+                "displaces the fluid");
     GcodeOptions g;
     g.stand = opt.stand;
     g.spin = opt.spin;

@@ -92,7 +92,7 @@ const std::vector<GoalEntry>& goalTable() {
          if (f.axis.empty()) throw Error(ErrorCode::kBadOptions, "--goal yoyo needs --axis x or y");
          return std::make_shared<YoyoGoal>(parseSpinAxis(f.axis), spinOptions(f));
        }},
-      {"float", "floats upright in a fluid", {"density", "fluid-density", "float-tol-mm", "min-gm"},
+      {"float", "floats upright in a fluid", {"density", "fluid-density", "float-tol-mm", "min-gm", "reserve"},
        [](const Values& f) {
          FloatGoal::Options o = f.floating;
          if (f.min_gm_mm >= 0.0) o.min_gm_mm = f.min_gm_mm;
@@ -133,6 +133,7 @@ po::options_description GoalFlags::options() {
       ("density", numberValue(&f->floating.density_g_cm3, f->floating.density_g_cm3), "float: the print's material density, g/cm^3 (PLA 1.24)")
       ("fluid-density", numberValue(&f->floating.fluid_density_g_cm3, f->floating.fluid_density_g_cm3), "float: the fluid's density, g/cm^3 (fresh water 1)")
       ("float-tol-mm", numberValue(&f->floating.tol_mm, f->floating.tol_mm), "float: the centre of mass at most this far beside the centre of buoyancy (heel and trim free), mm")
+      ("reserve", numberValue(&f->floating.reserve, f->floating.reserve), "float: the least fraction of the envelope's volume above the water (freeboard)")
       ("min-gm", po::value(&f->min_gm_mm)->default_value(-1.0, "2 % of the height"), "float: the least metacentric height about every horizontal axis, mm");
   return d;
 }

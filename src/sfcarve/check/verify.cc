@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "sfcarve/geometry/body.h"
+#include "sfcarve/geometry/hydrostatics.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/check/verify_print.h"
@@ -33,6 +34,10 @@ bool VerifyOptions::IsValid(std::string* error) const {
   if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
   if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
   if (worst_layers < 0 || worst_layers > 1000) return fail("worst layers must be in [0, 1000]");
+  if (floating && !float_options.IsValid(error)) return false;
+  if (floating && (!(float_tol_mm > 0.0) || !std::isfinite(float_tol_mm)))
+    return fail("the float tolerance must be > 0 mm");
+  if (!std::isfinite(min_gm_mm)) return fail("the least metacentric height must be finite");
   if (!std::isfinite(min_margin_mm) || min_margin_mm < 0.0) return fail("VerifyOptions::min_margin_mm must be >= 0 mm");
   return true;
 }
@@ -180,6 +185,17 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options,
         rep.failures.push_back(formatText("centre of mass is %.4f mm from the spin axis (limit %.4f)",
                                           W.com_offset_mm, options.max_com_offset_mm));
     }
+  }
+  // 5. Floating.
+  if (options.floating && m.v > 0.0) {
+    rep.has_float = true;
+    Eigen::Vector3d lo, hi;
+    mesh.bounds(&lo, &hi);
+    rep.min_gm_mm = options.min_gm_mm >= 0.0 ? options.min_gm_mm : 0.02 * (hi.z() - lo.z());
+    rep.floating = floatFigures(outerEnvelope(mesh), m, options.float_options);
+    for (const std::string& f :
+         floatFailures(rep.floating, options.float_tol_mm, rep.min_gm_mm))
+      rep.failures.push_back(f);
   }
   return rep;
 }

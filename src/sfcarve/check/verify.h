@@ -26,6 +26,7 @@
 
 #include "sfcarve/core/mesh.h"
 #include "sfcarve/core/moments.h"
+#include "sfcarve/geometry/hydrostatics.h"
 #include "sfcarve/core/run_context.h"
 
 namespace sfcarve {
@@ -49,6 +50,14 @@ struct VerifyOptions {
   int spin_axis = 2;
   std::optional<Eigen::Vector3d> spin_point;
   int worst_layers = 5;             // how many worst layers to list per defect kind, [0, 1000]
+  // Float (hydrostatics.h): fail unless the mesh floats upright: heel-free within
+  // float_tol_mm, GM >= min_gm_mm (< 0: 2 % of the height), a positive righting arm up to 45
+  // degrees of heel both ways. The fluid is displaced by the outer envelope (the shells of
+  // positive volume), the mass is that of the material (the enclosed volume, voids removed).
+  bool floating = false;
+  FloatOptions float_options;       // densities (g/cm^3) and the GZ curve's step
+  double float_tol_mm = 0.1;
+  double min_gm_mm = -1.0;
   bool IsValid(std::string* error) const;
 };
 
@@ -143,9 +152,11 @@ struct VerifyReport {
   VerifyTopology topology;
   VerifyMass mass;
   VerifyPrint print;
-  bool has_stand = false, has_spin = false;
+  bool has_stand = false, has_spin = false, has_float = false;
   VerifyStand stand;
   VerifySpin spin;
+  FloatFigures floating;    // VerifyOptions::floating
+  double min_gm_mm = 0.0;   // the least GM checked, mm
   std::vector<std::string> failures;  // one line per failed check; empty when passed
 
   bool passed() const { return failures.empty(); }

@@ -120,6 +120,13 @@ nlohmann::json VerifyReport::toJson() const {
                   {"margin_mm", stand.margin_mm},
                   {"stands", stand.stands}};
   }
+  if (has_float) {
+    j["float"] = nlohmann::json::parse(floatFiguresJson(floating).dump());
+    j["float"]["min_gm_mm"] = min_gm_mm;
+    j["float"]["tol_mm"] = options.float_tol_mm;
+    j["float"]["density_g_cm3"] = options.float_options.density_g_cm3;
+    j["float"]["fluid_density_g_cm3"] = options.float_options.fluid_density_g_cm3;
+  }
   if (has_spin) {
     j["spin"] = {{"pointed_bottom", spin.pointed},
                  {"spin_point_mm", vec(spin.spin_point_mm)},
@@ -170,6 +177,14 @@ std::string VerifyReport::summary() const {
         spin.axis_point_mm.y(), spin.axis_point_mm.z(),
         spin.axis == 2 && spin.pointed ? " (pointed)" : "", spin.axis_angle_deg,
         spin.com_offset_mm, spin.e_spin, spin.e_axis);
+  if (has_float)
+    s += formatText(
+        "float: %.4g g, %s; waterline %.3f mm (draft %.3f mm), heel-free offset %.4f mm, "
+        "GM %.3f mm (min %.3g mm), righting arm positive %s\n",
+        floating.mass_g, floating.floats ? "floats" : "SINKS", floating.waterline_z_mm,
+        floating.draft_mm, floating.heel_offset_mm, floating.gm_mm, min_gm_mm,
+        floating.vanishing_deg ? formatText("up to %.0f deg", *floating.vanishing_deg).c_str()
+                               : "to 90 deg");
   if (passed()) {
     s += "PASS\n";
   } else {

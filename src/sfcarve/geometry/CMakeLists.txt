@@ -2,4 +2,4 @@
 # base cut.
 sfcarve_module(SOURCES body.cc hydrostatics.cc mesh_weld.cc mesh_faces.cc mesh_simplify.cc topology.cc
                        base_cut.cc
-               DEPS sfcarve_core TBB::tbb)
+               DEPS sfcarve_core TBB::tbb nlohmann_json::nlohmann_json)

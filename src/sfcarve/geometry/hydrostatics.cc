@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "sfcarve/core/error.h"
+#include "sfcarve/core/format_text.h"
 #include "sfcarve/geometry/topology.h"
 
 namespace sfcarve {
@@ -50,6 +51,10 @@ struct SectionSums {
     xy += (x0 * y1 + 2.0 * x0 * y0 + 2.0 * x1 * y1 + x1 * y0) * c / 24.0;
   }
 };
+
+nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
+  return nlohmann::ordered_json::array({v.x(), v.y(), v.z()});
+}
 
 Eigen::Vector3d rotate(const Eigen::Vector3d& v, const Eigen::Vector3d& axis, double rad) {
   return Eigen::AngleAxisd(rad, axis) * v;
@@ -194,6 +199,7 @@ FloatFigures floatFigures(const TriMesh& outer, const Moments& material,
   f.envelope_mm3 = up.submerged ? up.cut.below.v : cutBelow(outer, z, hi.z() + 1.0).below.v;
   if (!(f.envelope_mm3 > 0.0)) throwError(ErrorCode::kBadInput, "float: the envelope is empty");
   f.floats = !up.submerged;
+  f.reserve = 1.0 - f.displaced_mm3 / f.envelope_mm3;
   f.waterline_z_mm = up.d;
   f.draft_mm = up.d - lo.z();
   f.buoyancy = up.cut.below.v > 0.0 ? up.cut.below.centreOfMass() : f.com;
@@ -234,6 +240,59 @@ FloatFigures floatFigures(const TriMesh& outer, const Moments& material,
     }
   }
   return f;
+}
+
+std::vector<std::string> floatFailures(const FloatFigures& f, double tol_mm, double min_gm_mm,
+                                       double up_to_deg, double min_reserve) {
+  std::vector<std::string> out;
+  if (!f.floats) {
+    out.push_back(formatText("it sinks: its %.4g g displace %.6g mm^3 of fluid, more than its "
+                             "envelope's %.6g mm^3",
+                             f.mass_g, f.displaced_mm3, f.envelope_mm3));
+    return out;
+  }
+  if (!(f.reserve >= min_reserve))
+    out.push_back(formatText("%.1f %% of its volume above the water (required %.3g %%)",
+                             100.0 * f.reserve, 100.0 * min_reserve));
+  if (!(f.heel_offset_mm <= tol_mm))
+    out.push_back(formatText("centre of mass %.3f mm beside the centre of buoyancy (tolerance "
+                             "%g mm): it floats heeled or trimmed",
+                             f.heel_offset_mm, tol_mm));
+  if (!(f.gm_mm >= min_gm_mm))
+    out.push_back(formatText("metacentric height %.3f mm (required %.3g mm)", f.gm_mm, min_gm_mm));
+  for (size_t k = 1; k < f.heel_deg.size() && f.heel_deg[k] <= up_to_deg + 1e-9; ++k)
+    if (!(f.gz_plus_mm[k] > 0.0 && f.gz_minus_mm[k] > 0.0)) {
+      out.push_back(formatText("the righting arm is not positive at %g deg of heel (required up "
+                               "to %g deg)",
+                               f.heel_deg[k], up_to_deg));
+      break;
+    }
+  return out;
+}
+
+nlohmann::ordered_json floatFiguresJson(const FloatFigures& f, const Eigen::Vector3d& origin) {
+  using J = nlohmann::ordered_json;
+  J j;
+  j["floats"] = f.floats;
+  j["mass_g"] = f.mass_g;
+  j["displaced_mm3"] = f.displaced_mm3;
+  j["envelope_mm3"] = f.envelope_mm3;
+  j["reserve_fraction"] = f.reserve;
+  j["waterline_z_mm"] = toInputFrame(f.waterline_z_mm, origin.z());
+  j["draft_mm"] = f.draft_mm;
+  j["com_mm"] = vec(toInputFrame(f.com, origin));
+  j["buoyancy_mm"] = vec(toInputFrame(f.buoyancy, origin));
+  j["heel_offset_mm"] = f.heel_offset_mm;
+  j["waterplane_area_mm2"] = f.waterplane_area_mm2;
+  j["waterplane_least_mm4"] = f.waterplane_least_mm4;
+  j["weakest_axis"] = vec(f.weakest_axis);
+  j["bg_mm"] = f.bg_mm;
+  j["gm_mm"] = f.gm_mm;
+  j["heel_deg"] = f.heel_deg;
+  j["gz_plus_mm"] = f.gz_plus_mm;
+  j["gz_minus_mm"] = f.gz_minus_mm;
+  j["vanishing_deg"] = f.vanishing_deg ? J(*f.vanishing_deg) : J(nullptr);
+  return j;
 }
 
 TriMesh outerEnvelope(const TriMesh& mesh) {

@@ -7,6 +7,7 @@
 // Densities are in g/cm^3, volumes in mm^3, masses in g (1 g/cm^3 * 1 mm^3 = 1e-3 g).
 #pragma once
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,6 +62,7 @@ struct FloatFigures {
   double mass_g = 0.0;
   double displaced_mm3 = 0.0;    // mass / fluid density
   double envelope_mm3 = 0.0;     // volume enclosed by `outer`
+  double reserve = 0.0;          // 1 - displaced / envelope: the fraction above the water
   double waterline_z_mm = 0.0;   // upright: the water plane's height
   double draft_mm = 0.0;         // waterline above the lowest point
   Eigen::Vector3d com = Eigen::Vector3d::Zero();       // centre of mass G
@@ -82,6 +84,18 @@ struct FloatFigures {
 // Throws Error(kBadInput) when outer encloses no volume or material.v <= 0.
 FloatFigures floatFigures(const TriMesh& outer, const Moments& material,
                           const FloatOptions& options);
+
+// What keeps figures f from floating upright: it sinks or keeps less than min_reserve of its
+// envelope above the water; |G_xy - B_xy| > tol_mm; GM < min_gm_mm; a righting arm that is
+// not positive on either side at a tabulated heel in (0, up_to_deg]. One line per missed
+// figure, empty when it floats upright.
+std::vector<std::string> floatFailures(const FloatFigures& f, double tol_mm, double min_gm_mm,
+                                       double up_to_deg = 45.0, double min_reserve = 0.0);
+
+// The figures as JSON (deterministic key order; positions shifted by origin_mm, model frame
+// -> input frame).
+nlohmann::ordered_json floatFiguresJson(const FloatFigures& f,
+                                        const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
 
 // The outer envelope of a printable mesh (outer surface + inward void shells): its shells of
 // positive enclosed volume.

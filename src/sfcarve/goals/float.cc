@@ -17,7 +17,7 @@ namespace {
 
 constexpr int kLevels = 512;          // table intervals over the envelope's height
 constexpr double kGmAim = 1.5;        // the objective aims at this multiple of the least GM
-constexpr double kReserve = 0.02;     // ... and at least this fraction of the envelope dry
+constexpr double kReserveAim = 0.02;  // ... and at this much more of the envelope dry
 constexpr double kCheckHeelDeg = 45;  // the righting arm must be positive up to here
 
 // Cubic Hermite basis on [0, 1] and its derivative.
@@ -36,15 +36,11 @@ struct Hermite {
   }
 };
 
-nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
-  return nlohmann::ordered_json::array({v.x(), v.y(), v.z()});
-}
-
 }  // namespace
 
 FloatObjective::FloatObjective(std::shared_ptr<const TriMesh> outer, double density,
-                               double fluid, double gm_min_mm)
-    : outer_(std::move(outer)), ratio_(density / fluid), gm_min_(gm_min_mm) {
+                               double fluid, double gm_min_mm, double reserve)
+    : outer_(std::move(outer)), ratio_(density / fluid), gm_min_(gm_min_mm), reserve_(reserve) {
   Eigen::Vector3d lo, hi;
   if (!outer_ || !outer_->bounds(&lo, &hi) || !(hi.z() > lo.z()))
     throwError(ErrorCode::kBadInput, "float: the model has no height");
@@ -149,7 +145,7 @@ bool FloatObjective::residuals(const Moments& m, const Eigen::Vector3d& ref, dou
   r[0] = g.x() - s.b.x();
   r[1] = g.y() - s.b.y();
   r[2] = std::min(0.0, s.gm - kGmAim * gm_min_);
-  r[3] = std::max(0.0, s.displaced - (1.0 - kReserve) * v_env_) / a_ref_;
+  r[3] = std::max(0.0, s.displaced - (1.0 - reserve_ - kReserveAim) * v_env_) / a_ref_;
   return true;
 }
 
@@ -158,7 +154,7 @@ void FloatObjective::columns(const Moments& m, const Eigen::Vector3d& ref,
   const Eigen::Vector3d g = ref + m.p / m.v;
   const State s = state(m.v, g);
   const bool gm_active = s.gm - kGmAim * gm_min_ < 0.0;
-  const bool sink_active = s.displaced - (1.0 - kReserve) * v_env_ > 0.0;
+  const bool sink_active = s.displaced - (1.0 - reserve_ - kReserveAim) * v_env_ > 0.0;
   // d(I / V_sub)/dh + dB_z/dh: the part of dGM/dh that does not come from G.
   const double dgm_dh =
       (s.v_sub > 0.0 ? s.di_dh / s.v_sub - s.i_wl * s.a / (s.v_sub * s.v_sub) : 0.0) +
@@ -186,7 +182,7 @@ std::vector<double> FloatObjective::key() const {
     sv += l.v;
     si += l.i;
   }
-  return {2.0, ratio_, gm_min_, v_env_, anchor_.x(), anchor_.y(), anchor_.z(), sv, si};
+  return {2.0, ratio_, gm_min_, reserve_, v_env_, anchor_.x(), anchor_.y(), anchor_.z(), sv, si};
 }
 
 bool FloatGoal::IsValid(std::string* error) const {
@@ -198,6 +194,8 @@ bool FloatGoal::IsValid(std::string* error) const {
   if (!f.IsValid(&why)) {
   } else if (!(options_.tol_mm > 0.0) || !std::isfinite(options_.tol_mm)) {
     why = "FloatGoal::tol_mm must be > 0 mm";
+  } else if (!(options_.reserve >= 0.0 && options_.reserve < 0.9)) {
+    why = "FloatGoal::reserve must be in [0, 0.9)";
   } else if (options_.min_gm_mm && (!(*options_.min_gm_mm >= 0.0) ||
                                     !std::isfinite(*options_.min_gm_mm))) {
     why = "FloatGoal::min_gm_mm must be >= 0 mm";
@@ -213,7 +211,7 @@ ObjectivePtr FloatGoal::resolve(const GoalModel& model) const {
   const double gm = options_.min_gm_mm ? *options_.min_gm_mm : 0.02 * (hi.z() - lo.z());
   return std::make_shared<FloatObjective>(std::make_shared<TriMesh>(*model.outer),
                                           options_.density_g_cm3, options_.fluid_density_g_cm3,
-                                          gm);
+                                          gm, options_.reserve);
 }
 
 FloatFigures FloatGoal::figures(const Objective& objective, const Moments& material) const {
@@ -224,29 +222,12 @@ FloatFigures FloatGoal::figures(const Objective& objective, const Moments& mater
   return floatFigures(dynamic_cast<const FloatObjective&>(objective).outer(), material, f);
 }
 
-GoalCheck checkFloat(const FloatFigures& f, double tol_mm, double min_gm_mm) {
+GoalCheck checkFloat(const FloatFigures& f, double tol_mm, double min_gm_mm,
+                     double min_reserve) {
   GoalCheck c;
   std::string msg;
-  auto add = [&](const std::string& s) { msg += (msg.empty() ? "" : "; ") + s; };
-  if (!f.floats) {
-    add(formatText("it sinks: its %.4g g displace %.6g mm^3 of fluid, more than its envelope's "
-                   "%.6g mm^3",
-                   f.mass_g, f.displaced_mm3, f.envelope_mm3));
-  } else {
-    if (!(f.heel_offset_mm <= tol_mm))
-      add(formatText("centre of mass %.3f mm beside the centre of buoyancy (tolerance %g mm): "
-                     "it floats heeled or trimmed",
-                     f.heel_offset_mm, tol_mm));
-    if (!(f.gm_mm >= min_gm_mm))
-      add(formatText("metacentric height %.3f mm (required %.3g mm)", f.gm_mm, min_gm_mm));
-    for (size_t k = 1; k < f.heel_deg.size() && f.heel_deg[k] <= kCheckHeelDeg + 1e-9; ++k)
-      if (!(f.gz_plus_mm[k] > 0.0 && f.gz_minus_mm[k] > 0.0)) {
-        add(formatText("the righting arm is not positive at %g deg of heel (required up to "
-                       "%g deg)",
-                       f.heel_deg[k], kCheckHeelDeg));
-        break;
-      }
-  }
+  for (const std::string& s : floatFailures(f, tol_mm, min_gm_mm, kCheckHeelDeg, min_reserve))
+    msg += (msg.empty() ? "" : "; ") + s;
   c.reached = msg.empty();
   if (!c.reached) c.message = "the model cannot be made to float upright by carving alone: " + msg;
   return c;
@@ -255,31 +236,7 @@ GoalCheck checkFloat(const FloatFigures& f, double tol_mm, double min_gm_mm) {
 GoalCheck FloatGoal::check(const Objective& objective, const GoalOutcome& outcome) const {
   const auto& fo = dynamic_cast<const FloatObjective&>(objective);
   return checkFloat(figures(objective, outcome.print_solid ? outcome.measured : outcome.predicted),
-                    options_.tol_mm, fo.gmMinMm());
-}
-
-nlohmann::ordered_json floatFiguresJson(const FloatFigures& f, const Eigen::Vector3d& origin) {
-  using J = nlohmann::ordered_json;
-  J j;
-  j["floats"] = f.floats;
-  j["mass_g"] = f.mass_g;
-  j["displaced_mm3"] = f.displaced_mm3;
-  j["envelope_mm3"] = f.envelope_mm3;
-  j["waterline_z_mm"] = toInputFrame(f.waterline_z_mm, origin.z());
-  j["draft_mm"] = f.draft_mm;
-  j["com_mm"] = vec(toInputFrame(f.com, origin));
-  j["buoyancy_mm"] = vec(toInputFrame(f.buoyancy, origin));
-  j["heel_offset_mm"] = f.heel_offset_mm;
-  j["waterplane_area_mm2"] = f.waterplane_area_mm2;
-  j["waterplane_least_mm4"] = f.waterplane_least_mm4;
-  j["weakest_axis"] = vec(f.weakest_axis);
-  j["bg_mm"] = f.bg_mm;
-  j["gm_mm"] = f.gm_mm;
-  j["heel_deg"] = f.heel_deg;
-  j["gz_plus_mm"] = f.gz_plus_mm;
-  j["gz_minus_mm"] = f.gz_minus_mm;
-  j["vanishing_deg"] = f.vanishing_deg ? J(*f.vanishing_deg) : J(nullptr);
-  return j;
+                    options_.tol_mm, fo.gmMinMm(), fo.reserve());
 }
 
 nlohmann::ordered_json FloatGoal::report(const Objective& objective, const GoalReport& r) const {
@@ -291,6 +248,7 @@ nlohmann::ordered_json FloatGoal::report(const Objective& objective, const GoalR
   j["tol_mm"] = options_.tol_mm;
   j["min_gm_mm"] = fo.gmMinMm();
   j["min_gm_given"] = options_.min_gm_mm.has_value();
+  j["reserve"] = options_.reserve;
   const std::pair<const char*, const Moments*> stages[] = {
       {"input", &r.input}, {"idealized", &r.idealized}, {"naive", &r.naive},
       {"dithered", &r.dithered}, {"mesh", &r.measured}};

@@ -8,7 +8,7 @@
 // centre of mass, the residuals (4, mm) are
 //     G_x - B_x(h), G_y - B_y(h)                       (heel-free: G and B on one vertical)
 //     min(0, GM - 1.5 gm_min),  GM = I(h) / V_sub(h) - (G_z - B_z(h))   (stability)
-//     max(0, V_d - 0.98 V_env) / (V_env / height)      (it floats, with 2 % reserve)
+//     max(0, V_d - (1 - reserve - 0.02) V_env) / (V_env / height)   (floats, with reserve)
 // with V_d = rho m_v / rho_f the displaced volume and V_env the envelope's volume. The
 // sections of the envelope are tabulated once per model (V, its first moments, the
 // waterplane's area, centroid and least second moment at 513 levels); V and its first moments
@@ -33,12 +33,14 @@ namespace sfcarve {
 class FloatObjective final : public Objective {
  public:
   // outer: the envelope (model frame, closed); densities in g/cm^3; gm_min_mm: the least
-  // metacentric height the check requires (the objective aims at 1.5 times it).
+  // metacentric height the check requires (the objective aims at 1.5 times it); reserve: the
+  // least fraction of the envelope above the water (the objective aims at 2 % more).
   FloatObjective(std::shared_ptr<const TriMesh> outer, double density_g_cm3,
-                 double fluid_density_g_cm3, double gm_min_mm);
+                 double fluid_density_g_cm3, double gm_min_mm, double reserve = 0.0);
 
   const TriMesh& outer() const { return *outer_; }
   double gmMinMm() const { return gm_min_; }
+  double reserve() const { return reserve_; }
 
   // The hydrostatic state of a body of material volume v (mm^3) and centre of mass g (world
   // mm) from the table: waterline h, B, GM, and their derivatives with respect to v.
@@ -76,6 +78,7 @@ class FloatObjective final : public Objective {
   std::shared_ptr<const TriMesh> outer_;
   double ratio_ = 1.24;  // rho / rho_f
   double gm_min_ = 0.0;
+  double reserve_ = 0.0;
   double v_env_ = 0.0, a_ref_ = 1.0;
   Eigen::Vector3d anchor_ = Eigen::Vector3d::Zero();
   std::vector<Level> levels_;
@@ -90,6 +93,8 @@ class FloatGoal final : public Goal {
     // The least metacentric height, mm, about every horizontal axis; default 2 % of the
     // model's height.
     std::optional<double> min_gm_mm;
+    // At least this fraction of the envelope's volume stays above the water (freeboard).
+    double reserve = 0.1;
     double heel_step_deg = 5.0;        // the report's GZ curve
   };
   FloatGoal() = default;
@@ -99,8 +104,8 @@ class FloatGoal final : public Goal {
   std::string name() const override { return "float"; }
   bool IsValid(std::string* error) const override;
   ObjectivePtr resolve(const GoalModel& model) const override;
-  // Reached when, on the written mesh (the predicted print with sparse infill), it floats,
-  // heel-free within tol_mm, with GM >= min_gm_mm and a positive righting arm on both sides
+  // Reached when, on the written mesh (the predicted print with sparse infill), it floats with
+  // the reserve, heel-free within tol_mm, with GM >= min_gm_mm and a positive righting arm on both sides
   // from 0 to 45 degrees of heel.
   GoalCheck check(const Objective& objective, const GoalOutcome& outcome) const override;
   // "float": the options and, for input / idealized / naive / dithered / mesh, the figures of
@@ -115,12 +120,9 @@ class FloatGoal final : public Goal {
   Options options_;
 };
 
-// The float figures as JSON (positions shifted by origin_mm: model -> input frame).
-nlohmann::ordered_json floatFiguresJson(const FloatFigures& f,
-                                        const Eigen::Vector3d& origin_mm = Eigen::Vector3d::Zero());
-
-// Whether float figures pass: floats, offset <= tol_mm, GM >= min_gm_mm, GZ > 0 on both sides
-// for every tabulated heel in (0, 45] degrees; message: which figure missed (empty if none).
-GoalCheck checkFloat(const FloatFigures& f, double tol_mm, double min_gm_mm);
+// Whether float figures pass (floatFailures, hydrostatics.h, up to 45 degrees of heel); the
+// message names the figures that missed (empty if none).
+GoalCheck checkFloat(const FloatFigures& f, double tol_mm, double min_gm_mm,
+                     double min_reserve = 0.0);
 
 }  // namespace sfcarve
