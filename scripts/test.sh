@@ -25,7 +25,9 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # The slicer tests (PrusaSlicer.*: a tower carve and two PrusaSlicer runs) run in the Release
 # suite only; the G-code reader they use is covered sanitized by gcode_test. Blender.inspect
 # (Blender headless on a coarse carve) runs in the Release suite only.
-# The full-size spin/yo-yo sample carves (Samples/CarveSpinSample.*, about 20 s each in Release)
+# The full-size spin/yo-yo sample carves (Samples/CarveSpinSample.*, about 20 s each in Release),
+# the float samples (FloatSamples.*: two carves, 18 s in Release; the float goal runs sanitized
+# in float_test and hydrostatics_test)
 # and the base-cut search on the scan sample (BaseCutSearch.AutoCut*: about 15 full carves) run in the
 # Release suite only; the spin goal and the base cut are covered sanitized by spin_test,
 # objectives_test, base_cut_test and CarveCli.UnspinnableModelExitsThreeAndWritesBest.
@@ -41,4 +43,4 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
    LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp":print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j"$(nproc)" \
-     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|BaseCutSearch\.AutoCut|PrintModel\..*BruteForce|PrusaSlicer\.|Blender\.')
+     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|FloatSamples\.|BaseCutSearch\.AutoCut|PrintModel\..*BruteForce|PrusaSlicer\.|Blender\.')

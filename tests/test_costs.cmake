@@ -8,6 +8,7 @@
 # get their COST where they are defined.
 set(_sfcarve_costs
   "Samples/CarveSpinSample.SpinsAfterCarvingAndPassesVerify/top_bump" 32
+  "FloatSamples.EachSinksSolidAndFloatsUprightCarved" 18
   "BaseCutSearch.AutoCutStandsWithTheMarginAndNothingMuchSmallerDoes" 30
   "Reliability.TruncatedFileOfEveryFormatExitsTwoAndWritesNothing" 27
   "Samples/CarveSpinSample.SpinsAfterCarvingAndPassesVerify/top_tilted" 23
