@@ -364,5 +364,40 @@ TEST(SectionCli, TowerVoidsMatchTheGrids) {
   EXPECT_GT(shell_px, 100);
 }
 
+// A float carve's waterline: one row of the waterline's colour across a vertical section at the
+// waterline's height (rgb rows are top first), none on a horizontal section.
+TEST(Section, FloatWaterlineIsDrawnAcrossVerticalSections) {
+  SectionMarks marks;
+  marks.waterline_z_mm = 6.0;
+  SectionOptions o;
+  o.axis = 0;
+  o.at_mm = 5.0;
+  o.pixel_mm = 0.05;
+  const SectionResult r = sectionMesh(cubeWithVoid({3, 3, 3}, {7, 7, 7}), marks, "", o);
+  auto isWater = [&](int x, int row) {
+    const uint8_t* p = &r.rgb[(size_t(row) * r.width + x) * 3];
+    return p[0] == 0 && p[1] == 150 && p[2] == 220;
+  };
+  int rows = 0, at_row = -1;
+  for (int row = 0; row < r.height; ++row) {
+    int n = 0;
+    for (int x = 0; x < r.width; ++x) n += isWater(x, row);
+    if (n > r.width / 2) {
+      ++rows;
+      at_row = row;
+    }
+  }
+  ASSERT_EQ(rows, 1);
+  // The row's height: pixel row j (from the bottom) = height - 1 - PNG row.
+  const double z = r.worldOf(0, r.height - 1 - at_row).z();
+  EXPECT_NEAR(z, 6.0, r.pixel_mm);
+  o.axis = 2;
+  const SectionResult h = sectionMesh(cubeWithVoid({3, 3, 3}, {7, 7, 7}), marks, "", o);
+  size_t water = 0;
+  for (size_t k = 0; k + 2 < h.rgb.size(); k += 3)
+    water += h.rgb[k] == 0 && h.rgb[k + 1] == 150 && h.rgb[k + 2] == 220;
+  EXPECT_EQ(water, 0u);
+}
+
 }  // namespace
 }  // namespace sfcarve

@@ -48,7 +48,7 @@ struct Rgb {
 constexpr Rgb kClassColour[kNumPixelClasses] = {
     {255, 255, 255}, {110, 110, 120}, {222, 200, 160}, {220, 40, 40}};
 constexpr Rgb kSupport{0, 160, 0}, kPredicted{0, 70, 230}, kMeasured{200, 0, 200},
-    kBar{0, 0, 0};
+    kBar{0, 0, 0}, kWater{0, 150, 220};
 
 class Canvas {
  public:
@@ -275,6 +275,7 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
     legend.add(Legend::kCross, kPredicted, "com predicted");
     legend.add(Legend::kRing, kMeasured, "com measured");
   }
+  if (marks.waterline_z_mm && opt.axis != 2) legend.add(Legend::kLine, kWater, "waterline");
   const int strip = legend.layout();
   r.height = model_height + strip;
   r.u0_mm = 0.5 * (lo.x() + hi.x()) - 0.5 * r.width * r.pixel_mm;
@@ -351,6 +352,11 @@ SectionResult sectionMesh(const TriMesh& input, const SectionMarks& marks,
     const Eigen::Vector2d mc = toPix(marks.measured_com);
     cv.ring(mc.x(), mc.y(), 5, kMeasured);
   }
+  if (marks.waterline_z_mm && opt.axis != 2) {
+    // Across the model's part of the picture (the legend strip lies below it).
+    const double vw = toPix({0.0, 0.0, *marks.waterline_z_mm}).y();
+    if (vw >= strip && vw < r.height) cv.line(0, vw, r.width - 1, vw, 0, kWater);
+  }
   legend.draw(&cv);
   return r;
 }
@@ -373,6 +379,9 @@ SectionResult sectionCarve(const std::string& report_path, const SectionOptions&
     marks.predicted_com = v3(j.at("predicted").at("com_mm"));
     marks.measured_com = v3(j.at("measured_on_mesh").at("com_mm"));
     marks.has_marks = true;
+    if (j.contains("float"))
+      marks.waterline_z_mm =
+          j.at("float").at("stages").at("mesh").at("waterline_z_mm").get<double>();
   } catch (const std::exception& e) {
     throwError(ErrorCode::kBadInput,
                "'" + report_path + "' is not a carve report: " + std::string(e.what()));

@@ -31,6 +31,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "sfcarve/core/mesh.h"
@@ -57,6 +58,9 @@ struct SectionMarks {
   Eigen::Vector3d predicted_com = Eigen::Vector3d::Zero();
   Eigen::Vector3d measured_com = Eigen::Vector3d::Zero();
   bool has_marks = false;
+  // A float carve: the waterline of the written mesh (world z, mm), drawn across vertical
+  // sections.
+  std::optional<double> waterline_z_mm;
 };
 
 struct SectionResult {
