@@ -28,6 +28,8 @@ What the scene holds (world millimetres, 1 Blender unit = 1 mm, +z up):
     lowest vertex); "support_polygon": the report's support polygon on it (green); and
     "com_marker": a magenta ball at the measured centre of mass with a plumb line down to the
     ground, so the picture shows whether the centre of mass lies over the polygon.
+  * "water": for a float carve (the report has "float"), a translucent blue plane at the
+    written mesh's waterline (float.stages.mesh.waterline_z_mm).
   * With --beside INPUT_MESH: "input", the uncarved mesh, to the left of the carve, cut the
     same way, with its own centre-of-mass marker over a copy of the support polygon (before /
     after in one picture).
@@ -367,6 +369,23 @@ def add_com_marker(com, z, ext, name="com_marker"):
     return marker
 
 
+def add_water(z, lo, hi, name="water"):
+    """A float carve's waterline: a translucent blue plane at height z around the model."""
+    ext = max(b - a for a, b in zip(lo, hi))
+    cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+    r = 0.5 * ext + 0.25 * ext
+    me = bpy.data.meshes.new(name)
+    me.from_pydata([(cx - r, cy - r, z), (cx + r, cy - r, z), (cx + r, cy + r, z),
+                    (cx - r, cy + r, z)], [], [(0, 1, 2, 3)])
+    me.materials.append(material(name, (0.1, 0.45, 0.9, 1.0), alpha=0.35, emission=0.05))
+    water = bpy.data.objects.new(name, me)
+    water.visible_diffuse = False
+    water.visible_glossy = False
+    water.visible_shadow = False
+    bpy.context.scene.collection.objects.link(water)
+    return water
+
+
 def bounds(obj):
     pts = [obj.matrix_world @ v.co for v in obj.data.vertices]
     return ([min(p[k] for p in pts) for k in range(3)], [max(p[k] for p in pts) for k in range(3)])
@@ -495,6 +514,9 @@ def build_scene(input_path, cut="y", at=None, render_volume=False, beside=None):
         hi = [max(a, b) for a, b in zip(hi, bhi)]
         hi[2] += 0.12 * ext  # room for the labels
     ground = add_ground(z, lo, hi)
+    water = None
+    if report and "float" in report:
+        water = add_water(report["float"]["stages"]["mesh"]["waterline_z_mm"], lo, hi)
     if grids is not None:
         if render_volume:
             keep = -1 if cut_axis == "z" else 1
@@ -504,7 +526,7 @@ def build_scene(input_path, cut="y", at=None, render_volume=False, beside=None):
     return {"report": report, "mesh_path": mesh_path, "vdb_path": vdb_path, "mesh": obj,
             "mesh_info": info, "centre_of_volume": com, "grids": grids, "lo": lo, "hi": hi,
             "cut_axis": cut_axis, "cut_at": at, "ground": ground, "support_polygon": polygon,
-            "com_marker": marker, "input": before, "labels": labels}
+            "com_marker": marker, "input": before, "labels": labels, "water": water}
 
 
 def render(path, facts, size="480x360", samples=32):

@@ -148,6 +148,8 @@ int runVerify(int argc, char** argv, RunContext& run) {
       ("fluid-density",
        numberValue(&opt.float_options.fluid_density_g_cm3, opt.float_options.fluid_density_g_cm3),
        "with --float: the fluid's density, g/cm^3 (fresh water 1)")
+      ("reserve", numberValue(&opt.float_reserve, opt.float_reserve),
+       "with --float: the least fraction of the envelope's volume above the water")
       ("float-tol-mm", numberValue(&opt.float_tol_mm, opt.float_tol_mm),
        "with --float: the centre of mass at most this far beside the centre of buoyancy, mm")
       ("min-gm", po::value(&opt.min_gm_mm)->default_value(-1.0, "2 % of the height"),
@@ -182,7 +184,8 @@ int runVerify(int argc, char** argv, RunContext& run) {
                 "needs --spin");
   if (!opt.stand) refuseGiven(vm, {"min-margin"}, "needs --stand");
   if (!opt.floating)
-    refuseGiven(vm, {"density", "fluid-density", "float-tol-mm", "min-gm"}, "needs --float");
+    refuseGiven(vm, {"density", "fluid-density", "reserve", "float-tol-mm", "min-gm"},
+                "needs --float");
   if (!opt.stand && !opt.spin) refuseGiven(vm, {"contact-eps"}, "needs --stand or --spin");
   if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
   else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");

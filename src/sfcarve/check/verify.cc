@@ -38,6 +38,8 @@ bool VerifyOptions::IsValid(std::string* error) const {
   if (floating && (!(float_tol_mm > 0.0) || !std::isfinite(float_tol_mm)))
     return fail("the float tolerance must be > 0 mm");
   if (!std::isfinite(min_gm_mm)) return fail("the least metacentric height must be finite");
+  if (!(float_reserve >= 0.0 && float_reserve < 0.9))
+    return fail("the float reserve must be in [0, 0.9)");
   if (!std::isfinite(min_margin_mm) || min_margin_mm < 0.0) return fail("VerifyOptions::min_margin_mm must be >= 0 mm");
   return true;
 }
@@ -194,7 +196,8 @@ VerifyReport verifyMesh(const TriMesh& input, const VerifyOptions& options,
     rep.min_gm_mm = options.min_gm_mm >= 0.0 ? options.min_gm_mm : 0.02 * (hi.z() - lo.z());
     rep.floating = floatFigures(outerEnvelope(mesh), m, options.float_options);
     for (const std::string& f :
-         floatFailures(rep.floating, options.float_tol_mm, rep.min_gm_mm))
+         floatFailures(rep.floating, options.float_tol_mm, rep.min_gm_mm, 45.0,
+                       options.float_reserve))
       rep.failures.push_back(f);
   }
   return rep;

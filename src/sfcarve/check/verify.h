@@ -58,6 +58,7 @@ struct VerifyOptions {
   FloatOptions float_options;       // densities (g/cm^3) and the GZ curve's step
   double float_tol_mm = 0.1;
   double min_gm_mm = -1.0;
+  double float_reserve = 0.0;       // the least fraction of the envelope above the water
   bool IsValid(std::string* error) const;
 };
 
