@@ -73,16 +73,18 @@ sfcarve_test(layer_check DEPS sfcarve_check)
 sfcarve_test(verify    DEPS sfcarve_check)
 sfcarve_test(spin      DEPS sfcarve_goals)
 sfcarve_test(float     DEPS sfcarve_goals)
+sfcarve_test(float_carve DEPS sfcarve_io sfcarve_geometry)
 sfcarve_test(carve     DEPS sfcarve_carve sfcarve_io sfcarve_check)
 sfcarve_test(cli       DEPS sfcarve_core sfcarve_cli OpenVDB::openvdb)
 sfcarve_test(gcode     DEPS sfcarve_check sfcarve_geometry)
 sfcarve_test(section   DEPS sfcarve_check OpenVDB::openvdb)
 sfcarve_test(reliability DEPS sfcarve_model sfcarve_io sfcarve_carve sfcarve_check
              OpenVDB::openvdb nlohmann_json::nlohmann_json)
-# PrusaSlicer and Blender (below) run in the Release suite only (scripts/test.sh): not built in
-# the sanitizer build.
+# PrusaSlicer, Cura and Blender (below) run in the Release suite only (scripts/test.sh): not
+# built in the sanitizer build.
 if(NOT SFCARVE_SANITIZE)
   sfcarve_test(prusa_slicer DEPS sfcarve_check sfcarve_io sfcarve_geometry)
+  sfcarve_test(cura_slicer DEPS nlohmann_json::nlohmann_json)
 endif()
 
 # Costs of the longest tests, so a fresh build directory runs them first (test_costs.cmake).

@@ -12,6 +12,7 @@ set(_sfcarve_costs
   "PrusaSlicer.OpenScanLikeModelStandsAsPredicted" 31
   "BaseCutSearch.SolidScanBisectionAndCarvesMeasureOneSurface" 30
   "Samples/CarveSpinSample.SpinsAfterCarvingAndPassesVerify/top_bump" 32
+  "FloatSamples.EachSinksSolidAndFloatsUprightCarved" 18
   "BaseCutSearch.AutoCutStandsWithTheMarginAndNothingMuchSmallerDoes" 30
   "Reliability.TruncatedFileOfEveryFormatExitsTwoAndWritesNothing" 27
   "Samples/CarveSpinSample.SpinsAfterCarvingAndPassesVerify/top_tilted" 23
@@ -24,6 +25,8 @@ set(_sfcarve_costs
   "Samples/CarveSample.StandsAfterCarving/\"tower\"" 17
   "Reliability.FarFromTheOriginCarvesLikeAtTheOrigin" 15
   "PrusaSlicer.SparseInfillCarvePrintsWherePredicted" 13
+  "Cura.CarveForCuraStandsAsPrintedAtTwentyPercent" 14
+  "Cura.SolidCarveStandsAsPrintedAtFullInfill" 12
   "PrintCarve.InfillModelBeatsTheSolidOptimumUnderTheInfillModel" 11
   "PrintModel.BoxBandMomentsMatchMidpointRule" 10
   "Refine.LocalPassesMatchFullRescans" 9

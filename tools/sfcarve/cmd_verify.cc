@@ -76,7 +76,7 @@ int runVerify(int argc, char** argv, RunContext& run) {
   VerifyOptions opt;
   MeshReadOptions read;
   std::string mesh_path, json_path, gcode_path, report_path, axis, spin_point;
-  double min_margin = 0.0, spin_tol_deg = 0.0;
+  double min_margin = 0.0, spin_tol_deg = 0.0, filament_diameter = 0.0, line_width = 0.0;
   int threads = 0;
   bool quiet = false;
 
@@ -133,14 +133,35 @@ int runVerify(int argc, char** argv, RunContext& run) {
       ("threads", po::value(&threads)->default_value(0), "worker threads (0 = all cores)")
       ("quiet,q", po::bool_switch(&quiet), "print only the verdict line")
       ("gcode", po::value(&gcode_path),
-       "check a sliced G-code file instead of a mesh: mass properties of the extruded "
-       "filament (skirt, brim, wipe and custom G-code left out by PrusaSlicer's ;TYPE: "
-       "comments), first-layer footprint, --stand and --spin as for a mesh")
+       "check a sliced G-code file instead of a mesh: mass properties of the object's "
+       "extrusions (PrusaSlicer's and Cura's ;TYPE: labels, Slic3r's --gcode-comments; purge "
+       "lines, skirt, brim, wipe and custom G-code left out), first-layer footprint, --stand "
+       "and --spin as for a mesh")
+      ("filament-diameter", numberValue(&filament_diameter, 0.0),
+       "with --gcode: filament diameter, mm (0 = the file's filament_diameter comment, else "
+       "1.75; Cura writes none)")
+      ("line-width", numberValue(&line_width, 0.0),
+       "with --gcode: extrusion width for the footprint where the file has no ;WIDTH: "
+       "comment, mm (0 = the slicer's default: Cura 0.4, else 0.45)")
       ("report", po::value(&report_path),
        "with --gcode: a carve's JSON report; prints predicted vs printed centre of mass, the "
        "G-code placed by matching the footprint centroid to the carve's contact region")
       ("min-margin", numberValue(&min_margin, 0.0),
-       "with --stand (mesh or --gcode): fail unless the support margin reaches this, mm");
+       "with --stand (mesh or --gcode): fail unless the support margin reaches this, mm")
+      ("float", po::bool_switch(&opt.floating),
+       "check that it floats upright: heel-free, metacentric height, righting arm up to 45 "
+       "degrees of heel (the outer shells displace the fluid; voids are sealed air)")
+      ("density", numberValue(&opt.float_options.density_g_cm3, opt.float_options.density_g_cm3),
+       "with --float: the material's density, g/cm^3 (PLA 1.24)")
+      ("fluid-density",
+       numberValue(&opt.float_options.fluid_density_g_cm3, opt.float_options.fluid_density_g_cm3),
+       "with --float: the fluid's density, g/cm^3 (fresh water 1)")
+      ("reserve", numberValue(&opt.float_reserve, opt.float_reserve),
+       "with --float: the least fraction of the envelope's volume above the water")
+      ("float-tol-mm", numberValue(&opt.float_tol_mm, opt.float_tol_mm),
+       "with --float: the centre of mass at most this far beside the centre of buoyancy, mm")
+      ("min-gm", po::value(&opt.min_gm_mm)->default_value(-1.0, "2 % of the height"),
+       "with --float: the least metacentric height, mm");
   po::options_description hidden;
   hidden.add_options()("mesh", po::value(&mesh_path), "input mesh");
   // clang-format on
@@ -170,6 +191,9 @@ int runVerify(int argc, char** argv, RunContext& run) {
                      "spin-tol-mm"},
                 "needs --spin");
   if (!opt.stand) refuseGiven(vm, {"min-margin"}, "needs --stand");
+  if (!opt.floating)
+    refuseGiven(vm, {"density", "fluid-density", "reserve", "float-tol-mm", "min-gm"},
+                "needs --float");
   if (!opt.stand && !opt.spin) refuseGiven(vm, {"contact-eps"}, "needs --stand or --spin");
   if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
   else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");
@@ -194,6 +218,9 @@ int runVerify(int argc, char** argv, RunContext& run) {
                 "is for a mesh: --gcode reads the G-code's own frame, in mm");
     refuseGiven(vm, {"contact-eps"},
                 "is for a mesh: with --gcode the support is the first layer's footprint");
+    refuseGiven(vm, {"float"},
+                "is for a mesh: a G-code file does not hold the closed outer surface that "
+                "displaces the fluid");
     GcodeOptions g;
     g.stand = opt.stand;
     g.spin = opt.spin;
@@ -203,10 +230,13 @@ int runVerify(int argc, char** argv, RunContext& run) {
     g.max_com_offset_mm = opt.max_com_offset_mm;
     g.spin_axis = opt.spin_axis;
     g.spin_point = opt.spin_point;
+    g.filament_diameter_mm = filament_diameter;
+    g.default_width_mm = line_width;
     const auto gc = setThreads(threads);
     return runVerifyGcode(gcode_path, g, report_path, json_path, quiet, run);
   }
   if (!report_path.empty()) throw Error(ErrorCode::kBadOptions, "--report needs --gcode");
+  refuseGiven(vm, {"filament-diameter", "line-width"}, "is for --gcode (a mesh has no filament)");
   opt.min_margin_mm = min_margin;
   if (mesh_path.empty())
     throw Error(ErrorCode::kBadOptions, "missing MESH (see sfcarve verify --help)");
