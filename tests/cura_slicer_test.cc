@@ -117,6 +117,10 @@ void carveSliceCheck(const std::string& carve_args, const std::string& infill) {
   EXPECT_GT(margin, 0.0);
   EXPECT_LT(com, 0.3);
   EXPECT_NEAR(printed_volume / predicted_volume, 1.0, 0.10);
+  // The carve's contact is Cura's first layer (the section at half its 0.2 mm first layer):
+  // the same area as the printed footprint, and the margin predicted on it is the printed one.
+  EXPECT_NEAR(c.at("contact_area_mm2").get<double>() / footprint, 1.0, 0.01);
+  EXPECT_NEAR(c.at("predicted_margin_mm").get<double>(), margin, 0.5);
 
   // The independent reader.
   const fs::path ind = dir / "reader.json";

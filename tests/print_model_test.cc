@@ -472,6 +472,13 @@ TEST(PrintModel, ReadsPrusaSlicerConfig) {
   EXPECT_EQ(ps.bottom_solid_layers, 4);
   EXPECT_DOUBLE_EQ(ps.layer_height_mm, 0.2);
   EXPECT_EQ(ps.fill_pattern, "gyroid");
+  EXPECT_DOUBLE_EQ(ps.first_layer_height_mm, 0.35);  // not in the file: the default
+  {
+    std::ofstream f(path);
+    f << "layer_height = 0.2\nfirst_layer_height = 150%\n";
+  }
+  readSlicerConfig(path, &ps);
+  EXPECT_NEAR(ps.first_layer_height_mm, 0.3, 1e-12);  // percent of the layer height
   {
     std::ofstream f(path);
     f << "layer_height = 0.2\nperimeter_extrusion_width = 225%\nfill_density = 0.3\n";
@@ -485,6 +492,18 @@ TEST(PrintModel, ReadsPrusaSlicerConfig) {
   }
   EXPECT_THROW(readSlicerConfig(path, &ps), Error);
   EXPECT_THROW(readSlicerConfig(path + ".missing", &ps), Error);
+}
+
+TEST(PrintModel, FirstLayerHeightIsTheSlicers) {
+  EXPECT_DOUBLE_EQ(prusaSlicerDefaults().first_layer_height_mm, 0.35);
+  EXPECT_DOUBLE_EQ(curaDefaults().first_layer_height_mm, 0.2);
+  PrintSettings ps = curaDefaults();
+  applySlicerSettings({{"layer_height_0", "0.3"}}, "test", &ps);
+  EXPECT_DOUBLE_EQ(ps.first_layer_height_mm, 0.3);
+  ps.first_layer_height_mm = 0.0;
+  std::string err;
+  EXPECT_FALSE(ps.IsValid(&err));
+  EXPECT_NE(err.find("first layer height"), std::string::npos) << err;
 }
 
 }  // namespace

@@ -33,7 +33,6 @@ struct OptionFlag {
 constexpr OptionFlag kOptionFlags[] = {
     {"CarveOptions::t_min_mm", "--tmin"},
     {"CarveOptions::contact_eps_mm", "--contact-eps"},
-    {"CarveOptions::first_layer_height_mm", "--first-layer-height"},
     {"CarveOptions::max_iterations", "--max-iter"},
     {"CarveOptions::goal", "--goal"},
     {"StandGoal::target", "--target"},

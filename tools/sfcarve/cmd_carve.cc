@@ -40,7 +40,6 @@ int runCarve(int argc, char** argv, RunContext& run) {
       ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
-      ("first-layer-height", numberValue(&co.first_layer_height_mm, 0.35), "first layer height of the print, mm: the ground contact is the section at half of it above the lowest point (as PrusaSlicer slices its first layer)")
       ("contact-eps", po::value(&co.contact_eps_mm), "height of the contact section above the lowest point, mm (default: half the first layer height)")
       ("max-base-cut", numberValue(&bs.max_cut_mm, 3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
       ("tmin", numberValue(&co.t_min_mm, 0.25), "minimum printable wall (perpendicular), mm")

@@ -22,7 +22,7 @@ struct PrintFlags {
   PrintSettings defaults = prusaSlicerDefaults();
   double infill = 1.0;
   int perimeters = 0, solid_layers = 0;
-  double extrusion_width = 0.0, layer_height = 0.0;
+  double extrusion_width = 0.0, layer_height = 0.0, first_layer_height = 0.0;
   std::string slicer_config;
   std::string slicer = "prusaslicer";
   std::vector<std::string> slicer_settings;  // KEY=VALUE in the slicer's own names
@@ -38,6 +38,7 @@ inline po::options_description printOptions(PrintFlags& f) {
       ("extrusion-width", numberValue(&f.extrusion_width, ps.extrusion_width_mm), "perimeter extrusion width, mm (PrusaSlicer: 1.125 x the 0.4 mm nozzle)")
       ("solid-layers", po::value(&f.solid_layers)->default_value(ps.top_solid_layers), "top and bottom solid layers")
       ("layer-height", numberValue(&f.layer_height, ps.layer_height_mm), "layer height, mm")
+      ("first-layer-height", numberValue(&f.first_layer_height, ps.first_layer_height_mm), "first layer height, mm: the ground contact is the section at half of it above the lowest point, the section the slicer prints as the first layer (default: the slicer's, PrusaSlicer 0.35, Cura 0.2)")
       ("slicer", po::value(&f.slicer)->default_value(f.slicer), "whose rules the print model follows: prusaslicer (PrusaSlicer 2.5) or cura (CuraEngine 4.13; defaults 2 walls of 0.4 mm, 4/4 skin layers, 0.2 mm layers, grid infill)")
       ("slicer-config", po::value(&f.slicer_config), "the slicer's settings: PrusaSlicer .ini (fill_density, perimeters, perimeter_extrusion_width / extrusion_width, top/bottom_solid_layers, layer_height) or, with --slicer cura, a Cura profile's resolved values (layer_height, wall_line_count, line_width, top_layers, bottom_layers, infill_sparse_density, infill_line_distance, infill_pattern); explicit options override")
       ("slicer-setting", po::value(&f.slicer_settings)->composing(), "KEY=VALUE in the slicer's own setting names (as in --slicer-config; repeatable), e.g. --slicer cura --slicer-setting infill_line_distance=4");
@@ -76,6 +77,7 @@ inline PrintSettings resolvePrintSettings(const PrintFlags& f, const po::variabl
   if (given(vm, "extrusion-width")) ps.extrusion_width_mm = f.extrusion_width;
   if (given(vm, "solid-layers")) ps.top_solid_layers = ps.bottom_solid_layers = f.solid_layers;
   if (given(vm, "layer-height")) ps.layer_height_mm = f.layer_height;
+  if (given(vm, "first-layer-height")) ps.first_layer_height_mm = f.first_layer_height;
   if (!(ps.infill_fraction > 0.0 && ps.infill_fraction <= 1.0))
     throw Error(ErrorCode::kBadOptions, "--infill must be in (0, 1]");
   // PrusaSlicer's default pattern (stars) cannot fill solid; rectilinear can.

@@ -45,8 +45,6 @@ bool CarveOptions::IsValid(std::string* error) const {
   };
   if (!(t_min_mm > 0) || !std::isfinite(t_min_mm)) return fail("CarveOptions::t_min_mm must be > 0 mm");
   if (!std::isfinite(contact_eps_mm)) return fail("CarveOptions::contact_eps_mm must be >= 0 mm");
-  if (!(first_layer_height_mm > 0) || !std::isfinite(first_layer_height_mm))
-    return fail("CarveOptions::first_layer_height_mm must be > 0 mm");
   if (max_iterations < 1) return fail("CarveOptions::max_iterations must be >= 1");
   if (!(tau_start > 0 && tau_start < 0.5)) return fail("tau_start must be in (0, 0.5)");
   if (solver_iterations < 1) return fail("solver iterations must be >= 1");

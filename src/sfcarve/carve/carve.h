@@ -57,12 +57,12 @@ struct CarveOptions {
   // What to reach (goal.h): StandGoal (default), SpinGoal, YoyoGoal, ... with its own options.
   GoalPtr goal = std::make_shared<StandGoal>();
   // The ground contact is the section a slicer prints as the first layer (body.h, section rule):
-  // at half the first layer's height above the lowest z (PrusaSlicer's default first layer,
-  // 0.35 mm: 0.175 mm), or at contact_eps_mm when that is >= 0 (--contact-eps).
-  double first_layer_height_mm = 0.35;    // --first-layer-height, > 0
-  double contact_eps_mm = -1;             // < 0: first_layer_height_mm / 2
+  // at half the first layer's height above the lowest z (print.first_layer_height_mm:
+  // PrusaSlicer's default 0.35 mm gives 0.175 mm), or at contact_eps_mm when that is >= 0
+  // (--contact-eps).
+  double contact_eps_mm = -1;             // < 0: print.first_layer_height_mm / 2
   double contactHeightMm() const {
-    return contact_eps_mm >= 0 ? contact_eps_mm : 0.5 * first_layer_height_mm;
+    return contact_eps_mm >= 0 ? contact_eps_mm : 0.5 * print.first_layer_height_mm;
   }
   ContactOptions contactOptions() const { return ContactOptions{contactHeightMm(), true}; }
   double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm

@@ -94,7 +94,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                   {"carvable_volume_mm3", model.lattice.carvable_volume_mm3}};
   j["options"] = {{"t_min_mm", opt.t_min_mm}, {"tau_min", tauMinFromMm(g, opt.t_min_mm)},
                   {"contact_height_mm", opt.contactHeightMm()},
-                  {"first_layer_height_mm", opt.first_layer_height_mm},
+                  {"first_layer_height_mm", opt.print.first_layer_height_mm},
                   {"max_iterations", opt.max_iterations},
                   {"refine", opt.refine},
                   {"samples_per_cell", r.samples_per_cell}, {"adaptivity", opt.voids.adaptivity}};

@@ -127,6 +127,7 @@ PrintSettings curaDefaults(double infill_fraction) {
   ps.top_solid_layers = 4;
   ps.bottom_solid_layers = 4;
   ps.layer_height_mm = 0.2;
+  ps.first_layer_height_mm = 0.2;
   ps.fill_pattern = infill_fraction < 1.0 ? "grid" : "lines";
   return ps;
 }
@@ -155,6 +156,7 @@ PrintSettings prusaSlicerDefaults(double infill_fraction) {
   ps.top_solid_layers = 3;
   ps.bottom_solid_layers = 3;
   ps.layer_height_mm = 0.3;
+  ps.first_layer_height_mm = 0.35;
   ps.fill_pattern = infill_fraction < 1.0 ? "stars" : "rectilinear";
   return ps;
 }

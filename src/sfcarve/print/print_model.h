@@ -134,8 +134,10 @@ PrintSettings prusaSlicerDefaults(double infill_fraction = 1.0);
 // *settings, by settings->slicer:
 //   prusaslicer (.ini): fill_density ("20%" or 0.2), perimeters, perimeter_extrusion_width
 //     (else extrusion_width; "0" keeps the default, "N%" is relative to the layer height),
-//     top_solid_layers, bottom_solid_layers, layer_height, fill_pattern.
+//     top_solid_layers, bottom_solid_layers, layer_height, first_layer_height (mm or "N%" of
+//     the layer height), fill_pattern.
 //   cura (a profile's resolved values, e.g. the [values] of a .inst.cfg): layer_height,
+//     layer_height_0,
 //     wall_line_count, line_width (wall_line_width_x / wall_line_width take precedence),
 //     top_layers, bottom_layers, infill_pattern, infill_sparse_density (percent), and
 //     infill_line_distance (then the fraction is curaInfillFraction's, as the engine prints

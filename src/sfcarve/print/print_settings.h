@@ -35,6 +35,11 @@ struct PrintSettings {
   int bottom_solid_layers = 3;
   // Layer height, mm, (0, 10]. [layer_height] {layer_height}
   double layer_height_mm = 0.2;
+  // First layer height, mm, (0, 10]: the ground contact is the model's section at half of it
+  // (carve.h, contactHeightMm), the section the slicer prints as the first layer. PrusaSlicer
+  // 2.5's default 0.35 mm; Cura's (its Creality "standard" profile) 0.2 mm.
+  // [first_layer_height] {layer_height_0}
+  double first_layer_height_mm = 0.35;
   // Infill pattern name as PrusaSlicer spells it. At a fraction of 1 PrusaSlicer accepts only
   // patterns that can fill solid (rectilinear, alignedrectilinear, concentric, hilbertcurve,
   // archimedeanchords, octagramspiral): "The selected fill pattern is not supposed to work at
@@ -72,6 +77,8 @@ inline bool PrintSettings::IsValid(std::string* error) const {
     return fail("solid layers must be in [0, 1000]");
   if (!(layer_height_mm > 0.0 && layer_height_mm <= 10.0))
     return fail("layer height must be in (0, 10] mm");
+  if (!(first_layer_height_mm > 0.0 && first_layer_height_mm <= 10.0))
+    return fail("first layer height must be in (0, 10] mm");
   if (slicer != "prusaslicer" && slicer != "cura")
     return fail("unknown slicer '" + slicer + "' (prusaslicer or cura)");
   if (cura()) {

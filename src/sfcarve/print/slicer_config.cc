@@ -51,7 +51,7 @@ double width(const std::string& path, const std::string& key, const std::string&
 using Values = std::vector<std::pair<std::string, std::string>>;
 
 void applyPrusa(const Values& values, const std::string& path, PrintSettings* ps) {
-  std::string perimeter_width, general_width;
+  std::string perimeter_width, general_width, first_layer;
   for (const auto& [key, value] : values) {
     if (key == "fill_density") {
       const bool pct = !value.empty() && value.back() == '%';
@@ -67,12 +67,17 @@ void applyPrusa(const Values& values, const std::string& path, PrintSettings* ps
       ps->layer_height_mm = number(path, key, value);
     } else if (key == "fill_pattern") {
       ps->fill_pattern = value;
+    } else if (key == "first_layer_height") {
+      first_layer = value;
     } else if (key == "perimeter_extrusion_width") {
       perimeter_width = value;
     } else if (key == "extrusion_width") {
       general_width = value;
     }
   }
+  // A percentage is of the layer height.
+  if (!first_layer.empty())
+    ps->first_layer_height_mm = width(path, "first_layer_height", first_layer, ps->layer_height_mm);
   // PrusaSlicer: perimeter_extrusion_width, else extrusion_width, else 1.125 x nozzle (the
   // value already in *ps). Percentages are of the layer height.
   for (const auto& [key, value] : {std::pair<std::string, std::string>{"perimeter_extrusion_width",
@@ -97,6 +102,7 @@ void applyCura(const Values& values, const std::string& path, PrintSettings* ps)
                                            "' is a formula: give its resolved value (the Cura "
                                            "engine does not evaluate the GUI's formulas)");
     if (key == "layer_height") ps->layer_height_mm = number(path, key, value);
+    else if (key == "layer_height_0") ps->first_layer_height_mm = number(path, key, value);
     else if (key == "wall_line_count") ps->perimeters = integer(path, key, value);
     else if (key == "top_layers") ps->top_solid_layers = integer(path, key, value);
     else if (key == "bottom_layers") ps->bottom_solid_layers = integer(path, key, value);
