@@ -9,8 +9,10 @@
 
 namespace sfcarve {
 
-// Forks; the child calls `probe` (exceptions are fine: the real read reports them) and exits.
-// When the child is killed by a signal (abort, segfault) or does not finish within
+// Forks; the child calls `probe` and exits. When the probe throws, throws Error(kBadInput)
+// "cannot read 'PATH': WHAT is corrupt: MESSAGE" with the child's exception message (the caller
+// does not read the file itself then: a reader that throws may have written past its buffers
+// first). When the child is killed by a signal (abort, segfault) or does not finish within
 // `timeout_seconds`, throws Error(kBadInput) "cannot read 'PATH': WHAT is corrupt (...)".
 // When fork() fails the probe is skipped. The child's stdout / stderr are discarded.
 // A cancel of `run` while the child runs (a terminal's ^C reaches the child too) is reported as

@@ -1,6 +1,7 @@
 // The triangle mesh type shared by every module.
 #pragma once
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -18,7 +19,18 @@ struct TriMesh {
   void append(const TriMesh& other, bool flip = false);
   // Axis-aligned bounds; returns false when there are no vertices.
   bool bounds(Eigen::Vector3d* lo, Eigen::Vector3d* hi) const;
+  // Sum of the triangles' areas, mm^2.
+  double area() const;
 };
+
+inline double TriMesh::area() const {
+  double a = 0;
+  for (const auto& t : triangles)
+    a += 0.5 * (vertices[size_t(t[1])] - vertices[size_t(t[0])])
+                   .cross(vertices[size_t(t[2])] - vertices[size_t(t[0])])
+                   .norm();
+  return a;
+}
 
 inline void TriMesh::append(const TriMesh& other, bool flip) {
   const int32_t base = static_cast<int32_t>(vertices.size());

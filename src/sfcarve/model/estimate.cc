@@ -25,14 +25,6 @@ constexpr double kSecondsPerScannedCell = 2e-7;
 // Float coordinates of the level set (index space) resolve 1/16 voxel up to 2^20 voxels.
 constexpr double kMaxIndexCoordinate = 1 << 20;
 
-double surfaceArea(const TriMesh& m) {
-  double a = 0;
-  for (const auto& t : m.triangles)
-    a += 0.5 * (m.vertices[size_t(t[1])] - m.vertices[size_t(t[0])])
-                   .cross(m.vertices[size_t(t[2])] - m.vertices[size_t(t[0])])
-                   .norm();
-  return a;
-}
 
 std::string g3(double v) {
   char b[32];
@@ -60,7 +52,7 @@ Inputs inputsOf(const TriMesh& outer, double volume_mm3, double alpha_deg, doubl
   outer.bounds(lo, hi);
   Inputs in;
   in.size = *hi - *lo;
-  in.area = surfaceArea(outer);
+  in.area = outer.area();
   in.volume = volume_mm3;
   in.alpha = alpha_deg;
   in.shell = shell_mm;

@@ -47,15 +47,6 @@ struct Part {
   bool from_level_set = false;
 };
 
-double area(const TriMesh& m) {
-  double a = 0;
-  for (const auto& t : m.triangles)
-    a += 0.5 * (m.vertices[size_t(t[1])] - m.vertices[size_t(t[0])])
-                   .cross(m.vertices[size_t(t[2])] - m.vertices[size_t(t[0])])
-                   .norm();
-  return a;
-}
-
 // The triangles `ids` of `m` as a mesh of their own (vertices in order of first use).
 TriMesh subMesh(const TriMesh& m, const std::vector<int32_t>& ids) {
   TriMesh out;
@@ -172,7 +163,7 @@ RepairResult repairPass(const TriMesh& input, const RepairOptions& o, const RunC
 
   // 2. Pieces: holes closed, zero-volume sheets dropped.
   const MeshTopology wt = sound_topology ? topo : analyzeTopology(work);
-  const double total_area = area(work);
+  const double total_area = work.area();
   std::vector<Part> parts;
   size_t open_edges = 0, open_holes = 0;
   double open_extent = 0.0;
@@ -203,7 +194,7 @@ RepairResult repairPass(const TriMesh& input, const RepairOptions& o, const RunC
         // left to the next pass, repairMesh.)
         const size_t left = analyzeTopology(p.mesh).boundary_edges;
         if (failed > 0 || left > 0) {
-          if (area(p.mesh) <= o.max_dropped_area_fraction * total_area) {
+          if (p.mesh.area() <= o.max_dropped_area_fraction * total_area) {
             ++dropped_open;
             ++r.dropped_pieces;
             continue;
@@ -218,7 +209,7 @@ RepairResult repairPass(const TriMesh& input, const RepairOptions& o, const RunC
     p.volume = meshMoments(p.mesh).v;
     p.mesh.bounds(&p.lo, &p.hi);
     // A sheet: thinner on average than a hundredth of a voxel (fins, doubled patches).
-    const double a = area(p.mesh);
+    const double a = p.mesh.area();
     if (!(std::abs(p.volume) > 0.01 * voxel * a)) {
       ++r.dropped_pieces;
       continue;
