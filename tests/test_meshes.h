@@ -1,10 +1,12 @@
 // Meshes built in code for tests (closed, outward oriented, world mm).
 #pragma once
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <utility>
+#include <vector>
 
 #include "sfcarve/core/mesh.h"
 
@@ -113,6 +115,69 @@ TriMesh withScanDefects(const TriMesh& m, Opened opened, unsigned missing_one_in
     out.triangles.push_back({t[0], t[1], int32_t(out.vertices.size() - 1)});
   }
   return out;
+}
+
+// The union of filled cubes of edge `size` mm on a grid (cell (i,j,k) is the cube at
+// size * (i,j,k)), as one closed, outward-oriented mesh: the faces between a filled and an
+// empty cell, corners shared. Cells that touch only along an edge or at a corner would make
+// the surface non-manifold there: the caller avoids them.
+inline TriMesh makeCubeFigure(const std::vector<std::array<int, 3>>& cells, double size) {
+  std::map<std::array<int, 3>, bool> filled;
+  for (const auto& c : cells) filled[c] = true;
+  TriMesh m;
+  std::map<std::array<int, 3>, int32_t> corner;
+  auto vertex = [&](std::array<int, 3> p) {
+    const auto it = corner.find(p);
+    if (it != corner.end()) return it->second;
+    m.vertices.emplace_back(size * p[0], size * p[1], size * p[2]);
+    return corner[p] = int32_t(m.vertices.size() - 1);
+  };
+  for (const auto& [c, unused] : filled) {
+    (void)unused;
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        std::array<int, 3> n = c;
+        n[size_t(axis)] += side ? 1 : -1;
+        if (filled.count(n)) continue;
+        // The face's corners, counter-clockwise seen from outside.
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        std::array<int, 3> q[4];
+        for (int k = 0; k < 4; ++k) {
+          q[k] = c;
+          q[k][size_t(axis)] += side;
+        }
+        q[1][size_t(u)] += 1;
+        q[2][size_t(u)] += 1;
+        q[2][size_t(v)] += 1;
+        q[3][size_t(v)] += 1;
+        int32_t id[4];
+        for (int k = 0; k < 4; ++k) id[k] = vertex(q[k]);
+        if (side) {
+          m.triangles.push_back({id[0], id[1], id[2]});
+          m.triangles.push_back({id[0], id[2], id[3]});
+        } else {
+          m.triangles.push_back({id[0], id[2], id[1]});
+          m.triangles.push_back({id[0], id[3], id[2]});
+        }
+      }
+  }
+  return m;
+}
+
+// A three-legged stool of 4 mm cubes: a plate 60 x 60 x 8 mm on three legs 8 x 8 x 8 mm, two
+// at the corners (0, 0) and (52, 0) mm, one at the middle of the far side (26..34, 52..60) mm;
+// the feet at z = 0.
+inline TriMesh makeStool() {
+  std::vector<std::array<int, 3>> cells;
+  for (int i = 0; i < 15; ++i)
+    for (int j = 0; j < 15; ++j)
+      for (int k = 2; k < 4; ++k) cells.push_back({i, j, k});
+  const int legs[3][2] = {{0, 0}, {13, 0}, {6, 13}};
+  for (const auto& l : legs)
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) cells.push_back({l[0] + i, l[1] + j, k});
+  return makeCubeFigure(cells, 4.0);
 }
 
 // Writes a mesh as OBJ (1-based faces, 17 significant digits).

@@ -26,7 +26,7 @@ int runCarve(int argc, char** argv, RunContext& run) {
   ModelFlags f;
   CarveOptions co;
   GoalFlags gf;
-  std::string in, outdir, format = "stl";
+  std::string in, outdir, format = "stl", orient = "none";
   bool no_refine = false;
   PrintFlags pf;
   BaseCutSearchOptions bs;
@@ -40,6 +40,7 @@ int runCarve(int argc, char** argv, RunContext& run) {
       ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
+      ("orient", po::value(&orient)->default_value("none"), "the pose it is carved and printed in: none (as given) | settle (turned onto the face of its convex hull it comes to rest on when put down as given; stand goal); the outputs are in that pose, the report's `orient` gives the rotation")
       ("first-layer-height", numberValue(&co.first_layer_height_mm, 0.35), "first layer height of the print, mm: the ground contact is the section at half of it above the lowest point (as PrusaSlicer slices its first layer)")
       ("contact-eps", po::value(&co.contact_eps_mm), "height of the contact section above the lowest point, mm (default: half the first layer height)")
       ("max-base-cut", numberValue(&bs.max_cut_mm, 3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
@@ -61,6 +62,13 @@ int runCarve(int argc, char** argv, RunContext& run) {
     throw Error(ErrorCode::kBadOptions, "--contact-eps must be >= 0 mm");
   co.goal = gf.make(vm);
   const bool stand = gf.name() == "stand";
+  if (orient == "settle") f.prepare.orient.mode = OrientMode::kSettle;
+  else if (orient != "none")
+    throw Error(ErrorCode::kBadOptions, "--orient must be none or settle (got '" + orient + "')");
+  if (orient != "none" && !stand)
+    throw Error(ErrorCode::kBadOptions, "--orient " + orient + " is for --goal stand: --goal " +
+                                            gf.name() + " is carved in the given orientation "
+                                            "(use --up to turn the model)");
   co.refine = !no_refine;
   parseMeshFormat(format);
   checkModelFlags(f, vm);
@@ -169,6 +177,17 @@ int runCarve(int argc, char** argv, RunContext& run) {
                 co.print.infill_fraction, co.print.perimeters, r.predicted.v, r.print_body.base.v,
                 signedMargin(r.contact.hull, r.solid_predicted.centreOfMass().head<2>()));
   std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
+  if (model.orient.mode == OrientMode::kSettle) {
+    const OrientResult& o = model.orient;
+    if (!o.rotated())
+      std::printf("orient         settle: rests as given (the centre of mass is %.3f mm inside "
+                  "its hull face)\n", o.face_margin_mm);
+    else
+      std::printf("orient         settle: %zu tips, turned %.3f deg about (%.4f, %.4f, %.4f) onto "
+                  "a hull face of %.4g mm^2, the centre of mass %.3f mm inside it\n",
+                  o.steps.size(), o.angle_deg, o.axis.x(), o.axis.y(), o.axis.z(),
+                  o.face.area_mm2, o.face_margin_mm);
+  }
   if (model.base_cut_applied)
     std::printf("base cut       %.4g mm (plane z %.4g mm): removed %.6g mm^3, cap %.6g mm^2, %zu loops\n",
                 model.base_cut.depth_mm, toInputFrame(model.base_cut.plane_z, model.origin_mm.z()),

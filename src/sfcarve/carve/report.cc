@@ -78,6 +78,35 @@ nlohmann::ordered_json printModelJson(const CarveOptions& opt, const CarveResult
 
 }  // namespace
 
+nlohmann::ordered_json orientJson(const OrientResult& o, const Eigen::Vector3d& origin) {
+  using J = nlohmann::ordered_json;
+  J j;
+  j["mode"] = orientModeName(o.mode);
+  j["frame"] = "settled = rotation (input - pivot_mm) + pivot_mm; every position of this "
+               "report and the outputs are in the settled frame (rotation transposed undoes it)";
+  j["pivot_mm"] = vec(origin);
+  J rows = J::array();
+  for (int i = 0; i < 3; ++i) rows.push_back(vec(Eigen::Vector3d(o.rotation.row(i).transpose())));
+  j["rotation"] = rows;
+  j["axis"] = vec(o.axis);
+  j["angle_deg"] = o.angle_deg;
+  if (o.has_face)
+    j["resting_face"] = {{"normal_input_frame", vec(o.face.normal)},
+                         {"centroid_input_frame_mm", vec(toInputFrame(o.face.centroid, origin))},
+                         {"area_mm2", o.face.area_mm2},
+                         {"hull_vertices", o.face.vertices},
+                         {"tilt_deg", o.face.tilt_deg},
+                         {"com_margin_mm", o.face_margin_mm}};
+  j["solid_com_mm"] = vec(toInputFrame(o.com_mm, origin));
+  J tips = J::array();
+  for (const TipStep& t : o.steps)
+    tips.push_back({{"pivot", t.pivot}, {"point_mm", vec(toInputFrame(t.pivot_point, origin))},
+                    {"axis", vec(t.axis)}, {"angle_deg", t.angle_deg}});
+  if (o.mode == OrientMode::kSettle) j["tips"] = tips;
+  j["hull"] = {{"vertices", o.hull_vertices}, {"faces", o.hull_faces}};
+  return j;
+}
+
 std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt, const CarveResult& r,
                             const std::string& input_path, bool timings) {
   using J = nlohmann::ordered_json;
@@ -88,6 +117,7 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
   j["goal"] = opt.goal->name();
   j["units"] = "mm";
   if (!o.isZero()) j["recentred_by_mm"] = vec(o);
+  if (model.orient.mode != OrientMode::kNone) j["orient"] = orientJson(model.orient, o);
   const auto& g = model.lattice.grid->geom;
   j["lattice"] = {{"cell_mm", g.edge_mm}, {"alpha_deg", g.alpha_deg}, {"delta_mm", g.delta()},
                   {"voxel_mm", model.shell.voxel_mm}, {"cells", model.lattice.grid->size()},

@@ -1,6 +1,7 @@
 // The outputs of `sfcarve carve` (carve.h): the JSON report and the three files written
 // together (printable mesh, .vdb of grids, report).
 #pragma once
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "sfcarve/carve/carve.h"
@@ -20,6 +21,11 @@ CarveOutputs writeCarveOutputs(const std::string& dir, const std::string& name,
                                const PrepareResult& model, const CarveResult& result,
                                const std::string& mesh_format, const std::string& report_json,
                                const RunContext& run = RunContext());
+
+// The report's "orient" object (orient.h): mode, the rotation (matrix rows, axis, angle), its
+// pivot (the model frame's origin in the input frame), the resting face, the tips. Positions
+// shifted by origin_mm (model frame -> input frame).
+nlohmann::ordered_json orientJson(const OrientResult& orient, const Eigen::Vector3d& origin_mm);
 
 // The JSON report (deterministic key order). `timings` false leaves out wall-clock fields
 // (used by determinism tests).

@@ -1,13 +1,13 @@
 # The model to carve: read, repair, cut, estimate, shell level set and lattice classification.
-sfcarve_module(SOURCES shell.cc prepare.cc estimate.cc repair.cc repair_cgal.cc
+sfcarve_module(SOURCES shell.cc prepare.cc estimate.cc repair.cc repair_cgal.cc orient.cc hull_cgal.cc
                DEPS sfcarve_io sfcarve_geometry sfcarve_lattice OpenVDB::openvdb TBB::tbb)
-# CGAL (header only, Debian libcgal-dev) is compiled in repair_cgal.cc alone: its exact number
-# types come from GMP and MPFR, and its interval arithmetic needs -frounding-math, which the
-# other files of the module do not get (their floating-point code stays as it was). GCC 12
-# warns "may be used uninitialized" inside CGAL's and Boost's boost::optional code once the
-# sanitizers instrument it (a known false positive of -Wmaybe-uninitialized): off for this
-# file only.
-set_source_files_properties(repair_cgal.cc PROPERTIES
+# CGAL (header only, Debian libcgal-dev) is compiled in repair_cgal.cc and hull_cgal.cc alone:
+# its exact number types come from GMP and MPFR, and its interval arithmetic needs
+# -frounding-math, which the other files of the module do not get (their floating-point code
+# stays as it was). GCC 12 warns "may be used uninitialized" inside CGAL's and Boost's
+# boost::optional code once the sanitizers instrument it (a known false positive of
+# -Wmaybe-uninitialized): off for these files only.
+set_source_files_properties(repair_cgal.cc hull_cgal.cc PROPERTIES
   COMPILE_DEFINITIONS "CGAL_USE_GMP;CGAL_USE_MPFR"
   COMPILE_OPTIONS "-frounding-math;-Wno-maybe-uninitialized")
 target_link_libraries(sfcarve_model PRIVATE gmp mpfr)

@@ -15,7 +15,7 @@ namespace sfcarve {
 
 bool PrepareOptions::IsValid(std::string* error) const {
   if (!read.IsValid(error) || !shell.IsValid(error) || !lattice.IsValid(error) ||
-      !repair.IsValid(error))
+      !repair.IsValid(error) || !orient.IsValid(error))
     return false;
   if (!(min_auto_cell_mm >= 0) || !std::isfinite(min_auto_cell_mm)) {
     if (error) *error = "minimum automatic cell must be >= 0 mm";
@@ -56,7 +56,11 @@ Eigen::Vector3d recentringOrigin(const Eigen::Vector3d& lo, const Eigen::Vector3
   return origin;
 }
 
-PrepareResult prepare(const std::string& path, const PrepareOptions& o, const RunContext& run) {
+namespace {
+
+// Read, recentre, repair, orient, cut, body moments; *mesh_ok: `outer` is closed and oriented.
+PrepareResult surface(const std::string& path, const PrepareOptions& o, const RunContext& run,
+                      bool* mesh_ok_out) {
   std::string err;
   if (!o.IsValid(&err)) throwError(ErrorCode::kBadOptions, err);
   PrepareResult r;
@@ -110,6 +114,12 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const Ru
     r.repair.mesh = TriMesh();  // one copy: `outer`
     mesh_ok = true;             // closed, oriented, shells disjoint
   }
+  if (o.orient.mode != OrientMode::kNone) {
+    // The pose (orient.h): turned about the model frame's origin, before the cut, so the cut
+    // is flat in the pose that is printed.
+    r.orient = orientModel(r.outer, o.orient, run);
+    if (r.orient.rotated()) r.outer = rotatedMesh(r.outer, r.orient.rotation);
+  }
   if (o.base_cut.depth_mm > 0) {
     // An open input gets its holes filled first, so the section loops close.
     if (!mesh_ok && analyzeTopology(r.outer).boundary_edges > 0) r.outer = fillHoles(r.outer);
@@ -124,6 +134,21 @@ PrepareResult prepare(const std::string& path, const PrepareOptions& o, const Ru
   if (!(std::abs(r.body.v) > 0) || !std::isfinite(r.body.v))
     throwError(ErrorCode::kBadInput, "'" + path + "' encloses no volume");
   r.read_seconds = since(t0);
+  *mesh_ok_out = mesh_ok;
+  return r;
+}
+
+}  // namespace
+
+PrepareResult prepareSurface(const std::string& path, const PrepareOptions& o,
+                             const RunContext& run) {
+  bool mesh_ok = false;
+  return surface(path, o, run, &mesh_ok);
+}
+
+PrepareResult prepare(const std::string& path, const PrepareOptions& o, const RunContext& run) {
+  bool mesh_ok = false;
+  PrepareResult r = surface(path, o, run, &mesh_ok);
   run.stageTime("read", r.read_seconds);
 
   r.cell_mm = o.lattice.cell_mm > 0 ? o.lattice.cell_mm

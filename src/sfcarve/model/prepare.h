@@ -11,6 +11,7 @@
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/core/moments.h"
 #include "sfcarve/core/run_context.h"
+#include "sfcarve/model/orient.h"
 #include "sfcarve/model/repair.h"
 #include "sfcarve/model/shell.h"
 
@@ -24,6 +25,7 @@ struct PrepareOptions {
   LatticeOptions lattice;  // --cell --alpha
   double target_cells = 30000;  // used when lattice.cell_mm == 0
   double min_auto_cell_mm = 0;  // the automatic cell is at least this, mm (0 = no bound)
+  OrientOptions orient;         // --orient: the pose, after the repair, before the base cut
   BaseCutOptions base_cut;      // --base-cut: cut flat at lowest z + depth first (0 = none)
   WorkLimits limits;       // --max-cells --max-voxels: refused before any allocation
   bool IsValid(std::string* error) const;
@@ -36,13 +38,16 @@ struct PrepareOptions {
 // exactly alike). origin_mm is zero for a model within
 // kRecentreVoxels voxels of the origin, so such models carve exactly as without the recentring.
 // Every figure of PrepareResult and CarveResult (carve.h) is in the model frame; the outputs
-// (report.h: mesh, .vdb transforms, JSON) add origin_mm back.
+// (report.h: mesh, .vdb transforms, JSON) add origin_mm back. With PrepareOptions::orient the
+// model frame is the settled one (orient.h): the repaired surface turned by orient.rotation
+// about the model frame's origin, and the outputs are in the settled frame.
 struct PrepareResult {
   std::string name;           // input file stem, for output names
   Eigen::Vector3d origin_mm = Eigen::Vector3d::Zero();  // input frame = model frame + this
   TriMesh outer;              // outer surface, model frame mm (the repaired input mesh)
   bool outer_rebuilt = false;
   RepairResult repair;        // what the repair stage found and did (its mesh is `outer`)
+  OrientResult orient;        // the pose (orient.h); mode kNone: as given
   Moments body;               // exact moments of `outer`
   ShellResult shell;
   LatticeResult lattice;
@@ -71,5 +76,11 @@ Eigen::Vector3d recentringOrigin(const Eigen::Vector3d& lo, const Eigen::Vector3
 // when each stage ends (RunContext::stageTime: "read", "shell", "lattice").
 PrepareResult prepare(const std::string& path, const PrepareOptions& options,
                       const RunContext& run = RunContext());
+
+// The first part of prepare() alone: read, recentre, repair, orient, base cut and the body
+// moments (`outer`, `body`, `repair`, `orient`, `base_cut`, `origin_mm`, `warnings`); no
+// level set, no lattice. The solid figures of a search (orient_search.h) need no more.
+PrepareResult prepareSurface(const std::string& path, const PrepareOptions& options,
+                             const RunContext& run = RunContext());
 
 }  // namespace sfcarve
