@@ -264,6 +264,68 @@ TEST(Orient, StoolOnTwoFeetStandsOnlyAfterSettling) {
   EXPECT_EQ(report("flat_settle", "stool.json")["orient"]["angle_deg"].get<double>(), 0.0);
 }
 
+// --orient search on the stool tilted by 10 deg onto two feet: the given pose cannot stand
+// (negative solid and idealized margins); the face of the three feet, 10 deg from down, is
+// found and chosen, its rotation undoes the tilt. With --max-tilt 5 that face is not a
+// candidate and the goal is missed (exit 3). The untilted stool stands as given: the given pose
+// is chosen and the mesh is that of --orient none, byte for byte.
+TEST(Orient, SearchFindsTheSmallestTiltThatStands) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "search";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const TriMesh stool = testing::makeStool();
+  const Eigen::Matrix3d tilt(Eigen::AngleAxisd(rad(10), Eigen::Vector3d::UnitX()));
+  testing::writeObjFile(dir / "stool.obj", stool);
+  testing::writeObjFile(dir / "tilted.obj", turned(stool, tilt));
+  const std::string common = " --cell 2 --max-base-cut 0.5";
+  const auto carve = [&](const std::string& in, const std::string& out, const std::string& flags) {
+    return testing::runSfcarve("carve " + (dir / in).string() + " -o " + (dir / out).string() +
+                                   common + " " + flags, dir);
+  };
+  auto r = carve("tilted.obj", "search", "--orient search");
+  ASSERT_EQ(r.code, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(testing::slurpFile(dir / "search" / "tilted.json"));
+  const auto& s = j["orient_search"];
+  const auto& given = s["candidates"][0];
+  EXPECT_TRUE(given["given"].get<bool>());
+  EXPECT_LT(given["solid_margin_mm"].get<double>(), 0.0);
+  EXPECT_LT(given["idealized_margin_mm"].get<double>(), 1.0);
+  const auto& chosen = s["candidates"][s["chosen"].get<size_t>()];
+  EXPECT_NEAR(chosen["tilt_deg"].get<double>(), 10.0, 1e-4);
+  EXPECT_TRUE(chosen["reaches"].get<bool>());
+  EXPECT_GE(chosen["carved_margin_mm"].get<double>(), 1.0);
+  for (const auto& c : s["candidates"])  // by tilt, none beyond the maximum
+    EXPECT_LE(c["tilt_deg"].get<double>(), 15.0);
+  EXPECT_EQ(j["orient"]["mode"], "search");
+  Eigen::Matrix3d rot;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) rot(i, k) = j["orient"]["rotation"][size_t(i)][size_t(k)].get<double>();
+  EXPECT_NEAR((rot * tilt - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-5);
+  EXPECT_GE(j["support_margin_mm"].get<double>(), 1.0);
+
+  r = carve("tilted.obj", "narrow", "--orient search --max-tilt 5");
+  EXPECT_EQ(r.code, 3) << r.err;
+  j = nlohmann::json::parse(testing::slurpFile(dir / "narrow" / "tilted.json"));
+  EXPECT_EQ(j["orient_search"]["candidates"].size(), 1u);  // the given pose alone
+  EXPECT_LT(j["support_margin_mm"].get<double>(), 0.0);
+
+  ASSERT_EQ(carve("stool.obj", "flat_none", "").code, 0);
+  r = carve("stool.obj", "flat_search", "--orient search");
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = nlohmann::json::parse(testing::slurpFile(dir / "flat_search" / "stool.json"));
+  EXPECT_EQ(j["orient_search"]["chosen"].get<int>(), 0);
+  EXPECT_EQ(testing::slurpFile(dir / "flat_none" / "stool.stl"),
+            testing::slurpFile(dir / "flat_search" / "stool.stl"));
+
+  r = carve("stool.obj", "refused", "--max-tilt 5");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--max-tilt is an option of --orient search"), std::string::npos) << r.err;
+  r = carve("stool.obj", "refused", "--orient search --max-tilt 90");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--max-tilt must be in [0, 90)"), std::string::npos) << r.err;
+}
+
 // --orient is the stand goal's: the other goals refuse it in one line (exit 2), as they do a
 // value it does not know; --orient none is accepted with every goal.
 TEST(Orient, OtherGoalsRefuseOrient) {
@@ -271,12 +333,14 @@ TEST(Orient, OtherGoalsRefuseOrient) {
   const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "refuse";
   fs::create_directories(dir);
   const std::string in = std::string(SFCARVE_SOURCE_DIR) + "/vdb_samples/top_bump.obj -o " + (dir / "out").string();
-  for (const char* goal : {"spin", "yoyo --axis x", "float"}) {
-    const auto r = testing::runSfcarve("carve " + in + " --goal " + goal + " --orient settle", dir);
-    EXPECT_EQ(r.code, 2) << goal;
-    EXPECT_NE(r.err.find("--orient settle is for --goal stand"), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  }
+  for (const char* goal : {"spin", "yoyo --axis x", "float"})
+    for (const char* orient : {"settle", "search"}) {
+      const auto r = testing::runSfcarve("carve " + in + " --goal " + goal + " --orient " + orient, dir);
+      EXPECT_EQ(r.code, 2) << goal;
+      EXPECT_NE(r.err.find("--orient " + std::string(orient) + " is for --goal stand"), std::string::npos)
+          << r.err;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    }
   const auto bad = testing::runSfcarve("carve " + in + " --orient sideways", dir);
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--orient must be"), std::string::npos) << bad.err;

@@ -54,6 +54,7 @@ constexpr OptionFlag kOptionFlags[] = {
     {"VoidMeshOptions::adaptivity", "--adaptivity"},
     {"BaseCutOptions::depth_mm", "--base-cut"},
     {"BaseCutSearchOptions::max_cut_mm", "--max-base-cut"},
+    {"OrientSearchOptions::max_tilt_deg", "--max-tilt"},
     {"VerifyOptions::min_margin_mm", "--min-margin"},
     {"GcodeOptions::filament_diameter_mm", "--filament-diameter"},
     {"GcodeOptions::default_width_mm", "--line-width"},

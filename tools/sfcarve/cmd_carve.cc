@@ -14,6 +14,7 @@
 #include "sfcarve/core/atomic_file.h"
 #include "sfcarve/carve/base_cut_search.h"
 #include "sfcarve/carve/carve.h"
+#include "sfcarve/carve/orient_search.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/core/format_text.h"
 #include "sfcarve/io/mesh_io.h"
@@ -30,6 +31,7 @@ int runCarve(int argc, char** argv, RunContext& run) {
   bool no_refine = false;
   PrintFlags pf;
   BaseCutSearchOptions bs;
+  OrientSearchOptions os;
   po::options_description main(
       std::string("usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
                   "Carves support-free voids so the printed model stands (or spins). Writes\n"
@@ -40,7 +42,8 @@ int runCarve(int argc, char** argv, RunContext& run) {
       ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
-      ("orient", po::value(&orient)->default_value("none"), "the pose it is carved and printed in: none (as given) | settle (turned onto the face of its convex hull it comes to rest on when put down as given; stand goal); the outputs are in that pose, the report's `orient` gives the rotation")
+      ("orient", po::value(&orient)->default_value("none"), "the pose it is carved and printed in (stand goal): none (as given) | settle (turned onto the face of its convex hull it comes to rest on when put down as given) | search (the given pose or a hull face within --max-tilt of down: the smallest tilt that stands); the outputs are in that pose, the report's `orient` gives the rotation")
+      ("max-tilt", numberValue(&os.max_tilt_deg, 15.0), "--orient search: the hull faces whose outward normal is within this of straight down are tried, degrees")
       ("first-layer-height", numberValue(&co.first_layer_height_mm, 0.35), "first layer height of the print, mm: the ground contact is the section at half of it above the lowest point (as PrusaSlicer slices its first layer)")
       ("contact-eps", po::value(&co.contact_eps_mm), "height of the contact section above the lowest point, mm (default: half the first layer height)")
       ("max-base-cut", numberValue(&bs.max_cut_mm, 3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
@@ -63,8 +66,11 @@ int runCarve(int argc, char** argv, RunContext& run) {
   co.goal = gf.make(vm);
   const bool stand = gf.name() == "stand";
   if (orient == "settle") f.prepare.orient.mode = OrientMode::kSettle;
-  else if (orient != "none")
-    throw Error(ErrorCode::kBadOptions, "--orient must be none or settle (got '" + orient + "')");
+  else if (orient != "none" && orient != "search")
+    throw Error(ErrorCode::kBadOptions,
+                "--orient must be none, settle or search (got '" + orient + "')");
+  if (orient != "search" && vm.count("max-tilt") && !vm["max-tilt"].defaulted())
+    throw Error(ErrorCode::kBadOptions, "--max-tilt is an option of --orient search");
   if (orient != "none" && !stand)
     throw Error(ErrorCode::kBadOptions, "--orient " + orient + " is for --goal stand: --goal " +
                                             gf.name() + " is carved in the given orientation "
@@ -75,7 +81,7 @@ int runCarve(int argc, char** argv, RunContext& run) {
   co.print = resolvePrintSettings(pf, vm);
   adaptToPrint(co.print, co.t_min_mm, f.prepare.lattice.alpha_deg, vm, &f.prepare, &co.print_notes);
   std::string err;
-  if (!bs.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (!bs.IsValid(&err) || !os.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
   if (f.base_cut_auto && !stand)
     throw Error(ErrorCode::kBadOptions, "--base-cut auto is for --goal stand");
   co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -92,7 +98,16 @@ int runCarve(int argc, char** argv, RunContext& run) {
   PrepareResult model;
   CarveResult r;
   std::optional<BaseCutSearchResult> search, hint;
-  if (f.base_cut_auto) {
+  std::optional<OrientSearchResult> posed;
+  if (orient == "search") {
+    // The pose first (a tilt keeps the model whole), then a base cut in it if still needed.
+    posed = searchOrientation(in, f.prepare, co, os, &model, &r, run);
+    f.prepare.orient = OrientOptions{OrientMode::kRotation,
+                                     posed->candidates[size_t(posed->chosen)].rotation};
+    if (f.base_cut_auto && !r.goal_reached)
+      search = searchBaseCut(in, f.prepare, co, bs, &model, &r, run);
+    for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
+  } else if (f.base_cut_auto) {
     search = searchBaseCut(in, f.prepare, co, bs, &model, &r, run);
     for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
   } else {
@@ -136,10 +151,15 @@ int runCarve(int argc, char** argv, RunContext& run) {
     }
   }
   std::string report = carveReportJson(model, co, r, in);
-  if (search || hint) {
+  if (search || hint || posed) {
     auto j = nlohmann::ordered_json::parse(report);
-    j[search ? "base_cut_search" : "base_cut_hint"] =
-        nlohmann::ordered_json::parse(baseCutSearchJson(search ? *search : *hint, bs));
+    if (search || hint)
+      j[search ? "base_cut_search" : "base_cut_hint"] =
+          nlohmann::ordered_json::parse(baseCutSearchJson(search ? *search : *hint, bs));
+    if (posed) {
+      j["orient"]["mode"] = "search";
+      j["orient_search"] = nlohmann::ordered_json::parse(orientSearchJson(*posed, os));
+    }
     report = j.dump(2) + "\n";
   }
   CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report, run);
@@ -177,6 +197,26 @@ int runCarve(int argc, char** argv, RunContext& run) {
                 co.print.infill_fraction, co.print.perimeters, r.predicted.v, r.print_body.base.v,
                 signedMargin(r.contact.hull, r.solid_predicted.centreOfMass().head<2>()));
   std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
+  if (posed) {
+    size_t solved = 0, carved = 0;
+    for (const OrientCandidate& c : posed->candidates) {
+      solved += c.idealized_margin_mm.has_value();
+      carved += c.carved_margin_mm.has_value();
+    }
+    std::printf("orient search  %zu poses (the given one and the hull faces within %.3g deg of "
+                "down): %zu solved, %zu carved\n",
+                posed->candidates.size(), os.max_tilt_deg, solved, carved);
+    for (size_t i = 0; i < posed->candidates.size(); ++i) {
+      const OrientCandidate& c = posed->candidates[i];
+      if (!c.idealized_margin_mm && !c.carved_margin_mm) continue;  // solid margin only
+      const auto mm = [](const std::optional<double>& v) {
+        return v ? formatText("%.3f", *v) : std::string("-");
+      };
+      std::printf("orient try     tilt %6.3f deg: solid %.3f, idealized %s, carved %s mm%s\n",
+                  c.tilt_deg, c.solid_margin_mm, mm(c.idealized_margin_mm).c_str(),
+                  mm(c.carved_margin_mm).c_str(), int(i) == posed->chosen ? " (chosen)" : "");
+    }
+  }
   if (model.orient.mode == OrientMode::kSettle) {
     const OrientResult& o = model.orient;
     if (!o.rotated())

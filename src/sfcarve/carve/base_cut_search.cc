@@ -35,15 +35,8 @@ double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, const ContactOp
   return signedMargin(cr.hull, meshMoments(c.mesh).centreOfMass().head<2>());
 }
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-// Margin after the first continuous solve on the model cut at depth (every cell free); -inf
-// when nothing is left to carve at that depth.
-double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOptions& co,
-                       double depth, const RunContext& run) {
-  po.base_cut.depth_mm = depth;
+double idealizedMargin(const std::string& path, const PrepareOptions& po, const CarveOptions& co,
+                       const RunContext& run) {
   PrepareResult m;
   try {
     m = prepare(path, po, run);
@@ -67,6 +60,17 @@ double idealizedMargin(const std::string& path, PrepareOptions po, const CarveOp
   const SolveResult sr = solveContinuous(in, so, run);
   const Moments left = m.body - voidMoments(sr.structure);
   return signedMargin(c.hull, left.centreOfMass().head<2>());
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The model cut at `depth` (idealizedMargin).
+double idealizedMarginAt(const std::string& path, PrepareOptions po, const CarveOptions& co,
+                         double depth, const RunContext& run) {
+  po.base_cut.depth_mm = depth;
+  return idealizedMargin(path, po, co, run);
 }
 
 // The stand goal's required margin: the search is for the stand goal only.
@@ -114,14 +118,14 @@ BaseCutSearchResult boundBaseCut(const std::string& path, const PrepareOptions& 
   }
   // 2. Idealized bisection on (0, hi]: hi is the solid depth (or the maximum).
   double hi = r.solid_depth_mm ? *r.solid_depth_mm : o.max_cut_mm;
-  const double m_hi = idealizedMargin(path, po, co, hi, run);
+  const double m_hi = idealizedMarginAt(path, po, co, hi, run);
   say(run, "idealized", hi, m_hi);
   r.trials.push_back({hi, "idealized", m_hi, m_hi >= need});
   if (m_hi >= need) {
     double lo = 0.0;
     while (hi - lo > 2 * o.step_mm) {
       const double mid = 0.5 * (lo + hi);
-      const double m = idealizedMargin(path, po, co, mid, run);
+      const double m = idealizedMarginAt(path, po, co, mid, run);
       say(run, "idealized", mid, m);
       r.trials.push_back({mid, "idealized", m, m >= need});
       (m >= need ? hi : lo) = mid;

@@ -48,6 +48,12 @@ struct BaseCutSearchResult {
 // (CarveOptions::contactOptions()).
 double solidMarginAfterCut(const TriMesh& mesh, double depth_mm, const ContactOptions& contact);
 
+// The idealized margin of prepare(path, prepare_options): the margin after the first
+// continuous solve (every cell free, CarveOptions' goal, solver and contact rule), about the
+// best any carving of that lattice can do; -infinity when nothing is left to carve.
+double idealizedMargin(const std::string& path, const PrepareOptions& prepare_options,
+                       const CarveOptions& carve_options, const RunContext& run = RunContext());
+
 // The bounds only (no full carve): the solid scan on `mesh` (the prepared, uncut outer mesh)
 // and the idealized bisection (prepare(path) with the cut + one solve per depth). Used for
 // the hint when a stand goal is not reached.
