@@ -81,7 +81,8 @@ TEST(Orient, TiltedBoxFallsBackOrOverItsEdge) {
     const TriMesh box = turned(testing::makeBox({0, 0, 0}, {k.a, 30, k.c}), tilt);
     const OrientResult r = settle(box, comOf(box));
     const bool back = std::tan(rad(k.beta_deg)) < k.a / k.c;
-    const Eigen::Vector3d face = tilt * (back ? Eigen::Vector3d(0, 0, -1) : Eigen::Vector3d(1, 0, 0));
+    const Eigen::Vector3d face =
+        tilt * (back ? Eigen::Vector3d(0, 0, -1) : Eigen::Vector3d(1, 0, 0));
     expectDown(r, face);
     ASSERT_EQ(r.steps.size(), 1u);
     EXPECT_EQ(r.steps[0].pivot, "edge");
@@ -101,10 +102,11 @@ TEST(Orient, ObtuseWedgeTipsOffItsBase) {
   for (double y : {0.0, w})
     for (const auto& q : p) m.vertices.emplace_back(q.x(), y, q.y());
   // Vertices 0-2 at y = 0, 3-5 at y = w; the triangle P0 P1 P2 is counter-clockwise in xz.
-  m.triangles = {{0, 1, 2}, {3, 5, 4}, {0, 3, 4}, {0, 4, 1}, {1, 4, 5}, {1, 5, 2}, {2, 5, 3}, {2, 3, 0}};
+  m.triangles = {{0, 1, 2}, {3, 5, 4}, {0, 3, 4}, {0, 4, 1},
+                 {1, 4, 5}, {1, 5, 2}, {2, 5, 3}, {2, 3, 0}};
   ASSERT_GT(meshMoments(m).v, 0.0);  // outward oriented
   const Eigen::Vector2d e = (p[2] - p[0]).normalized();
-  Eigen::Vector3d n(e.y(), 0, -e.x());  // perpendicular to P0 P2 in xz
+  Eigen::Vector3d n(e.y(), 0, -e.x());                            // perpendicular to P0 P2 in xz
   if (n.dot(Eigen::Vector3d(p[1].x(), 0, p[1].y())) > 0) n = -n;  // away from P1
   const OrientResult r = settle(m, comOf(m));
   expectDown(r, n);
@@ -156,9 +158,9 @@ TEST(Orient, StoolOnTwoFeetFallsBackOntoThree) {
 }
 
 TEST(Orient, RotationOntoGroundIsTheSmallestTilt) {
-  for (const Eigen::Vector3d& n : {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, 0),
-                                  Eigen::Vector3d(0.3, -0.4, 0.5).normalized(),
-                                  Eigen::Vector3d(0, 0, 1)}) {
+  for (const Eigen::Vector3d& n :
+       {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, 0),
+        Eigen::Vector3d(0.3, -0.4, 0.5).normalized(), Eigen::Vector3d(0, 0, 1)}) {
     const Eigen::Matrix3d r = rotationOntoGround(n);
     EXPECT_NEAR((r * n - Eigen::Vector3d(0, 0, -1)).norm(), 0.0, 1e-12);
     EXPECT_NEAR((r.transpose() * r - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
@@ -196,8 +198,8 @@ TEST(Orient, PrepareTurnsTheSurfaceBeforeTheLevelSet) {
   const fs::path flat = dir / "stool.obj", tilted = dir / "stool_tilted.obj";
   const TriMesh stool = testing::makeStool();
   testing::writeObjFile(flat, stool);
-  testing::writeObjFile(tilted, turned(stool, Eigen::Matrix3d(Eigen::AngleAxisd(
-                                                  rad(15), Eigen::Vector3d::UnitX()))));
+  testing::writeObjFile(
+      tilted, turned(stool, Eigen::Matrix3d(Eigen::AngleAxisd(rad(15), Eigen::Vector3d::UnitX()))));
   PrepareOptions po;
   po.lattice.cell_mm = 2;
   const PrepareResult none = prepareSurface(flat.string(), po);
@@ -219,7 +221,8 @@ TEST(Orient, PrepareTurnsTheSurfaceBeforeTheLevelSet) {
 // the near feet, far from the centre of mass, so no carving stands it (exit 3, negative
 // margin); settled it stands on three feet, the report gives the rotation that undoes the
 // tilt, and the written mesh is in the settled frame (verify --stand passes on it). The stool
-// as built rests as given: settling writes the same mesh bytes as --orient none.
+// as built rests as given: settling writes the same mesh bytes as --orient none (the next
+// test).
 TEST(Orient, StoolOnTwoFeetStandsOnlyAfterSettling) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "cli";
@@ -227,17 +230,21 @@ TEST(Orient, StoolOnTwoFeetStandsOnlyAfterSettling) {
   fs::create_directories(dir);
   const TriMesh stool = testing::makeStool();
   testing::writeObjFile(dir / "stool.obj", stool);
-  testing::writeObjFile(dir / "tilted.obj",
-                        turned(stool, Eigen::Matrix3d(Eigen::AngleAxisd(rad(15), Eigen::Vector3d::UnitX()))));
+  testing::writeObjFile(
+      dir / "tilted.obj",
+      turned(stool, Eigen::Matrix3d(Eigen::AngleAxisd(rad(15), Eigen::Vector3d::UnitX()))));
   const std::string common = " --cell 2 --max-base-cut 0.5";
   const auto report = [&](const char* out, const char* name) {
     return nlohmann::json::parse(testing::slurpFile(dir / out / name));
   };
-  auto r = testing::runSfcarve("carve " + (dir / "tilted.obj").string() + " -o " + (dir / "none").string() + common, dir);
+  auto r = testing::runSfcarve(
+      "carve " + (dir / "tilted.obj").string() + " -o " + (dir / "none").string() + common, dir);
   EXPECT_EQ(r.code, 3) << r.err;
   EXPECT_LT(report("none", "tilted.json")["support_margin_mm"].get<double>(), 0.0);
   EXPECT_FALSE(report("none", "tilted.json").contains("orient"));
-  r = testing::runSfcarve("carve " + (dir / "tilted.obj").string() + " -o " + (dir / "settle").string() + common + " --orient settle", dir);
+  r = testing::runSfcarve("carve " + (dir / "tilted.obj").string() + " -o " +
+                              (dir / "settle").string() + common + " --orient settle",
+                          dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = report("settle", "tilted.json");
   EXPECT_GE(j["support_margin_mm"].get<double>(), 1.0);
@@ -248,40 +255,55 @@ TEST(Orient, StoolOnTwoFeetStandsOnlyAfterSettling) {
   const Eigen::Matrix3d tilt(Eigen::AngleAxisd(rad(15), Eigen::Vector3d::UnitX()));
   Eigen::Matrix3d rot;
   for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) rot(i, k) = j["orient"]["rotation"][size_t(i)][size_t(k)].get<double>();
+    for (int k = 0; k < 3; ++k)
+      rot(i, k) = j["orient"]["rotation"][size_t(i)][size_t(k)].get<double>();
   EXPECT_NEAR((rot * tilt - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-5);
   // The three feet (the support polygon spans the stool, 60 x 60 mm) carry it.
   EXPECT_GT(j["contact"]["area_mm2"].get<double>(), 1000.0);
-  r = testing::runSfcarve("verify " + (dir / "settle" / "tilted.stl").string() + " --stand --min-margin 1", dir);
+  r = testing::runSfcarve(
+      "verify " + (dir / "settle" / "tilted.stl").string() + " --stand --min-margin 1", dir);
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("stands"), std::string::npos) << r.out;
-  // Resting as given: untouched.
-  r = testing::runSfcarve("carve " + (dir / "stool.obj").string() + " -o " + (dir / "flat_none").string() + common, dir);
+}
+
+TEST(Orient, StoolAtRestIsNotTurned) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "rest";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  testing::writeObjFile(dir / "stool.obj", testing::makeStool());
+  const std::string common = " --cell 2 --max-base-cut 0.5";
+  const auto report = [&](const char* out, const char* name) {
+    return nlohmann::json::parse(testing::slurpFile(dir / out / name));
+  };
+  auto r = testing::runSfcarve(
+      "carve " + (dir / "stool.obj").string() + " -o " + (dir / "flat_none").string() + common,
+      dir);
   ASSERT_EQ(r.code, 0) << r.err;
-  r = testing::runSfcarve("carve " + (dir / "stool.obj").string() + " -o " + (dir / "flat_settle").string() + common + " --orient settle", dir);
+  r = testing::runSfcarve("carve " + (dir / "stool.obj").string() + " -o " +
+                              (dir / "flat_settle").string() + common + " --orient settle",
+                          dir);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(testing::slurpFile(dir / "flat_none" / "stool.stl"), testing::slurpFile(dir / "flat_settle" / "stool.stl"));
+  EXPECT_EQ(testing::slurpFile(dir / "flat_none" / "stool.stl"),
+            testing::slurpFile(dir / "flat_settle" / "stool.stl"));
   EXPECT_EQ(report("flat_settle", "stool.json")["orient"]["angle_deg"].get<double>(), 0.0);
 }
 
 // --orient search on the stool tilted by 10 deg onto two feet: the given pose cannot stand
 // (negative solid and idealized margins); the face of the three feet, 10 deg from down, is
 // found and chosen, its rotation undoes the tilt. With --max-tilt 5 that face is not a
-// candidate and the goal is missed (exit 3). The untilted stool stands as given: the given pose
-// is chosen and the mesh is that of --orient none, byte for byte.
+// candidate and the goal is missed (exit 3).
 TEST(Orient, SearchFindsTheSmallestTiltThatStands) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "search";
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const TriMesh stool = testing::makeStool();
   const Eigen::Matrix3d tilt(Eigen::AngleAxisd(rad(10), Eigen::Vector3d::UnitX()));
-  testing::writeObjFile(dir / "stool.obj", stool);
-  testing::writeObjFile(dir / "tilted.obj", turned(stool, tilt));
+  testing::writeObjFile(dir / "tilted.obj", turned(testing::makeStool(), tilt));
   const std::string common = " --cell 2 --max-base-cut 0.5";
   const auto carve = [&](const std::string& in, const std::string& out, const std::string& flags) {
-    return testing::runSfcarve("carve " + (dir / in).string() + " -o " + (dir / out).string() +
-                                   common + " " + flags, dir);
+    return testing::runSfcarve(
+        "carve " + (dir / in).string() + " -o " + (dir / out).string() + common + " " + flags, dir);
   };
   auto r = carve("tilted.obj", "search", "--orient search");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -300,7 +322,8 @@ TEST(Orient, SearchFindsTheSmallestTiltThatStands) {
   EXPECT_EQ(j["orient"]["mode"], "search");
   Eigen::Matrix3d rot;
   for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) rot(i, k) = j["orient"]["rotation"][size_t(i)][size_t(k)].get<double>();
+    for (int k = 0; k < 3; ++k)
+      rot(i, k) = j["orient"]["rotation"][size_t(i)][size_t(k)].get<double>();
   EXPECT_NEAR((rot * tilt - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-5);
   EXPECT_GE(j["support_margin_mm"].get<double>(), 1.0);
 
@@ -309,11 +332,26 @@ TEST(Orient, SearchFindsTheSmallestTiltThatStands) {
   j = nlohmann::json::parse(testing::slurpFile(dir / "narrow" / "tilted.json"));
   EXPECT_EQ(j["orient_search"]["candidates"].size(), 1u);  // the given pose alone
   EXPECT_LT(j["support_margin_mm"].get<double>(), 0.0);
+}
 
+// The untilted stool stands as given: the search chooses the given pose and writes the mesh of
+// --orient none, byte for byte. --max-tilt belongs to the search and has a range.
+TEST(Orient, SearchKeepsAModelThatStandsUntilted) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "search_flat";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  testing::writeObjFile(dir / "stool.obj", testing::makeStool());
+  const auto carve = [&](const std::string& in, const std::string& out, const std::string& flags) {
+    return testing::runSfcarve("carve " + (dir / in).string() + " -o " + (dir / out).string() +
+                                   " --cell 2 --max-base-cut 0.5 " + flags,
+                               dir);
+  };
   ASSERT_EQ(carve("stool.obj", "flat_none", "").code, 0);
-  r = carve("stool.obj", "flat_search", "--orient search");
+  auto r = carve("stool.obj", "flat_search", "--orient search");
   ASSERT_EQ(r.code, 0) << r.err;
-  j = nlohmann::json::parse(testing::slurpFile(dir / "flat_search" / "stool.json"));
+  const nlohmann::json j =
+      nlohmann::json::parse(testing::slurpFile(dir / "flat_search" / "stool.json"));
   EXPECT_EQ(j["orient_search"]["chosen"].get<int>(), 0);
   EXPECT_EQ(testing::slurpFile(dir / "flat_none" / "stool.stl"),
             testing::slurpFile(dir / "flat_search" / "stool.stl"));
@@ -332,15 +370,24 @@ TEST(Orient, OtherGoalsRefuseOrient) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "refuse";
   fs::create_directories(dir);
-  const std::string in = std::string(SFCARVE_SOURCE_DIR) + "/vdb_samples/top_bump.obj -o " + (dir / "out").string();
+  const std::string in =
+      std::string(SFCARVE_SOURCE_DIR) + "/vdb_samples/top_bump.obj -o " + (dir / "out").string();
   for (const char* goal : {"spin", "yoyo --axis x", "float"})
     for (const char* orient : {"settle", "search"}) {
-      const auto r = testing::runSfcarve("carve " + in + " --goal " + goal + " --orient " + orient, dir);
+      const auto r =
+          testing::runSfcarve("carve " + in + " --goal " + goal + " --orient " + orient, dir);
       EXPECT_EQ(r.code, 2) << goal;
-      EXPECT_NE(r.err.find("--orient " + std::string(orient) + " is for --goal stand"), std::string::npos)
+      EXPECT_NE(r.err.find("--orient " + std::string(orient) + " is for --goal stand"),
+                std::string::npos)
           << r.err;
       EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     }
+  // --orient none passes the goal's check (the run stops at the next one).
+  const auto none =
+      testing::runSfcarve("carve " + in + " --goal spin --orient none --max-base-cut 0", dir);
+  EXPECT_EQ(none.code, 2);
+  EXPECT_NE(none.err.find("--max-base-cut"), std::string::npos) << none.err;
+  EXPECT_EQ(none.err.find("--orient"), std::string::npos) << none.err;
   const auto bad = testing::runSfcarve("carve " + in + " --orient sideways", dir);
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--orient must be"), std::string::npos) << bad.err;

@@ -100,12 +100,12 @@ int runCarve(int argc, char** argv, RunContext& run) {
   std::optional<BaseCutSearchResult> search, hint;
   std::optional<OrientSearchResult> posed;
   if (orient == "search") {
-    // The pose first (a tilt keeps the model whole), then a base cut in it if still needed.
-    posed = searchOrientation(in, f.prepare, co, os, &model, &r, run);
+    // The pose first (a tilt keeps the model whole), then a base cut (orient_search.h).
+    posed = f.base_cut_auto
+                ? searchOrientationThenBaseCut(in, f.prepare, co, os, bs, &model, &r, &search, run)
+                : searchOrientation(in, f.prepare, co, os, &model, &r, run);
     f.prepare.orient = OrientOptions{OrientMode::kRotation,
                                      posed->candidates[size_t(posed->chosen)].rotation};
-    if (f.base_cut_auto && !r.goal_reached)
-      search = searchBaseCut(in, f.prepare, co, bs, &model, &r, run);
     for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
   } else if (f.base_cut_auto) {
     search = searchBaseCut(in, f.prepare, co, bs, &model, &r, run);

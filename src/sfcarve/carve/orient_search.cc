@@ -107,8 +107,9 @@ OrientSearchResult searchOrientation(const std::string& path, const PrepareOptio
   for (auto& c : cands) {
     run.throwIfCancelled();
     rotationAxisAngle(c.rotation, &c.axis, &c.tilt_deg);
-    c.solid_margin_mm = solidMargin(c.face < 0 ? surface.outer : rotatedMesh(surface.outer, c.rotation),
-                                    po.base_cut.depth_mm, co.contactOptions());
+    c.solid_margin_mm =
+        solidMargin(c.face < 0 ? surface.outer : rotatedMesh(surface.outer, c.rotation),
+                    po.base_cut.depth_mm, co.contactOptions());
   }
   // 2. Idealized margins: the given pose, then the best solid margins (ties: the smaller tilt),
   // the latter only when the given pose does not reach with its carve (step 3).
@@ -190,6 +191,35 @@ OrientSearchResult searchOrientation(const std::string& path, const PrepareOptio
   return r;
 }
 
+OrientSearchResult searchOrientationThenBaseCut(
+    const std::string& path, const PrepareOptions& po, const CarveOptions& co,
+    const OrientSearchOptions& o, const BaseCutSearchOptions& bs, PrepareResult* model,
+    CarveResult* result, std::optional<BaseCutSearchResult>* cut, const RunContext& run) {
+  PrepareOptions uncut = po;
+  uncut.base_cut.depth_mm = 0;
+  OrientSearchResult r = searchOrientation(path, uncut, co, o, model, result, run);
+  cut->reset();
+  if (result->goal_reached) return r;
+  const auto t0 = Clock::now();
+  const int tilted = r.chosen;
+  *cut = searchBaseCut(path, inPose(uncut, r.candidates[0]), co, bs, model, result, run);
+  r.chosen = 0;
+  if (!result->goal_reached && tilted > 0) {
+    PrepareResult m;
+    CarveResult c;
+    BaseCutSearchResult s =
+        searchBaseCut(path, inPose(uncut, r.candidates[size_t(tilted)]), co, bs, &m, &c, run);
+    if (c.goal_reached || c.margin_mm > result->margin_mm) {
+      *model = std::move(m);
+      *result = std::move(c);
+      *cut = std::move(s);
+      r.chosen = tilted;
+    }
+  }
+  r.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  return r;
+}
+
 std::string orientSearchJson(const OrientSearchResult& r, const OrientSearchOptions& o) {
   using J = nlohmann::ordered_json;
   auto vec = [](const Eigen::Vector3d& v) { return J::array({v.x(), v.y(), v.z()}); };
@@ -201,16 +231,16 @@ std::string orientSearchJson(const OrientSearchResult& r, const OrientSearchOpti
   j["chosen"] = r.chosen;
   J cs = J::array();
   for (const auto& c : r.candidates)
-    cs.push_back({{"given", c.face < 0},
-                  {"tilt_deg", c.tilt_deg},
-                  {"axis", vec(c.axis)},
-                  {"face_normal_input_frame", vec(c.normal)},
-                  {"face_area_mm2", c.face_area_mm2},
-                  {"solid_margin_mm", num(c.solid_margin_mm)},
-                  {"idealized_margin_mm",
-                   c.idealized_margin_mm ? num(*c.idealized_margin_mm) : J(nullptr)},
-                  {"carved_margin_mm", opt(c.carved_margin_mm)},
-                  {"reaches", c.reaches}});
+    cs.push_back(
+        {{"given", c.face < 0},
+         {"tilt_deg", c.tilt_deg},
+         {"axis", vec(c.axis)},
+         {"face_normal_input_frame", vec(c.normal)},
+         {"face_area_mm2", c.face_area_mm2},
+         {"solid_margin_mm", num(c.solid_margin_mm)},
+         {"idealized_margin_mm", c.idealized_margin_mm ? num(*c.idealized_margin_mm) : J(nullptr)},
+         {"carved_margin_mm", opt(c.carved_margin_mm)},
+         {"reaches", c.reaches}});
   j["candidates"] = cs;
   return j.dump();
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "sfcarve/carve/base_cut_search.h"
 #include "sfcarve/carve/carve.h"
 #include "sfcarve/model/prepare.h"
 
@@ -33,10 +34,10 @@ struct OrientCandidate {
   double tilt_deg = 0.0;                                   // its angle
   Eigen::Vector3d normal = -Eigen::Vector3d::UnitZ();      // the face's outward normal, model frame
   double face_area_mm2 = 0.0;
-  double solid_margin_mm = 0.0;                  // the uncarved model in this pose, mm
-  std::optional<double> idealized_margin_mm;     // when solved
-  std::optional<double> carved_margin_mm;        // when carved
-  bool reaches = false;                          // carved, and the goal is reached
+  double solid_margin_mm = 0.0;               // the uncarved model in this pose, mm
+  std::optional<double> idealized_margin_mm;  // when solved
+  std::optional<double> carved_margin_mm;     // when carved
+  bool reaches = false;                       // carved, and the goal is reached
 };
 
 struct OrientSearchResult {
@@ -52,14 +53,27 @@ struct OrientSearchResult {
 // Otherwise the candidates with the best solid margins are solved (max_idealized solves in
 // all), and the promising ones (idealized or solid margin reaching) are carved by tilt, at
 // most max_carves, stopping at the first that reaches; when none does and a candidate stands
-// uncarved, the one of least tilt of those is carved too (it stands). The result is the first carve that reaches (the smallest tilt
-// among those carved), else the best carved margin; with nothing promising, the candidate of
-// best idealized margin is carved. On return *model and *result hold the chosen carve (its
-// PrepareResult::orient has mode kRotation). Stand goal only (Error kBadOptions otherwise).
+// uncarved, the one of least tilt of those is carved too (it stands). The result is the first carve
+// that reaches (the smallest tilt among those carved), else the best carved margin; with nothing
+// promising, the candidate of best idealized margin is carved. On return *model and *result hold
+// the chosen carve (its PrepareResult::orient has mode kRotation). Stand goal only (Error
+// kBadOptions otherwise).
 OrientSearchResult searchOrientation(const std::string& path, const PrepareOptions& prepare_options,
                                      const CarveOptions& carve_options,
                                      const OrientSearchOptions& options, PrepareResult* model,
                                      CarveResult* result, const RunContext& run = RunContext());
+
+// --orient search with --base-cut auto: searchOrientation() without a cut first (a tilt keeps
+// the whole model); when no pose reaches, searchBaseCut() in the given pose (what
+// --base-cut auto alone does, so adding the search never does worse), and when no cut reaches
+// there either, in the pose searchOrientation() chose; the better carve is kept. The result's
+// `chosen` is the pose of the kept carve; *cut the base-cut search that made it (empty when
+// a pose reached uncut).
+OrientSearchResult searchOrientationThenBaseCut(
+    const std::string& path, const PrepareOptions& prepare_options,
+    const CarveOptions& carve_options, const OrientSearchOptions& options,
+    const BaseCutSearchOptions& cut_options, PrepareResult* model, CarveResult* result,
+    std::optional<BaseCutSearchResult>* cut, const RunContext& run = RunContext());
 
 // {"max_tilt_deg", "hull_faces", "chosen", "candidates": [{tilt_deg, axis, face_normal,
 // face_area_mm2, solid_margin_mm, idealized_margin_mm, carved_margin_mm (null if not done),

@@ -82,8 +82,9 @@ nlohmann::ordered_json orientJson(const OrientResult& o, const Eigen::Vector3d& 
   using J = nlohmann::ordered_json;
   J j;
   j["mode"] = orientModeName(o.mode);
-  j["frame"] = "settled = rotation (input - pivot_mm) + pivot_mm; every position of this "
-               "report and the outputs are in the settled frame (rotation transposed undoes it)";
+  j["frame"] =
+      "settled = rotation (input - pivot_mm) + pivot_mm; every position of this "
+      "report and the outputs are in the settled frame (rotation transposed undoes it)";
   j["pivot_mm"] = vec(origin);
   J rows = J::array();
   for (int i = 0; i < 3; ++i) rows.push_back(vec(Eigen::Vector3d(o.rotation.row(i).transpose())));
@@ -100,8 +101,10 @@ nlohmann::ordered_json orientJson(const OrientResult& o, const Eigen::Vector3d& 
   j["solid_com_mm"] = vec(toInputFrame(o.com_mm, origin));
   J tips = J::array();
   for (const TipStep& t : o.steps)
-    tips.push_back({{"pivot", t.pivot}, {"point_mm", vec(toInputFrame(t.pivot_point, origin))},
-                    {"axis", vec(t.axis)}, {"angle_deg", t.angle_deg}});
+    tips.push_back({{"pivot", t.pivot},
+                    {"point_mm", vec(toInputFrame(t.pivot_point, origin))},
+                    {"axis", vec(t.axis)},
+                    {"angle_deg", t.angle_deg}});
   if (o.mode == OrientMode::kSettle) j["tips"] = tips;
   j["hull"] = {{"vertices", o.hull_vertices}, {"faces", o.hull_faces}};
   return j;

@@ -17,9 +17,12 @@ namespace sfcarve {
 
 const char* orientModeName(OrientMode mode) {
   switch (mode) {
-    case OrientMode::kNone: return "none";
-    case OrientMode::kSettle: return "settle";
-    case OrientMode::kRotation: return "rotation";
+    case OrientMode::kNone:
+      return "none";
+    case OrientMode::kSettle:
+      return "settle";
+    case OrientMode::kRotation:
+      return "rotation";
   }
   return "none";
 }
@@ -73,7 +76,8 @@ Faces mergeFaces(const detail::Hull3& h) {
     }
   Faces out;
   std::vector<int32_t> face_of(nt, -1);
-  std::vector<Eigen::Vector3d> area(nt, Eigen::Vector3d::Zero()), moment(nt, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Vector3d> area(nt, Eigen::Vector3d::Zero()),
+      moment(nt, Eigen::Vector3d::Zero());
   std::vector<double> twice(nt, 0.0);  // per face: twice its area
   for (size_t t = 0; t < nt; ++t) {
     const int32_t root = uf.find(int32_t(t));
@@ -98,7 +102,8 @@ Faces mergeFaces(const detail::Hull3& h) {
     HullFace& face = out.faces[f];
     face.normal = area[f].normalized();
     face.area_mm2 = 0.5 * twice[f];
-    face.centroid = twice[f] > 0 ? Eigen::Vector3d(moment[f] / twice[f]) : h.vertices[size_t(ids[0])];
+    face.centroid =
+        twice[f] > 0 ? Eigen::Vector3d(moment[f] / twice[f]) : h.vertices[size_t(ids[0])];
     face.vertices = ids.size();
     face.tilt_deg = degrees(std::acos(std::clamp(-face.normal.z(), -1.0, 1.0)));
   }
@@ -114,7 +119,8 @@ Hull hullOf(const TriMesh& mesh) {
   Hull r;
   r.h = detail::convexHull3(mesh.vertices);
   if (r.h.triangles.empty())
-    throwError(ErrorCode::kBadInput, "the model is flat: its points span no volume, so it has no face to stand on");
+    throwError(ErrorCode::kBadInput,
+               "the model is flat: its points span no volume, so it has no face to stand on");
   r.f = mergeFaces(r.h);
   return r;
 }
@@ -137,15 +143,14 @@ size_t downFace(const Faces& f, const Eigen::Matrix3d& rotation) {
 double faceMargin(const Hull& hull, size_t i, const Eigen::Matrix3d& rotation,
                   const Eigen::Vector3d& com) {
   std::vector<Eigen::Vector2d> pts;
-  for (int32_t v : hull.f.ids[i])
-    pts.push_back((rotation * hull.h.vertices[size_t(v)]).head<2>());
+  for (int32_t v : hull.f.ids[i]) pts.push_back((rotation * hull.h.vertices[size_t(v)]).head<2>());
   return signedMargin(convexHull(pts), (rotation * com).head<2>());
 }
 
 // The closest point of the convex polygon `poly` (CCW; 1 or 2 points allowed) to q, and
 // whether it lies inside an edge (else at a vertex).
-Eigen::Vector2d closestOnPolygon(const std::vector<Eigen::Vector2d>& poly,
-                                 const Eigen::Vector2d& q, bool* on_edge) {
+Eigen::Vector2d closestOnPolygon(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& q,
+                                 bool* on_edge) {
   *on_edge = false;
   if (poly.size() == 1) return poly[0];
   Eigen::Vector2d best = poly[0];
@@ -274,7 +279,8 @@ OrientResult settle(const TriMesh& mesh, const Eigen::Vector3d& com_mm, const Ru
       }
     }
     if (!std::isfinite(theta) || !(theta > 0))
-      throwError(ErrorCode::kBadInput, "the model cannot be settled: no hull point lies beyond its support");
+      throwError(ErrorCode::kBadInput,
+                 "the model cannot be settled: no hull point lies beyond its support");
     const Eigen::Vector3d axis(-h.y(), h.x(), 0.0);  // z x h: +h goes down
     const Eigen::Matrix3d step = Eigen::AngleAxisd(theta, axis).toRotationMatrix();
     for (auto& p : pts) p = pivot + step * (p - pivot);

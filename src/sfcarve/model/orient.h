@@ -38,9 +38,9 @@ struct OrientOptions {
 // normals differ by less than kHullFaceMergeRad). Model frame before any rotation, mm.
 struct HullFace {
   Eigen::Vector3d normal = -Eigen::Vector3d::UnitZ();  // outward unit normal
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();   // area centroid of the face, mm
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // area centroid of the face, mm
   double area_mm2 = 0.0;
-  size_t vertices = 0;   // hull vertices on the face
+  size_t vertices = 0;    // hull vertices on the face
   double tilt_deg = 0.0;  // angle between `normal` and -z: the tilt that puts it down
 };
 constexpr double kHullFaceMergeRad = 1e-5;
@@ -63,9 +63,9 @@ void rotationAxisAngle(const Eigen::Matrix3d& rotation, Eigen::Vector3d* axis, d
 // One tip of the settling: about the support edge or vertex, by the angle at which the next
 // hull vertex touches the ground. Axis and pivot in the pose before this tip.
 struct TipStep {
-  std::string pivot;  // "edge" | "vertex"
+  std::string pivot;                                      // "edge" | "vertex"
   Eigen::Vector3d pivot_point = Eigen::Vector3d::Zero();  // on the ground, mm
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();       // horizontal unit axis
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();        // horizontal unit axis
   double angle_deg = 0.0;
 };
 
@@ -82,7 +82,7 @@ struct OrientResult {
   // face polygon (positive: the solid rests on the face), mm.
   double face_margin_mm = 0.0;
   Eigen::Vector3d com_mm = Eigen::Vector3d::Zero();  // the solid's centre of mass (settled)
-  std::vector<TipStep> steps;  // kSettle: the tips, in order
+  std::vector<TipStep> steps;                        // kSettle: the tips, in order
   size_t hull_vertices = 0, hull_faces = 0;
   double seconds = 0.0;
   bool rotated() const { return rotation != Eigen::Matrix3d::Identity(); }
