@@ -157,6 +157,28 @@ TEST(Orient, StoolOnTwoFeetFallsBackOntoThree) {
   EXPECT_GT(restMargin(m, r.rotation), 5.0);
 }
 
+// A lumpy, scan-like blob put down in several poses: wherever it comes to rest, the centre of
+// mass lies over the hull of its lowest points (brute force), it is no higher above the ground
+// than when put down (each tip lowers it), and the reported face margin is positive.
+TEST(Orient, LumpyBlobComesToRestLower) {
+  const TriMesh blob = testing::makeLumpyBlob(3);
+  const auto height = [](const TriMesh& m) {
+    double low = 1e300;
+    for (const auto& v : m.vertices) low = std::min(low, v.z());
+    return comOf(m).z() - low;
+  };
+  for (const double deg : {0.0, 35.0, 80.0, 130.0}) {
+    SCOPED_TRACE(deg);
+    const Eigen::Matrix3d pose(Eigen::AngleAxisd(rad(deg), Eigen::Vector3d(1, 2, 0.5).normalized()));
+    const TriMesh m = turned(blob, pose);
+    const OrientResult r = settle(m, comOf(m));
+    EXPECT_GT(restMargin(m, r.rotation), -1e-4);
+    EXPECT_GT(r.face_margin_mm, 0.0);
+    EXPECT_LE(height(turned(m, r.rotation)), height(m) + 1e-9);
+    EXPECT_NEAR(r.axis.z(), 0.0, 1e-12);
+  }
+}
+
 TEST(Orient, RotationOntoGroundIsTheSmallestTilt) {
   for (const Eigen::Vector3d& n :
        {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, 0),

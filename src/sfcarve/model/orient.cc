@@ -236,10 +236,12 @@ OrientResult settle(const TriMesh& mesh, const Eigen::Vector3d& com_mm, const Ru
   std::vector<Eigen::Vector3d> pts = hull.h.vertices;
   Eigen::Vector3d c = com_mm;
   Eigen::Matrix3d turned = Eigen::Matrix3d::Identity();  // the tips so far, composed
-  constexpr int kMaxTips = 1000;  // each tip lowers the centre of mass; a bound for safety
+  // Each tip lowers the centre of mass, so the tipping ends; a bound for safety (a finely
+  // tessellated round model takes a tip per facet it rolls over).
+  constexpr int kMaxTips = 100000;
   for (int tip = 0;; ++tip) {
     if (tip == kMaxTips)
-      throwError(ErrorCode::kInternal, "internal error: settling did not come to rest");
+      throwError(ErrorCode::kBadInput, "the model did not come to rest within 100000 tips");
     run.throwIfCancelled();
     double ground = std::numeric_limits<double>::infinity();
     for (const auto& p : pts) ground = std::min(ground, p.z());
