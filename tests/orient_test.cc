@@ -169,7 +169,8 @@ TEST(Orient, LumpyBlobComesToRestLower) {
   };
   for (const double deg : {0.0, 35.0, 80.0, 130.0}) {
     SCOPED_TRACE(deg);
-    const Eigen::Matrix3d pose(Eigen::AngleAxisd(rad(deg), Eigen::Vector3d(1, 2, 0.5).normalized()));
+    const Eigen::Matrix3d pose(
+        Eigen::AngleAxisd(rad(deg), Eigen::Vector3d(1, 2, 0.5).normalized()));
     const TriMesh m = turned(blob, pose);
     const OrientResult r = settle(m, comOf(m));
     EXPECT_GT(restMargin(m, r.rotation), -1e-4);
@@ -309,6 +310,28 @@ TEST(Orient, StoolAtRestIsNotTurned) {
   EXPECT_EQ(testing::slurpFile(dir / "flat_none" / "stool.stl"),
             testing::slurpFile(dir / "flat_settle" / "stool.stl"));
   EXPECT_EQ(report("flat_settle", "stool.json")["orient"]["angle_deg"].get<double>(), 0.0);
+}
+
+// The base cut comes after the pose: the tilted stool settled and cut 1 mm above its lowest
+// point loses the bottom of its three feet, a cap of 3 x 8 x 8 mm^2 (cut before settling, the
+// plane would clip two slivers off the near feet's edges).
+TEST(Orient, SettledModelIsCutFlatInItsPose) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "cut";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  testing::writeObjFile(dir / "tilted.obj",
+                        turned(testing::makeStool(), Eigen::Matrix3d(Eigen::AngleAxisd(
+                                                         rad(15), Eigen::Vector3d::UnitX()))));
+  const auto r =
+      testing::runSfcarve("carve " + (dir / "tilted.obj").string() + " -o " +
+                              (dir / "out").string() + " --cell 2 --orient settle --base-cut 1",
+                          dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(testing::slurpFile(dir / "out" / "tilted.json"));
+  EXPECT_NEAR(j["base_cut"]["cap_area_mm2"].get<double>(), 3 * 64.0, 0.01);
+  EXPECT_EQ(j["base_cut"]["cap_loops"].get<int>(), 3);
+  EXPECT_NEAR(j["base_cut"]["removed_volume_mm3"].get<double>(), 3 * 64.0, 0.01);
 }
 
 // --orient search on the stool tilted by 10 deg onto two feet: the given pose cannot stand
