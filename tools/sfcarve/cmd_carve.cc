@@ -223,9 +223,9 @@ int runCarve(int argc, char** argv, RunContext& run) {
       std::printf("orient         settle: rests as given (the centre of mass is %.3f mm inside "
                   "its hull face)\n", o.face_margin_mm);
     else
-      std::printf("orient         settle: %zu tips, turned %.3f deg about (%.4f, %.4f, %.4f) onto "
-                  "a hull face of %.4g mm^2, the centre of mass %.3f mm inside it\n",
-                  o.steps.size(), o.angle_deg, o.axis.x(), o.axis.y(), o.axis.z(),
+      std::printf("orient         settle: %zu tip%s, turned %.3f deg about (%.4f, %.4f, %.4f) "
+                  "onto a hull face of %.4g mm^2, the centre of mass %.3f mm inside it\n",
+                  o.steps.size(), o.steps.size() == 1 ? "" : "s", o.angle_deg, o.axis.x(), o.axis.y(), o.axis.z(),
                   o.face.area_mm2, o.face_margin_mm);
   }
   if (model.base_cut_applied)
