@@ -379,6 +379,54 @@ TEST(Orient, SearchFindsTheSmallestTiltThatStands) {
   EXPECT_LT(j["support_margin_mm"].get<double>(), 0.0);
 }
 
+// A rocker: a prism along y (20 mm) whose cross-section has two bottom faces meeting at the
+// lowest edge, tilted 8 deg (left) and 14 deg (right) from down, under a top that is lower on
+// the left. As given it touches along the edge: the contact section at 0.175 mm is a strip
+// 0.175 / tan 8 + 0.175 / tan 14 = 1.947 mm wide, so no carve gets the centre of mass 1 mm
+// inside it (at most half the width). The 14 deg face stands uncarved with a wide margin, the
+// 8 deg face only after carving: the search writes the smaller tilt, 8 deg, not the larger
+// margin.
+TEST(Orient, SearchPrefersTheSmallerTiltToTheLargerMargin) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "sfcarve_orient_test" / "rocker";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::vector<Eigen::Vector2d> p = {
+      {-40, 40 * std::tan(rad(8))}, {0, 0}, {40, 40 * std::tan(rad(14))}, {40, 30}, {-40, 20}};
+  TriMesh m;  // counter-clockwise in (x, z): the y = 0 cap faces -y
+  const int n = int(p.size()), w = 20;
+  for (int y : {0, w})
+    for (const auto& q : p) m.vertices.emplace_back(q.x(), y, q.y());
+  for (int i = 1; i + 1 < n; ++i) {
+    m.triangles.push_back({0, i, i + 1});
+    m.triangles.push_back({n, n + i + 1, n + i});
+  }
+  for (int i = 0; i < n; ++i) {
+    const int j = (i + 1) % n;
+    m.triangles.push_back({i, n + j, j});
+    m.triangles.push_back({i, n + i, n + j});
+  }
+  ASSERT_GT(meshMoments(m).v, 0.0);
+  testing::writeObjFile(dir / "rocker.obj", m);
+  const auto r = testing::runSfcarve("carve " + (dir / "rocker.obj").string() + " -o " +
+                                         (dir / "out").string() + " --cell 2 --orient search",
+                                     dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(testing::slurpFile(dir / "out" / "rocker.json"));
+  const auto& c = j["orient_search"]["candidates"];
+  ASSERT_EQ(c.size(), 3u);  // the given pose and the two bottom faces
+  const double half_strip = 0.5 * (0.175 / std::tan(rad(8)) + 0.175 / std::tan(rad(14)));
+  EXPECT_LE(c[0]["idealized_margin_mm"].get<double>(), half_strip + 1e-3);
+  EXPECT_NEAR(c[1]["tilt_deg"].get<double>(), 8.0, 1e-6);
+  EXPECT_NEAR(c[2]["tilt_deg"].get<double>(), 14.0, 1e-6);
+  EXPECT_GE(c[2]["solid_margin_mm"].get<double>(), 1.0);  // 14 deg stands uncarved
+  EXPECT_LT(c[1]["solid_margin_mm"].get<double>(), 1.0);  // 8 deg does not
+  EXPECT_EQ(j["orient_search"]["chosen"].get<int>(), 1);
+  EXPECT_TRUE(c[1]["reaches"].get<bool>());
+  EXPECT_TRUE(c[2]["carved_margin_mm"].is_null());  // not carved: a smaller tilt reached
+  EXPECT_GE(j["support_margin_mm"].get<double>(), 1.0);
+}
+
 // The untilted stool stands as given: the search chooses the given pose and writes the mesh of
 // --orient none, byte for byte. --max-tilt belongs to the search and has a range.
 TEST(Orient, SearchKeepsAModelThatStandsUntilted) {
