@@ -180,6 +180,31 @@ TEST(Orient, LumpyBlobComesToRestLower) {
   }
 }
 
+// A regular octahedron stood on a vertex, its centre of mass exactly above it: balanced, it
+// falls to the side of least tip, towards an equatorial vertex (45 deg), is then balanced over
+// an edge and falls onto one of the four lower faces, whose normals are (+-1, +-1, -1) / sqrt 3:
+// a tilt of acos(1 / sqrt 3) = 54.74 deg.
+TEST(Orient, OctahedronBalancedOnAVertexFallsOntoAFace) {
+  TriMesh m;
+  m.vertices = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int top : {4, 5})
+    for (const auto& e : std::vector<std::array<int, 2>>{{0, 2}, {2, 1}, {1, 3}, {3, 0}})
+      m.triangles.push_back(top == 4 ? std::array<int32_t, 3>{e[0], e[1], top}
+                                     : std::array<int32_t, 3>{e[1], e[0], top});
+  for (auto& v : m.vertices) v *= 10.0;
+  ASSERT_GT(meshMoments(m).v, 0.0);
+  const OrientResult r = settle(m, comOf(m));
+  ASSERT_EQ(r.steps.size(), 2u);
+  EXPECT_EQ(r.steps[0].pivot, "vertex");
+  EXPECT_NEAR(r.steps[0].angle_deg, 45.0, 1e-9);
+  EXPECT_EQ(r.steps[1].pivot, "edge");
+  EXPECT_NEAR(std::abs(r.face.normal.x()), 1 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(std::abs(r.face.normal.y()), 1 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(r.face.normal.z(), -1 / std::sqrt(3.0), 1e-9);
+  EXPECT_NEAR(r.angle_deg, std::acos(1 / std::sqrt(3.0)) * 180 / kPi, 1e-9);
+  EXPECT_GT(restMargin(m, r.rotation), 0.0);
+}
+
 TEST(Orient, RotationOntoGroundIsTheSmallestTilt) {
   for (const Eigen::Vector3d& n :
        {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, 0),

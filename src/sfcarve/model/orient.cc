@@ -256,7 +256,8 @@ OrientResult settle(const TriMesh& mesh, const Eigen::Vector3d& com_mm, const Ru
     const Eigen::Vector3d pivot(b.x(), b.y(), ground);
     // The directions it may fall in: towards the centre of mass; balanced over the support (an
     // unstable rest), the one of least tip: across the edge either way, or from a vertex
-    // towards each hull point.
+    // towards the hull point of least elevation seen from it (the first to touch that way: any
+    // other point's angle in that direction is at least its own elevation).
     std::vector<Eigen::Vector2d> dirs;
     if ((q - b).norm() > tol) {
       dirs.push_back((q - b).normalized());
@@ -266,9 +267,14 @@ OrientResult settle(const TriMesh& mesh, const Eigen::Vector3d& com_mm, const Ru
       dirs.push_back({e.y(), -e.x()});
       on_edge = true;
     } else {
+      double least = std::numeric_limits<double>::infinity();
       for (const auto& p : pts) {
         const Eigen::Vector2d d = p.head<2>() - b;
-        if (d.norm() > tol) dirs.push_back(d.normalized());
+        const double elevation = std::atan2(p.z() - ground, d.norm());
+        if (d.norm() > tol && p.z() > ground + tol && elevation < least) {
+          least = elevation;
+          dirs.assign(1, d.normalized());
+        }
       }
     }
     double theta = std::numeric_limits<double>::infinity();
