@@ -14,6 +14,7 @@
 #include "sfcarve/core/atomic_file.h"
 #include "sfcarve/carve/base_cut_search.h"
 #include "sfcarve/carve/carve.h"
+#include "sfcarve/carve/orient_search.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/core/format_text.h"
 #include "sfcarve/io/mesh_io.h"
@@ -26,10 +27,11 @@ int runCarve(int argc, char** argv, RunContext& run) {
   ModelFlags f;
   CarveOptions co;
   GoalFlags gf;
-  std::string in, outdir, format = "stl";
+  std::string in, outdir, format = "stl", orient = "none";
   bool no_refine = false;
   PrintFlags pf;
   BaseCutSearchOptions bs;
+  OrientSearchOptions os;
   po::options_description main(
       std::string("usage: sfcarve carve IN --goal stand -o OUTDIR [options]\n\n"
                   "Carves support-free voids so the printed model stands (or spins). Writes\n"
@@ -40,6 +42,8 @@ int runCarve(int argc, char** argv, RunContext& run) {
       ("input", po::value(&in), "input model (.obj .stl .ply .off .3mf, or .vdb level set)")
       ("output,o", po::value(&outdir), "output directory (created if missing)")
       ("format", po::value(&format)->default_value("stl"), "mesh format: stl | obj | 3mf")
+      ("orient", po::value(&orient)->default_value("none"), "the pose it is carved and printed in (stand goal): none (as given) | settle (turned onto the face of its convex hull it comes to rest on when put down as given) | search (the given pose or a hull face within --max-tilt of down: the smallest tilt that stands); the outputs are in that pose, the report's `orient` gives the rotation")
+      ("max-tilt", numberValue(&os.max_tilt_deg, 15.0), "--orient search: the hull faces whose outward normal is within this of straight down are tried, degrees")
       ("contact-eps", po::value(&co.contact_eps_mm), "height of the contact section above the lowest point, mm (default: half the first layer height)")
       ("max-base-cut", numberValue(&bs.max_cut_mm, 3.0), "largest cut tried by --base-cut auto and by the hint when the goal is not reached, mm")
       ("tmin", numberValue(&co.t_min_mm, 0.25), "minimum printable wall (perpendicular), mm")
@@ -60,13 +64,23 @@ int runCarve(int argc, char** argv, RunContext& run) {
     throw Error(ErrorCode::kBadOptions, "--contact-eps must be >= 0 mm");
   co.goal = gf.make(vm);
   const bool stand = gf.name() == "stand";
+  if (orient == "settle") f.prepare.orient.mode = OrientMode::kSettle;
+  else if (orient != "none" && orient != "search")
+    throw Error(ErrorCode::kBadOptions,
+                "--orient must be none, settle or search (got '" + orient + "')");
+  if (orient != "search" && vm.count("max-tilt") && !vm["max-tilt"].defaulted())
+    throw Error(ErrorCode::kBadOptions, "--max-tilt is an option of --orient search");
+  if (orient != "none" && !stand)
+    throw Error(ErrorCode::kBadOptions, "--orient " + orient + " is for --goal stand: --goal " +
+                                            gf.name() + " is carved in the given orientation "
+                                            "(use --up to turn the model)");
   co.refine = !no_refine;
   parseMeshFormat(format);
   checkModelFlags(f, vm);
   co.print = resolvePrintSettings(pf, vm);
   adaptToPrint(co.print, co.t_min_mm, f.prepare.lattice.alpha_deg, vm, &f.prepare, &co.print_notes);
   std::string err;
-  if (!bs.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
+  if (!bs.IsValid(&err) || !os.IsValid(&err)) throw Error(ErrorCode::kBadOptions, err);
   if (f.base_cut_auto && !stand)
     throw Error(ErrorCode::kBadOptions, "--base-cut auto is for --goal stand");
   co.num_threads = f.threads > 0 ? f.threads : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -83,7 +97,16 @@ int runCarve(int argc, char** argv, RunContext& run) {
   PrepareResult model;
   CarveResult r;
   std::optional<BaseCutSearchResult> search, hint;
-  if (f.base_cut_auto) {
+  std::optional<OrientSearchResult> posed;
+  if (orient == "search") {
+    // The pose first (a tilt keeps the model whole), then a base cut (orient_search.h).
+    posed = f.base_cut_auto
+                ? searchOrientationThenBaseCut(in, f.prepare, co, os, bs, &model, &r, &search, run)
+                : searchOrientation(in, f.prepare, co, os, &model, &r, run);
+    f.prepare.orient = OrientOptions{OrientMode::kRotation,
+                                     posed->candidates[size_t(posed->chosen)].rotation};
+    for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
+  } else if (f.base_cut_auto) {
     search = searchBaseCut(in, f.prepare, co, bs, &model, &r, run);
     for (const auto& w : model.warnings) std::fprintf(stderr, "sfcarve: warning: %s\n", w.c_str());
   } else {
@@ -127,10 +150,15 @@ int runCarve(int argc, char** argv, RunContext& run) {
     }
   }
   std::string report = carveReportJson(model, co, r, in);
-  if (search || hint) {
+  if (search || hint || posed) {
     auto j = nlohmann::ordered_json::parse(report);
-    j[search ? "base_cut_search" : "base_cut_hint"] =
-        nlohmann::ordered_json::parse(baseCutSearchJson(search ? *search : *hint, bs));
+    if (search || hint)
+      j[search ? "base_cut_search" : "base_cut_hint"] =
+          nlohmann::ordered_json::parse(baseCutSearchJson(search ? *search : *hint, bs));
+    if (posed) {
+      j["orient"]["mode"] = "search";
+      j["orient_search"] = nlohmann::ordered_json::parse(orientSearchJson(*posed, os));
+    }
     report = j.dump(2) + "\n";
   }
   CarveOutputs out = writeCarveOutputs(outdir, model.name, model, r, format, report, run);
@@ -168,6 +196,37 @@ int runCarve(int argc, char** argv, RunContext& run) {
                 co.print.infill_fraction, co.print.perimeters, r.predicted.v, r.print_body.base.v,
                 signedMargin(r.contact.hull, r.solid_predicted.centreOfMass().head<2>()));
   std::printf("mesh           %zu triangles\n", r.mesh.triangles.size());
+  if (posed) {
+    size_t solved = 0, carved = 0;
+    for (const OrientCandidate& c : posed->candidates) {
+      solved += c.idealized_margin_mm.has_value();
+      carved += c.carved_margin_mm.has_value();
+    }
+    std::printf("orient search  %zu poses (the given one and the hull faces within %.3g deg of "
+                "down): %zu solved, %zu carved\n",
+                posed->candidates.size(), os.max_tilt_deg, solved, carved);
+    for (size_t i = 0; i < posed->candidates.size(); ++i) {
+      const OrientCandidate& c = posed->candidates[i];
+      if (!c.idealized_margin_mm && !c.carved_margin_mm) continue;  // solid margin only
+      const auto mm = [](const std::optional<double>& v) {
+        return v ? formatText("%.3f", *v) : std::string("-");
+      };
+      std::printf("orient try     tilt %6.3f deg: solid %.3f, idealized %s, carved %s mm%s\n",
+                  c.tilt_deg, c.solid_margin_mm, mm(c.idealized_margin_mm).c_str(),
+                  mm(c.carved_margin_mm).c_str(), int(i) == posed->chosen ? " (chosen)" : "");
+    }
+  }
+  if (model.orient.mode == OrientMode::kSettle) {
+    const OrientResult& o = model.orient;
+    if (!o.rotated())
+      std::printf("orient         settle: rests as given (the centre of mass is %.3f mm inside "
+                  "its hull face)\n", o.face_margin_mm);
+    else
+      std::printf("orient         settle: %zu tip%s, turned %.3f deg about (%.4f, %.4f, %.4f) "
+                  "onto a hull face of %.4g mm^2, the centre of mass %.3f mm inside it\n",
+                  o.steps.size(), o.steps.size() == 1 ? "" : "s", o.angle_deg, o.axis.x(), o.axis.y(), o.axis.z(),
+                  o.face.area_mm2, o.face_margin_mm);
+  }
   if (model.base_cut_applied)
     std::printf("base cut       %.4g mm (plane z %.4g mm): removed %.6g mm^3, cap %.6g mm^2, %zu loops\n",
                 model.base_cut.depth_mm, toInputFrame(model.base_cut.plane_z, model.origin_mm.z()),
