@@ -2,13 +2,19 @@
 // and at 2 threads, one table row per size (like the paper's table 1). Plain main(), not a
 // Google Benchmark: one run at 1M cells takes minutes.
 //
-//   bench_scaling [MODEL] [--quick] [--cells 5000,16000,...] [--repeat K] [--threads 1,2]
-//                 [--csv FILE] [--json FILE]
+//   bench_scaling [MODEL | --model tower,scan] [--quick] [--cells 5000,16000,...] [--repeat K]
+//                 [--threads 1,2] [--tmin-per-cell F] [--csv FILE] [--json FILE]
 //
-// MODEL defaults to vdb_samples/tower.obj. For each target cell count a --cell value (mm) is
-// computed from one calibration prepare (cells scale as cell^-3), so the real counts are close
-// to, not equal to, the targets; the table gives the real count and the --cell value, so any
-// row can be reproduced with `sfcarve carve MODEL --cell C --threads T`.
+// The shapes: by default both shipped ones, in turn: `tower` (vdb_samples/tower.obj, a smooth
+// capsule; t_min per cell 0.3233, no base cut) and `scan` (vdb_samples/scan.obj, the open,
+// bumpy, leaning scan-like capsule; t_min per cell 0.18, which is the ratio of the default
+// 0.25 mm wall to a 1.39 mm cell, so the wall rule asks for 8 void samples per cell edge; base
+// cut 1.2 mm, so it stands). `--model` takes a list of those names; a MODEL path is run alone
+// with --tmin-per-cell (default 0.3233) and no base cut. For each shape and target cell count a
+// --cell value (mm) is computed from one calibration prepare of that shape (cells scale as
+// cell^-3), so the real counts are close to, not equal to, the targets; the table gives the
+// real count and the --cell value, so any row can be reproduced with
+// `sfcarve carve MODEL [--base-cut D] --cell C --tmin T --threads N`.
 //
 // Every run (size x threads x repeat) is a fork()ed child: its peak resident memory (VmHWM of
 // the child, /proc/self/status) is that run's own, and TBB/Ceres start fresh. The child sets
@@ -27,10 +33,10 @@
 //
 // The minimum wall: `sfcarve carve` refuses a --tmin thicker than half a cell, and the default
 // (0.25 mm) is thicker than that below about 0.6 mm cells. Each run uses
-// t_min = min(0.25 mm, --tmin-per-cell x cell) (default 0.3233, which gives the default 0.25 mm
-// at the 40k-cell rung of the tower), so the thinnest wall is the same fraction of a cell on
-// every rung and the carve chooses the same number of void samples per cell; the table and the
-// CSV give the t_min of each row (`sfcarve carve MODEL --cell C --tmin T --threads N`).
+// t_min = min(0.25 mm, F x cell) (F: the shape's t_min per cell; the tower's 0.3233 gives the
+// default 0.25 mm at its 40k-cell rung), so the thinnest wall is the same fraction of a cell on
+// every rung and the wall rule asks for the same number of void samples per cell; the table
+// and the CSV give the t_min of each row.
 #include <tbb/global_control.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -76,7 +82,17 @@ struct RunRecord {
   int samples_per_cell = 0;
   double stage[kNumStages] = {};
   double peak_mb = 0.0;  // VmHWM of the child
+  double distance_mm = 0.0;  // table 2, dithered (the result)
+  double margin_mm = 0.0;    // measured on the mesh
+  double max_dev = 0.0;      // largest void vertex deviation, samples
   char error[200] = {};
+};
+
+// A shape of the ladder: the model file, its t_min per cell and its base cut.
+struct Shape {
+  std::string name, path;
+  double tmin_per_cell = 0.3233;
+  double base_cut_mm = 0.0;
 };
 
 double vmHwmMb() {
@@ -88,13 +104,15 @@ double vmHwmMb() {
 }
 
 // One run inside the child.
-RunRecord runOnce(const std::string& model_path, double cell_mm, double tmin_mm, int threads,
+RunRecord runOnce(const Shape& shape, double cell_mm, double tmin_mm, int threads,
                   const std::string& dir) {
+  const std::string& model_path = shape.path;
   RunRecord rec;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
   const auto t0 = Clock::now();
   sfcarve::PrepareOptions po;
   po.lattice.cell_mm = cell_mm;
+  po.base_cut.depth_mm = shape.base_cut_mm;
   po.shell.keep_surface = false;  // as `sfcarve carve` without a print model
   sfcarve::PrepareResult model = sfcarve::prepare(model_path, po);
   rec.stage[0] = model.read_seconds;
@@ -119,13 +137,15 @@ RunRecord runOnce(const std::string& model_path, double cell_mm, double tmin_mm,
   rec.stage[8] = since(t_out);
   rec.stage[9] = since(t0);
   rec.peak_mb = vmHwmMb();
+  rec.distance_mm = r.dithered.distance_mm;
+  rec.margin_mm = r.measured_margin_mm;
+  rec.max_dev = r.voids.max_deviation_samples;
   rec.ok = 1;
   return rec;
 }
 
 // Forks, runs runOnce in the child, returns its record.
-RunRecord runInChild(const std::string& model_path, double cell_mm, double tmin_mm,
-                     int threads) {
+RunRecord runInChild(const Shape& shape, double cell_mm, double tmin_mm, int threads) {
   int fds[2];
   if (pipe(fds) != 0) {
     std::perror("pipe");
@@ -144,7 +164,7 @@ RunRecord runInChild(const std::string& model_path, double cell_mm, double tmin_
     const std::string dir = "/dev/shm/bench_scaling." + std::to_string(getpid());
     try {
       std::filesystem::create_directories(dir);
-      rec = runOnce(model_path, cell_mm, tmin_mm, threads, dir);
+      rec = runOnce(shape, cell_mm, tmin_mm, threads, dir);
     } catch (const std::exception& e) {
       rec.ok = 0;
       std::snprintf(rec.error, sizeof rec.error, "%s", e.what());
@@ -199,30 +219,78 @@ std::vector<double> parseList(const std::string& s) {
 
 // Row of medians for one size and thread count.
 struct Row {
+  std::string model;
+  double base_cut_mm = 0.0;
   double target = 0.0, cell_mm = 0.0, tmin_mm = 0.0;
   long long cells = 0;
   int threads = 0, repeats = 0, iterations = 0, samples_per_cell = 0;
   double stage[kNumStages] = {};
   double peak_mb = 0.0;
+  double distance_mm = 0.0, margin_mm = 0.0, max_dev = 0.0;  // of the first run
   std::vector<RunRecord> runs;
 };
 
 void usage() {
   std::fprintf(stderr,
-               "usage: bench_scaling [MODEL] [--quick] [--cells N1,N2,...] [--repeat K]\n"
-               "                     [--threads 1,2] [--tmin-per-cell F] [--csv FILE]\n"
-               "                     [--json FILE]\n"
-               "  MODEL     default vdb_samples/tower.obj\n"
-               "  --tmin-per-cell  t_min = min(0.25 mm, F x cell) (default 0.3233)\n"
+               "usage: bench_scaling [MODEL | --model tower,scan] [--quick] [--cells N1,N2,...]\n"
+               "                     [--repeat K] [--threads 1,2] [--tmin-per-cell F]\n"
+               "                     [--csv FILE] [--json FILE]\n"
+               "  --model   shipped shapes, in turn (default tower,scan): tower = tower.obj,\n"
+               "            t_min per cell 0.3233; scan = scan.obj, 0.18, base cut 1.2 mm\n"
+               "  MODEL     one model file instead, no base cut\n"
+               "  --tmin-per-cell  with MODEL: t_min = min(0.25 mm, F x cell) (default 0.3233)\n"
                "  --quick   cells 5000,16000,40000 (default ladder: 5k,16k,40k,200k,1M)\n"
                "  --repeat  paired runs per size; figures are medians (default 1)\n");
+}
+
+// One calibration prepare of `shape` at the auto cell size for 16k cells, in a child (keeps the
+// parent free of TBB threads and of the memory of the calibration). False when it failed.
+bool calibrate(const Shape& shape, double* c0, long long* n0) {
+  int fds[2];
+  if (pipe(fds) != 0) return false;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    double out[2] = {0.0, 0.0};
+    try {
+      sfcarve::PrepareOptions po;
+      po.target_cells = 16000;
+      po.base_cut.depth_mm = shape.base_cut_mm;
+      const sfcarve::PrepareResult m = sfcarve::prepare(shape.path, po);
+      out[0] = m.cell_mm;
+      out[1] = double(m.lattice.grid->size());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_scaling: %s\n", e.what());
+    }
+    if (write(fds[1], out, sizeof out) != ssize_t(sizeof out)) _exit(1);
+    _exit(0);
+  }
+  close(fds[1]);
+  double in[2] = {0.0, 0.0};
+  const ssize_t got = read(fds[0], in, sizeof in);
+  close(fds[0]);
+  waitpid(pid, nullptr, 0);
+  if (got != ssize_t(sizeof in) || !(in[0] > 0) || !(in[1] > 0)) return false;
+  *c0 = in[0];
+  *n0 = static_cast<long long>(in[1]);
+  return true;
+}
+
+void printHeader() {
+  std::printf("\n%-6s %9s %7s %7s %3s %2s %3s", "model", "cells", "cell_mm", "tmin_mm", "thr", "N",
+              "it");
+  for (int s = 0; s < kNumStages; ++s) std::printf(" %9s", kStages[s]);
+  std::printf(" %8s %8s %8s\n", "peak_MB", "dist_mm", "margin");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   sfcarve::reexecWithHugePages(argv);  // as the CLI does (huge_pages.h)
-  std::string model = "vdb_samples/tower.obj", csv, json;
+  const std::vector<Shape> known = {{"tower", "vdb_samples/tower.obj", 0.3233, 0.0},
+                                    {"scan", "vdb_samples/scan.obj", 0.18, 1.2}};
+  std::vector<Shape> shapes = known;
+  std::string model_path, csv, json;
   std::vector<double> targets = {5000, 16000, 40000, 200000, 1000000};
   std::vector<double> thread_list = {1, 2};
   int repeat = 1;
@@ -243,159 +311,160 @@ int main(int argc, char** argv) {
     else if (a == "--repeat") repeat = std::max(1, std::atoi(next().c_str()));
     else if (a == "--csv") csv = next();
     else if (a == "--json") json = next();
-    else if (a == "-h" || a == "--help") {
+    else if (a == "--model") {
+      shapes.clear();
+      std::stringstream in(next());
+      std::string tok;
+      while (std::getline(in, tok, ',')) {
+        bool found = false;
+        for (const Shape& k : known)
+          if (k.name == tok) {
+            shapes.push_back(k);
+            found = true;
+          }
+        if (!found) {
+          std::fprintf(stderr, "bench_scaling: unknown --model '%s' (tower, scan)\n", tok.c_str());
+          return 2;
+        }
+      }
+    } else if (a == "-h" || a == "--help") {
       usage();
       return 0;
     } else if (!a.empty() && a[0] == '-') {
       usage();
       return 2;
     } else {
-      model = a;
+      model_path = a;
     }
   }
-  if (targets.empty() || thread_list.empty() || !(tmin_per_cell > 0)) {
+  if (!model_path.empty()) {
+    std::string name = std::filesystem::path(model_path).stem().string();
+    shapes = {{name, model_path, tmin_per_cell, 0.0}};
+  }
+  if (targets.empty() || thread_list.empty() || shapes.empty() || !(tmin_per_cell > 0)) {
     usage();
     return 2;
   }
   FLAGS_minloglevel = google::GLOG_FATAL;  // Ceres' glog lines are not part of the table
 
-  // Calibration: one prepare at the auto cell size for 16k cells, in a child (keeps the parent
-  // free of TBB threads and of the memory of the calibration).
-  double c0 = 0.0;
-  long long n0 = 0;
-  {
-    int fds[2];
-    if (pipe(fds) != 0) return 1;
-    const pid_t pid = fork();
-    if (pid == 0) {
-      close(fds[0]);
-      double out[2] = {0.0, 0.0};
-      try {
-        sfcarve::PrepareOptions po;
-        po.target_cells = 16000;
-        const sfcarve::PrepareResult m = sfcarve::prepare(model, po);
-        out[0] = m.cell_mm;
-        out[1] = double(m.lattice.grid->size());
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "bench_scaling: %s\n", e.what());
-      }
-      if (write(fds[1], out, sizeof out) != ssize_t(sizeof out)) _exit(1);
-      _exit(0);
-    }
-    close(fds[1]);
-    double in[2] = {0.0, 0.0};
-    const ssize_t got = read(fds[0], in, sizeof in);
-    close(fds[0]);
-    waitpid(pid, nullptr, 0);
-    if (got != ssize_t(sizeof in) || !(in[0] > 0) || !(in[1] > 0)) {
-      std::fprintf(stderr, "bench_scaling: calibration prepare of '%s' failed\n", model.c_str());
+  std::vector<Row> rows;
+  for (const Shape& shape : shapes) {
+    double c0 = 0.0;
+    long long n0 = 0;
+    if (!calibrate(shape, &c0, &n0)) {
+      std::fprintf(stderr, "bench_scaling: calibration prepare of '%s' failed\n",
+                   shape.path.c_str());
       return 1;
     }
-    c0 = in[0];
-    n0 = static_cast<long long>(in[1]);
-  }
-  std::printf("model %s: calibration --cell %.4g mm -> %lld cells; %zu size(s) x %zu thread "
-              "count(s) x %d repeat(s), each run a fork()ed child; malloc huge pages %s\n",
-              model.c_str(), c0, n0, targets.size(), thread_list.size(), repeat,
-              sfcarve::mallocHugePages() ? "on" : "off (SFCARVE_HUGE_PAGES=0 or not available)");
-
-  std::vector<Row> rows;
-  for (double target : targets) {
-    // cells ~ cell^-3; round to 4 significant digits so the --cell value is printable.
-    double c = c0 * std::cbrt(double(n0) / target);
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.4g", c);
-    c = std::atof(buf);
-    std::snprintf(buf, sizeof buf, "%.4g",
-                  std::min(sfcarve::CarveOptions().t_min_mm, tmin_per_cell * c));
-    const double tmin = std::atof(buf);
-    std::vector<Row> size_rows(thread_list.size());
-    for (int k = 0; k < repeat; ++k) {
-      for (size_t t = 0; t < thread_list.size(); ++t) {
-        const int threads = int(thread_list[t]);
-        const RunRecord rec = runInChild(model, c, tmin, threads);
-        if (!rec.ok) {
-          std::fprintf(stderr, "bench_scaling: --cell %g --tmin %g --threads %d failed: %s\n", c,
-                       tmin, threads, rec.error);
-          return 1;
+    std::printf("model %s (%s, base cut %g mm, t_min per cell %g): calibration --cell %.4g mm "
+                "-> %lld cells; %zu size(s) x %zu thread count(s) x %d repeat(s), each run a "
+                "fork()ed child; malloc huge pages %s\n",
+                shape.name.c_str(), shape.path.c_str(), shape.base_cut_mm, shape.tmin_per_cell,
+                c0, n0, targets.size(), thread_list.size(), repeat,
+                sfcarve::mallocHugePages() ? "on" : "off (SFCARVE_HUGE_PAGES=0 or not available)");
+    printHeader();
+    for (double target : targets) {
+      // cells ~ cell^-3; round to 4 significant digits so the --cell value is printable.
+      double c = c0 * std::cbrt(double(n0) / target);
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.4g", c);
+      c = std::atof(buf);
+      std::snprintf(buf, sizeof buf, "%.4g",
+                    std::min(sfcarve::CarveOptions().t_min_mm, shape.tmin_per_cell * c));
+      const double tmin = std::atof(buf);
+      std::vector<Row> size_rows(thread_list.size());
+      for (int k = 0; k < repeat; ++k) {
+        for (size_t t = 0; t < thread_list.size(); ++t) {
+          const int threads = int(thread_list[t]);
+          const RunRecord rec = runInChild(shape, c, tmin, threads);
+          if (!rec.ok) {
+            std::fprintf(stderr, "bench_scaling: %s --cell %g --tmin %g --threads %d failed: %s\n",
+                         shape.path.c_str(), c, tmin, threads, rec.error);
+            return 1;
+          }
+          std::fprintf(stderr,
+                       "  run: %s --cell %g --tmin %g --threads %d: %lld cells, %.2f s (voids "
+                       "%.2f, refine %.2f), %.0f MB\n",
+                       shape.name.c_str(), c, tmin, threads, rec.cells, rec.stage[kNumStages - 1],
+                       rec.stage[7], rec.stage[6], rec.peak_mb);
+          size_rows[t].runs.push_back(rec);
         }
-        std::fprintf(stderr,
-                     "  run: --cell %g --tmin %g --threads %d: %lld cells, %.2f s, %.0f MB\n", c,
-                     tmin, threads, rec.cells, rec.stage[kNumStages - 1], rec.peak_mb);
-        size_rows[t].runs.push_back(rec);
       }
-    }
-    for (size_t t = 0; t < thread_list.size(); ++t) {
-      Row& row = size_rows[t];
-      row.target = target;
-      row.cell_mm = c;
-      row.tmin_mm = tmin;
-      row.threads = int(thread_list[t]);
-      row.repeats = repeat;
-      row.cells = row.runs.front().cells;
-      row.iterations = row.runs.front().iterations;
-      row.samples_per_cell = row.runs.front().samples_per_cell;
-      for (int s = 0; s < kNumStages; ++s) {
-        std::vector<double> v;
-        for (const auto& r : row.runs) v.push_back(r.stage[s]);
-        row.stage[s] = median(v);
+      for (size_t t = 0; t < thread_list.size(); ++t) {
+        Row& row = size_rows[t];
+        row.model = shape.name;
+        row.base_cut_mm = shape.base_cut_mm;
+        row.target = target;
+        row.cell_mm = c;
+        row.tmin_mm = tmin;
+        row.threads = int(thread_list[t]);
+        row.repeats = repeat;
+        const RunRecord& r0 = row.runs.front();
+        row.cells = r0.cells;
+        row.iterations = r0.iterations;
+        row.samples_per_cell = r0.samples_per_cell;
+        row.distance_mm = r0.distance_mm;
+        row.margin_mm = r0.margin_mm;
+        row.max_dev = r0.max_dev;
+        for (int s = 0; s < kNumStages; ++s) {
+          std::vector<double> v;
+          for (const auto& r : row.runs) v.push_back(r.stage[s]);
+          row.stage[s] = median(v);
+        }
+        std::vector<double> mem;
+        for (const auto& r : row.runs) mem.push_back(r.peak_mb);
+        row.peak_mb = median(mem);
+        rows.push_back(row);
       }
-      std::vector<double> mem;
-      for (const auto& r : row.runs) mem.push_back(r.peak_mb);
-      row.peak_mb = median(mem);
-      rows.push_back(row);
+      // The table rows of this size, printed as soon as it is done.
+      for (size_t t = 0; t < thread_list.size(); ++t) {
+        const Row& row = rows[rows.size() - thread_list.size() + t];
+        std::printf("%-6s %9lld %7.4g %7.4g %3d %2d %3d", row.model.c_str(), row.cells,
+                    row.cell_mm, row.tmin_mm, row.threads, row.samples_per_cell, row.iterations);
+        for (int s = 0; s < kNumStages; ++s) std::printf(" %9.3f", row.stage[s]);
+        std::printf(" %8.0f %8.4f %8.4f\n", row.peak_mb, row.distance_mm, row.margin_mm);
+      }
+      if (thread_list.size() > 1) {
+        const Row& a = rows[rows.size() - thread_list.size()];
+        const Row& b = rows.back();
+        std::printf("%-6s %9s %7s %7s %3s %2s %3s", "", "", "speedup", "", "", "", "");
+        for (int s = 0; s < kNumStages; ++s)
+          std::printf(" %8.2fx", b.stage[s] > 0 ? a.stage[s] / b.stage[s] : 0.0);
+        std::printf("\n");
+      }
+      std::fflush(stdout);
     }
-    // The table rows of this size, printed as soon as it is done.
-    if (rows.size() == thread_list.size()) {
-      std::printf("\n%9s %7s %7s %3s %2s %3s", "cells", "cell_mm", "tmin_mm", "thr", "N", "it");
-      for (int s = 0; s < kNumStages; ++s) std::printf(" %9s", kStages[s]);
-      std::printf(" %8s\n", "peak_MB");
-    }
-    for (size_t t = 0; t < thread_list.size(); ++t) {
-      const Row& row = rows[rows.size() - thread_list.size() + t];
-      std::printf("%9lld %7.4g %7.4g %3d %2d %3d", row.cells, row.cell_mm, row.tmin_mm,
-                  row.threads, row.samples_per_cell, row.iterations);
-      for (int s = 0; s < kNumStages; ++s) std::printf(" %9.3f", row.stage[s]);
-      std::printf(" %8.0f\n", row.peak_mb);
-    }
-    if (thread_list.size() > 1) {
-      const Row& a = rows[rows.size() - thread_list.size()];
-      const Row& b = rows.back();
-      std::printf("%9s %7s %7s %3s %2s %3s", "", "speedup", "", "", "", "");
-      for (int s = 0; s < kNumStages; ++s)
-        std::printf(" %8.2fx", b.stage[s] > 0 ? a.stage[s] / b.stage[s] : 0.0);
-      std::printf("\n");
-    }
-    std::fflush(stdout);
   }
 
   if (!csv.empty()) {
     std::ofstream out(csv);
-    out << "target_cells,cells,cell_mm,tmin_mm,threads,repeats,samples_per_cell,iterations";
+    out << "model,base_cut_mm,target_cells,cells,cell_mm,tmin_mm,threads,repeats,"
+           "samples_per_cell,iterations";
     for (int s = 0; s < kNumStages; ++s) out << "," << kStages[s] << "_s";
-    out << ",peak_mb\n";
-    char buf[64];
+    out << ",peak_mb,distance_mm,margin_mm,max_dev_samples\n";
+    char buf[96];
     for (const Row& row : rows) {
-      out << (long long)row.target << "," << row.cells << "," << row.cell_mm << "," << row.tmin_mm
-          << "," << row.threads
-          << "," << row.repeats << "," << row.samples_per_cell << "," << row.iterations;
+      out << row.model << "," << row.base_cut_mm << "," << (long long)row.target << ","
+          << row.cells << "," << row.cell_mm << "," << row.tmin_mm << "," << row.threads << ","
+          << row.repeats << "," << row.samples_per_cell << "," << row.iterations;
       for (int s = 0; s < kNumStages; ++s) {
         std::snprintf(buf, sizeof buf, ",%.4f", row.stage[s]);
         out << buf;
       }
-      std::snprintf(buf, sizeof buf, ",%.1f\n", row.peak_mb);
+      std::snprintf(buf, sizeof buf, ",%.1f,%.4f,%.4f,%.3f\n", row.peak_mb, row.distance_mm,
+                    row.margin_mm, row.max_dev);
       out << buf;
     }
     if (!out) std::fprintf(stderr, "bench_scaling: cannot write %s\n", csv.c_str());
   }
   if (!json.empty()) {
     std::ofstream out(json);
-    char buf[64];
-    out << "{\n  \"model\": \"" << model << "\",\n  \"repeats\": " << repeat
-        << ",\n  \"statistic\": \"median\",\n  \"rows\": [\n";
+    char buf[96];
+    out << "{\n  \"repeats\": " << repeat << ",\n  \"statistic\": \"median\",\n  \"rows\": [\n";
     for (size_t i = 0; i < rows.size(); ++i) {
       const Row& row = rows[i];
-      out << "    {\"target_cells\": " << (long long)row.target << ", \"cells\": " << row.cells
+      out << "    {\"model\": \"" << row.model << "\", \"base_cut_mm\": " << row.base_cut_mm
+          << ", \"target_cells\": " << (long long)row.target << ", \"cells\": " << row.cells
           << ", \"cell_mm\": " << row.cell_mm << ", \"tmin_mm\": " << row.tmin_mm
           << ", \"threads\": " << row.threads
           << ", \"samples_per_cell\": " << row.samples_per_cell
@@ -404,8 +473,10 @@ int main(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, "%s\"%s\": %.4f", s ? ", " : "", kStages[s], row.stage[s]);
         out << buf;
       }
-      std::snprintf(buf, sizeof buf, "}, \"peak_mb\": %.1f,\n     \"runs_total_s\": [",
-                    row.peak_mb);
+      std::snprintf(buf, sizeof buf,
+                    "}, \"peak_mb\": %.1f, \"distance_mm\": %.4f, \"margin_mm\": %.4f,\n"
+                    "     \"runs_total_s\": [",
+                    row.peak_mb, row.distance_mm, row.margin_mm);
       out << buf;
       for (size_t k = 0; k < row.runs.size(); ++k) {
         std::snprintf(buf, sizeof buf, "%s%.4f", k ? ", " : "", row.runs[k].stage[kNumStages - 1]);
