@@ -654,6 +654,61 @@ TEST(Voids, CombFinsAreIntactAtTauMin) {
   }
 }
 
+// Local sample density: at N = 8 with min_samples_per_cell 4, a colour whose walls are thick
+// enough is meshed at 4, one with a thin wall at 8; the mesh is exact either way (the volume
+// of the boxes, vertices on them) and the same at 1 and 2 threads.
+TEST(Voids, LocalSampleDensityKeepsThinWallsFineAndMeshesTheRestCoarse) {
+  // Cavity A, a U in cells (0..1, 0..1, 0): (0,0)-(1,0), (0,1)-(1,1) and (0,0)-(0,1) opened; the
+  // face (1,0)-(1,1) keeps a wall of 0.1 + 0.1 (0.4 samples a side at N = 4: the rows next to
+  // the face would lie in the voids; 0.8 at N = 8). Cavity B: cell (2,0,0), next to A, so of
+  // another colour; its walls face solid cells or A.
+  Structure s = Structure::uniform(makeGrid(block(3, 2, 1)), 0.2);
+  s.off[size_t(s.grid->find(Ijk(2, 1, 0)))].fill(0.5);
+  openFace(&s, Ijk(0, 0, 0), 0);
+  openFace(&s, Ijk(0, 1, 0), 0);
+  openFace(&s, Ijk(0, 0, 0), 1);
+  s.off[size_t(s.grid->find(Ijk(1, 0, 0)))][3] = 0.1;
+  s.off[size_t(s.grid->find(Ijk(1, 1, 0)))][2] = 0.1;
+  VoidMeshOptions o;
+  o.samples_per_cell = 8;
+  o.min_samples_per_cell = 4;
+  VoidMeshResult one;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = meshVoids(s, o);
+  }
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+  const Checked c = run(s, o);
+  expectGoodShells(c);
+  EXPECT_EQ(c.r.cavities, 2u);
+  EXPECT_EQ(c.r.colours, 2u);
+  EXPECT_EQ(c.r.coarse_colours, 1u);
+  EXPECT_EQ(c.r.grid_samples_per_cell, 4);
+  EXPECT_EQ(c.topo.shells.size(), 2u);
+  EXPECT_LE(maxVertexDeviation(s, c.r.mesh, 8), 0.5);
+  EXPECT_LE(c.r.max_deviation_samples, 0.5);
+  // Exact: a missing wall (0.04 of a cell's volume) or box would show here.
+  EXPECT_NEAR(c.volume, c.r.predicted.v, 1e-6 * c.r.predicted.v);
+  // Without the rule's wall test the U would be meshed at 4 and lose its wall.
+  VoidMeshOptions all4 = o;
+  all4.samples_per_cell = 4;
+  all4.min_samples_per_cell = 0;
+  const Checked c4 = run(s, all4);
+  EXPECT_GT(std::abs(c4.volume - c4.r.predicted.v), 0.01 * c4.r.predicted.v);
+  // The same bytes at 1 and 2 threads, the mixed viewing grid included.
+  EXPECT_EQ(one.mesh.vertices, c.r.mesh.vertices);
+  EXPECT_EQ(one.mesh.triangles, c.r.mesh.triangles);
+  ASSERT_TRUE(one.grid && c.r.grid);
+  expectSameGrid(*one.grid, *c.r.grid);
+  const openvdb::Int32Metadata::ConstPtr meta =
+      c.r.grid->getMetadata<openvdb::Int32Metadata>("sfcarve_samples_per_cell");
+  ASSERT_TRUE(meta);
+  EXPECT_EQ(meta->value(), 4);
+  // Off (0, or M >= N): every colour at N.
+  o.min_samples_per_cell = 8;
+  EXPECT_EQ(run(s, o).r.coarse_colours, 0u);
+}
+
 TEST(Voids, SnapSmallVoidsRoundsNarrowBoxes) {
   const double tauMin = 0.1, minWidth = 0.25;  // e.g. 2 samples at N = 8
   Structure s = Structure::uniform(makeGrid(block(6, 1, 1)), 0.2);

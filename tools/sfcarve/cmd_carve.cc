@@ -46,7 +46,7 @@ int runCarve(int argc, char** argv, RunContext& run) {
       ("tmin", numberValue(&co.t_min_mm, 0.25), "minimum printable wall (perpendicular), mm")
       ("max-iter", po::value(&co.max_iterations)->default_value(5), "maximum solve+dither iterations")
       ("no-refine", po::bool_switch(&no_refine), "skip the post-dither refinement (local search on the exact energy)")
-      ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: 4 or 8 when that puts at least 1.5 samples across the thinnest wall, 2 tmin, else 16)")
+      ("samples-per-cell", po::value(&co.voids.samples_per_cell)->default_value(0, "auto"), "void SDF samples per cell edge (auto: 4 or 8 when that puts at least 1.5 samples across the thinnest wall, 2 tmin, else 16; the groups of voids whose own walls allow it are then meshed at 4)")
       ("adaptivity", numberValue(&co.voids.adaptivity, 0.0), "volumeToMesh adaptivity of the voids, [0, 1]");
   po::options_description all;
   all.add(main).add(gf.options()).add(modelOptions(f)).add(printOptions(pf));

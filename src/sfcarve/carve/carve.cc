@@ -99,7 +99,12 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Run
   DitherOptions dopt;
   dopt.tau_min = tau_min;
   VoidMeshOptions vopt = opt.voids;
-  if (vopt.samples_per_cell <= 0) vopt.samples_per_cell = autoSamplesPerCell(tau_min);
+  if (vopt.samples_per_cell <= 0) {
+    vopt.samples_per_cell = autoSamplesPerCell(tau_min);
+    // The thinnest walls raise N for the structure (min_width below); the colours without them
+    // are meshed at 4 (voids.h, local sample density).
+    if (vopt.min_samples_per_cell == 0) vopt.min_samples_per_cell = 4;
+  }
   r.samples_per_cell = vopt.samples_per_cell;
   const double min_width = opt.min_void_samples / vopt.samples_per_cell;
   // Mass model: solid (the body, minus voids) or the print as sliced (print_model.h).

@@ -207,6 +207,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                 r.voids.carved_cells ? double(r.voids.triangles) / double(r.voids.carved_cells) : 0.0},
                {"max_vertex_deviation_samples", r.voids.max_deviation_samples},
                {"void_mesh_closed", r.voids.closed}, {"adaptivity_fallbacks", r.voids.fallbacks},
+               {"colours", r.voids.colours}, {"coarse_colours", r.voids.coarse_colours},
+               {"grid_samples_per_cell", r.voids.grid_samples_per_cell},
                {"outer_rebuilt", model.outer_rebuilt}};
   if (timings)
     j["seconds"] = {{"read", model.read_seconds}, {"shell", model.shell.seconds},

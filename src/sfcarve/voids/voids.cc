@@ -104,6 +104,42 @@ int colourCavities(const std::vector<int32_t>& cavity,
   return ncol;
 }
 
+// Samples per cell edge for each colour (VoidMeshOptions::min_samples_per_cell): the fewest of
+// M, 2M, ... below N at which every box of the colour is kLocalBoxSamples wide and both sides
+// of every wall between two of its boxes are kLocalWallSideSamples thick; else N.
+std::vector<int> colourSamples(const Structure& s, const VoidContext& ctx, int ncol,
+                               const VoidMeshOptions& o) {
+  const int n = o.samples_per_cell;
+  std::vector<int> out(size_t(std::max(ncol, 0)), n);
+  if (o.min_samples_per_cell <= 0 || o.min_samples_per_cell >= n) return out;
+  const CellGrid& grid = *ctx.grid;
+  std::vector<double> width(out.size(), 1.0), side(out.size(), 1.0);  // lattice units
+  for (size_t id = 0; id < grid.size(); ++id) {
+    if (!ctx.hollow[id]) continue;
+    const size_t col = size_t(ctx.colour[id]);
+    const FaceOffsets& f = s.off[id];
+    for (int a = 0; a < 3; ++a) {
+      width[col] = std::min(width[col], 1.0 - f[2 * a] - f[2 * a + 1]);
+      Ijk m = grid.cells[id];
+      m[a] += 1;
+      const int32_t nb = grid.find(m);
+      if (nb < 0 || !ctx.hollow[nb] || ctx.colour[nb] != ctx.colour[id]) continue;
+      const double lo = f[2 * a + 1], hi = s.off[nb][2 * a];
+      if (lo == 0.0 && hi == 0.0) continue;  // an opened face: no wall
+      side[col] = std::min({side[col], lo, hi});
+    }
+  }
+  for (size_t c = 0; c < out.size(); ++c) {
+    for (int m = o.min_samples_per_cell; m < n; m *= 2) {
+      if (width[c] * m >= kLocalBoxSamples && side[c] * m >= kLocalWallSideSamples) {
+        out[c] = m;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
 // Makes the all-voids SDF `g` the viewing grid: its name, transform and the metadata that says
 // what it holds.
 void finishViewingGrid(const VoidContext& ctx, const LatticeGeometry& geom,
@@ -145,6 +181,9 @@ bool VoidMeshOptions::IsValid(std::string* error) const {
     e << "VoidMeshOptions::adaptivity must be in [0, 1], got " << adaptivity;
   } else if (!(max_deviation_samples > 0.0 && max_deviation_samples <= 2.0)) {
     e << "max_deviation_samples must be in (0, 2], got " << max_deviation_samples;
+  } else if (min_samples_per_cell != 0 &&
+             (min_samples_per_cell < 2 || min_samples_per_cell > 32)) {
+    e << "min_samples_per_cell must be 0 or in [2, 32], got " << min_samples_per_cell;
   }
   if (e.tellp() > 0) {
     if (error) *error = e.str();
@@ -198,6 +237,29 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
   res.cavities = cavityCells.size();
   const int ncol = colourCavities(cavity, cavityCells, &ctx);
   res.colours = size_t(ncol);
+  // Local sample density: one context per density used besides N (same colours); the viewing
+  // grid is at the coarsest one (the colours meshed at another density add a fill at it).
+  const std::vector<int> colN = colourSamples(s, ctx, ncol, options);
+  std::vector<std::unique_ptr<VoidContext>> coarse;  // by density, ascending
+  for (const int n : colN) {
+    if (n == ctx.n) continue;
+    bool have = false;
+    for (const auto& c : coarse) have = have || c->n == n;
+    if (have) continue;
+    coarse.push_back(std::make_unique<VoidContext>(makeVoidContext(s, n, options.band_samples)));
+    coarse.back()->colour = ctx.colour;
+  }
+  std::sort(coarse.begin(), coarse.end(),
+            [](const std::unique_ptr<VoidContext>& a, const std::unique_ptr<VoidContext>& b) {
+              return a->n < b->n;
+            });
+  auto contextOf = [&](int n) -> const VoidContext& {
+    for (const auto& c : coarse)
+      if (c->n == n) return *c;
+    return ctx;
+  };
+  const VoidContext& viewCtx = coarse.empty() ? ctx : *coarse.front();
+  res.grid_samples_per_cell = viewCtx.n;
   // The viewing grid: the union of the colours' fills as they are meshed (the same bytes as
   // one fill of all voids, without computing every distance twice), or one fill when there is
   // nothing to mesh.
@@ -208,6 +270,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
   } else if (options.build_grid) {
     res.grid = fillVoidGrid(ctx, -1);
     finishViewingGrid(ctx, grid.geom, res.grid);
+    res.grid_samples_per_cell = ctx.n;
   }
   res.fill_seconds = secondsSince(t0);
   if (!options.build_mesh) return res;
@@ -235,8 +298,23 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
         for (int k = cr.begin(); k != cr.end(); ++k) {
           run.throwIfCancelled();
           const int col = order[size_t(nextColour++)];
-          outs[size_t(col)] =
-              meshColour(ctx, col, grid.geom, options, merge_view ? &view : nullptr);
+          const VoidContext& cc = contextOf(colN[size_t(col)]);
+          const bool viewed = merge_view && cc.n == viewCtx.n;
+          ColourOut& out = outs[size_t(col)];
+          out = meshColour(cc, col, grid.geom, options, viewed ? &view : nullptr);
+          if (cc.n != ctx.n && !out.passed) {
+            const double fill = out.fill_seconds + out.mesh_seconds;
+            out = meshColour(ctx, col, grid.geom, options, nullptr);  // as without the rule
+            out.fill_seconds += fill;
+          }
+          out.dev *= double(options.samples_per_cell) / double(out.n);  // in samples of N
+          if (merge_view && !viewed) {
+            const VoidClock::time_point tv = VoidClock::now();
+            const openvdb::FloatGrid::Ptr g = fillVoidGrid(viewCtx, col, false);
+            std::lock_guard<std::mutex> lock(view.mutex);
+            mergeVoidGridMin(view.grid.get(), *g);
+            out.fill_seconds += secondsSince(tv);
+          }
           meter.add(1);
         }
       },
@@ -244,7 +322,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
   if (merge_view) {
     const VoidClock::time_point tp = VoidClock::now();
     openvdb::tools::pruneLevelSet(view.grid->tree());
-    finishViewingGrid(ctx, grid.geom, view.grid);
+    finishViewingGrid(viewCtx, grid.geom, view.grid);
     res.grid = view.grid;
     res.fill_seconds += secondsSince(tp);
   }
@@ -253,6 +331,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
     res.fill_seconds += out.fill_seconds;
     res.mesh_seconds += out.mesh_seconds;
     res.fallbacks += out.fallback ? 1 : 0;
+    res.coarse_colours += out.n != ctx.n ? 1 : 0;
     allClosed = allClosed && out.closed;
     res.degenerate_triangles += out.degenerate;
     res.max_deviation_samples = std::max(res.max_deviation_samples, out.dev);

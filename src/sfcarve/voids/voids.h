@@ -54,6 +54,17 @@ namespace sfcarve {
 
 struct VoidMeshOptions {
   int samples_per_cell = 4;     // N, samples per lattice cell edge, in [2, 32]
+  // Local sample density: 0 (default), or M >= samples_per_cell, meshes every colour at
+  // samples_per_cell. M in [2, samples_per_cell): each colour is meshed at the fewest samples per cell edge among
+  // M, 2M, 4M, ... below samples_per_cell that resolves all of its boxes and walls (every box
+  // at least kLocalBoxSamples samples wide on every axis; both sides of every wall between two
+  // of its boxes (a present face between two hollow cells of the colour) at least
+  // kLocalWallSideSamples samples thick, so the sample rows next to the cell face lie inside
+  // the wall), else at samples_per_cell; a colour whose coarse mesh does not pass the first
+  // try of the ladder is meshed again at samples_per_cell. The deviation limit and the pinch
+  // separation stay the same distances (fewer coarse samples). Thin walls thus cost samples
+  // only in the colours that have them.
+  int min_samples_per_cell = 0;
   double band_samples = 3.0;    // narrow-band half width (= grid background), index units, in
                                 // [2, 8]
   // volumeToMesh adaptivity in [0, 1]. 1.0 merges a flat box face into one quad (6 quads per
@@ -100,9 +111,12 @@ struct VoidMeshResult {
   size_t shells = 0;         // edge-connected components of `mesh`
   size_t triangles = 0;      // mesh.triangles.size()
   size_t fallbacks = 0;      // colours meshed by a later try of the ladder (see above)
+  size_t coarse_colours = 0;  // colours meshed at fewer than samples_per_cell samples
+  int grid_samples_per_cell = 0;  // N of the viewing grid: the coarsest density used
   size_t degenerate_triangles = 0;  // zero-area triangles (closed mesh, collinear points)
   bool closed = false;       // mesh closed, 2-manifold and consistently oriented
-  double max_deviation_samples = 0.0;  // largest vertex distance to the box surfaces, index units
+  double max_deviation_samples = 0.0;  // largest vertex distance to the box surfaces, samples
+                                       // of samples_per_cell
   double fill_seconds = 0.0;   // SDF sampling (all colour grids and the viewing grid), summed
                                // over colours (meshed in parallel: more than wall time)
   double mesh_seconds = 0.0;   // volumeToMesh + post-processing + checks, summed over colours
@@ -134,5 +148,10 @@ size_t snapSmallVoids(Structure* s, double tau_min, double min_width);
 // Samples per cell edge for the thinnest wall between two voids (2 tau_min lattice units): the
 // smaller of 4 and 8 that gives it at least 1.5 samples, else 16.
 int autoSamplesPerCell(double tau_min);
+
+// The local density rule (VoidMeshOptions::min_samples_per_cell), in samples of the colour's
+// grid.
+constexpr double kLocalBoxSamples = 2.0;
+constexpr double kLocalWallSideSamples = 0.6;
 
 }  // namespace sfcarve

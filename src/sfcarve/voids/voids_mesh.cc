@@ -25,9 +25,11 @@ namespace {
 // sample (2 mm cell, N = 16) is 1.25e-4 mm, the float32 spacing at 1000 mm.
 constexpr double kWeldSamples = 1e-3;
 
-// Pinch separation: distance (index units) by which each point of a non-manifold edge created
-// by welding is moved back toward its unsnapped position. Far above float32 resolution (0.02 of
-// a 0.125 mm sample is 2.5e-3 mm), far below the 0.5-sample accuracy.
+// Pinch separation: distance (samples of samples_per_cell; index units of a colour meshed at
+// that density, proportionally less on a coarser colour grid, so the same in mm) by which each
+// point of a non-manifold edge created by welding is moved back toward its unsnapped position.
+// Far above float32 resolution (0.02 of a 0.125 mm sample is 2.5e-3 mm), far below the
+// 0.5-sample accuracy.
 constexpr double kPinchSamples = 0.02;
 
 // One extraction of a colour's grid with every vertex snapped (when the step snaps): the index
@@ -47,8 +49,9 @@ struct SnappedMesh {
 // cancelling pairs are dropped, collinear caps repaired, the surface simplified (`simplify`),
 // the points mapped to world mm, every coordinate rounded to float32 (what binary STL and
 // slicers keep) and equal positions welded again. Whatever the topology check then says about
-// the result holds for its float32 form too. *moved_samples: the total pinch movement.
-TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simplify,
+// the result holds for its float32 form too. `pinch`: kPinchSamples in this grid's index
+// units. *moved_samples: the total pinch movement.
+TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simplify, double pinch,
                   double* moved_samples) {
   *moved_samples = 0.0;
   std::vector<double>().swap(sm.dev);  // each buffer is released once it is consumed
@@ -76,7 +79,7 @@ TriMesh cleanMesh(SnappedMesh sm, const LatticeGeometry& geom, int n, bool simpl
         const Eigen::Vector3d d = unsnapped[i] - x;
         const double len = d.norm();
         if (len <= kWeldSamples) continue;
-        const double step = std::min(kPinchSamples, 0.5 * len);
+        const double step = std::min(pinch, 0.5 * len);
         to.push_back(x + step * d / len);
         ids.push_back(int32_t(i));
         *moved_samples += step;  // bound on the distance moved (summed over iterations)
@@ -209,19 +212,26 @@ struct Candidate {
 };
 
 // Builds the output form of the snapped mesh *sm (released on the way) into *cand, checks it.
-void finishCandidate(const LatticeGeometry& geom, int n, bool simplify,
+void finishCandidate(const LatticeGeometry& geom, int n, bool simplify, double pinch,
                      std::shared_ptr<SnappedMesh>* sm, Candidate* cand) {
   double pinchMove = 0.0;
   // Moved when not shared with the next try (which reuses a first round), else copied.
   cand->world = sm->use_count() == 1
-                    ? cleanMesh(std::move(**sm), geom, n, simplify, &pinchMove)
-                    : cleanMesh(**sm, geom, n, simplify, &pinchMove);
+                    ? cleanMesh(std::move(**sm), geom, n, simplify, pinch, &pinchMove)
+                    : cleanMesh(**sm, geom, n, simplify, pinch, &pinchMove);
   sm->reset();
   cand->pending = false;
-  cand->dev += std::min(pinchMove, 3 * kPinchSamples);  // points moved apart at pinches
+  cand->dev += std::min(pinchMove, 3 * pinch);  // points moved apart at pinches
   cand->topo = analyzeTopology(cand->world);
   cand->topoOk = cand->topo.closed() && cand->topo.oriented();
   for (const auto& sh : cand->topo.shells) cand->topoOk = cand->topoOk && sh.is_void;
+}
+
+// kPinchSamples in the index units of ctx's grid (options.samples_per_cell: the fine density).
+double pinchFor(const VoidContext& ctx, const VoidMeshOptions& options) {
+  return ctx.n == options.samples_per_cell
+             ? kPinchSamples
+             : kPinchSamples * double(ctx.n) / double(options.samples_per_cell);
 }
 
 // True when ladder step b starts with the same extraction as step a.
@@ -282,7 +292,7 @@ Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
   for (double d : sm->dev) cand.dev = std::max(cand.dev, d);
   cand.pending = true;
   if (finish || cand.dev <= options.max_deviation_samples) {
-    finishCandidate(geom, ctx.n, options.simplify, &sm, &cand);
+    finishCandidate(geom, ctx.n, options.simplify, pinchFor(ctx, options), &sm, &cand);
   }
   return cand;
 }
@@ -293,8 +303,14 @@ Candidate meshTry(const VoidContext& ctx, int col, const openvdb::FloatGrid& cg,
 // the first try that is closed, oriented, inward, non-degenerate and within the deviation limit
 // (all checked on the float32 form) is taken; if none is, the choice of voids.h.
 ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geom,
-                     const VoidMeshOptions& options, ViewingUnion* view) {
+                     const VoidMeshOptions& fine, ViewingUnion* view) {
+  // On a coarser grid than fine.samples_per_cell (voids.h, local sample density) the deviation
+  // limit is the same distance: fewer of this grid's samples.
+  VoidMeshOptions options = fine;
+  if (ctx.n != fine.samples_per_cell)
+    options.max_deviation_samples *= double(ctx.n) / double(fine.samples_per_cell);
   ColourOut out;
+  out.n = ctx.n;
   const VoidClock::time_point tf = VoidClock::now();
   const openvdb::FloatGrid::Ptr cg = fillVoidGrid(ctx, col, false);
   if (view) {
@@ -355,6 +371,7 @@ ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geo
     tried.push_back(std::move(cand));
   }
   first.reset();
+  out.passed = chosen == 0;
   if (chosen == SIZE_MAX) {  // the choice among failed tries needs every output form
     for (size_t i = 0; i < tried.size(); ++i) {
       if (!tried[i].pending) continue;

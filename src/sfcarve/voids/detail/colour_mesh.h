@@ -24,6 +24,8 @@ struct ColourOut {
   TriMesh world;
   size_t degenerate = 0, shells = 0;
   bool closed = false, fallback = false;
+  bool passed = false;  // the ladder's first try passed every check
+  int n = 0;  // samples per cell edge of the colour's grid
   double dev = 0.0, fill_seconds = 0.0, mesh_seconds = 0.0;
 };
 
@@ -35,7 +37,9 @@ struct ViewingUnion {
 
 // Fills colour `col`'s grid (merged into *view when not null) and meshes it down the ladder:
 // the first try that is closed, oriented, inward, non-degenerate and within the deviation limit
-// (all checked on the float32 form) is taken; if none is, the choice of voids.h.
+// (all checked on the float32 form) is taken; if none is, the choice of voids.h. The grid has
+// ctx.n samples per cell edge (options.samples_per_cell, or fewer: the local density of
+// voids.h, with the deviation limit scaled to the same distance); out.dev is in ctx's samples.
 ColourOut meshColour(const VoidContext& ctx, int col, const LatticeGeometry& geom,
                      const VoidMeshOptions& options, ViewingUnion* view);
 
