@@ -5,7 +5,7 @@
 //   void_point_mm   world centre of the voids voxel with the lowest value (deepest inside a
 //                   void, first in iteration order on ties), computed from the file's lattice
 //                   metadata as origin + A (v + 1/2) / N (voids.h), N = the report's
-//                   options.samples_per_cell; NOT through the grid's stored transform
+//                   mesh.grid_samples_per_cell; NOT through the grid's stored transform
 //   void_value      that voxel's value (samples, < 0)
 //   wall_point_mm   world centre origin + A (c + 1/2) of the solid cell (cells value 0.5)
 //                   nearest to void_point_mm: material, no void there
@@ -31,7 +31,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   const nlohmann::json rep = nlohmann::json::parse(jf);
-  const int n = rep.at("options").at("samples_per_cell").get<int>();
+  // The voids grid's N: mesh.grid_samples_per_cell (fewer than options.samples_per_cell when
+  // colours were meshed coarse, voids.h), else options.samples_per_cell.
+  const auto& mesh = rep.at("mesh");
+  const int n = mesh.contains("grid_samples_per_cell") && mesh.at("grid_samples_per_cell") > 0
+                    ? mesh.at("grid_samples_per_cell").get<int>()
+                    : rep.at("options").at("samples_per_cell").get<int>();
   const std::string vdb = report.substr(0, report.size() - 5) + ".vdb";
   openvdb::initialize();
   openvdb::io::File f(vdb);
