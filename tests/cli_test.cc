@@ -413,10 +413,11 @@ TEST(Cli, CarveSummarySaysHowToPrintTheResult) {
   const std::string t = printLine(tmf);
   EXPECT_NE(t.find("lean.3mf as it is (it carries 100 % infill)"), std::string::npos) << tmf.out;
 
-  // One iteration: the print line is what is checked, and the print model's refinement of
-  // five iterations costs 23 s here (4 min sanitized).
-  const CliRun sparse =
-      run(lean + " --infill 0.2 --min-margin 0 --max-iter 1 -o " + (d / "sparse").string());
+  // 2.5 mm cells and one iteration: the print line is what is checked, and the print model's
+  // refinement of 2 mm cells over five iterations costs 23 s here (4 min sanitized).
+  const CliRun sparse = run("carve " + (d / "lean.obj").string() +
+                            " --cell 2.5 --infill 0.2 --min-margin 0 --max-iter 1 -o " +
+                            (d / "sparse").string());
   ASSERT_EQ(sparse.code, 0) << sparse.err;
   const std::string p = printLine(sparse);
   EXPECT_NE(p.find("20% infill, 3 perimeters"), std::string::npos) << sparse.out;
