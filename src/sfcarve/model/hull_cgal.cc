@@ -4,6 +4,9 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/convex_hull_3.h>
+#include <utility>
+
+#include "sfcarve/model/detail/cgal_mesh.h"
 
 namespace sfcarve::detail {
 
@@ -28,22 +31,7 @@ Hull3 convexHull3(const std::vector<Eigen::Vector3d>& points) {
   }
   Mesh m;
   CGAL::convex_hull_3(pts.begin(), pts.end(), m);
-  m.collect_garbage();
-  out.vertices.reserve(m.number_of_vertices());
-  for (const auto v : m.vertices()) {
-    const Point& p = m.point(v);
-    out.vertices.emplace_back(p.x(), p.y(), p.z());
-  }
-  out.triangles.reserve(m.number_of_faces());
-  for (const auto f : m.faces()) {
-    std::array<int32_t, 3> t{};
-    int n = 0;
-    for (const auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
-      if (n < 3) t[size_t(n)] = int32_t(v.idx());
-      ++n;
-    }
-    if (n == 3) out.triangles.push_back(t);
-  }
+  surfaceMeshToArrays(std::move(m), &out.vertices, &out.triangles);
   return out;
 }
 

@@ -24,6 +24,9 @@
 #include <array>
 #include <iterator>
 #include <map>
+#include <utility>
+
+#include "sfcarve/model/detail/cgal_mesh.h"
 
 namespace sfcarve::detail {
 namespace {
@@ -59,23 +62,8 @@ Mesh toMesh(const TriMesh& m) {
 // Vertices and faces in index order (garbage collected first), so the conversion is
 // deterministic.
 TriMesh fromMesh(Mesh m) {
-  m.collect_garbage();
   TriMesh out;
-  out.vertices.reserve(m.number_of_vertices());
-  for (const auto v : m.vertices()) {
-    const Point& p = m.point(v);
-    out.vertices.emplace_back(p.x(), p.y(), p.z());
-  }
-  out.triangles.reserve(m.number_of_faces());
-  for (const auto f : m.faces()) {
-    std::array<int32_t, 3> t{};
-    int k = 0;
-    for (const auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
-      if (k < 3) t[size_t(k)] = int32_t(v.idx());
-      ++k;
-    }
-    if (k == 3) out.triangles.push_back(t);
-  }
+  surfaceMeshToArrays(std::move(m), &out.vertices, &out.triangles);
   return out;
 }
 
