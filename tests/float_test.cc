@@ -9,6 +9,7 @@
 #include "sfcarve/geometry/body.h"
 #include "sfcarve/geometry/hydrostatics.h"
 #include "sfcarve/lattice/integrals.h"
+#include "test_jacobian.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -63,22 +64,10 @@ void checkJacobian(double density, double gm_min, const std::vector<int>& active
   auto obj = std::make_shared<FloatObjective>(std::make_shared<TriMesh>(pr.outer), density, 1.0,
                                               gm_min);
   const UniformTauObjective u(obj, pr.geom, pr.body, pr.cells);
-  const int m = u.numResiduals();
-  const size_t n = u.numCells();
-  Eigen::VectorXd r(m);
-  Eigen::MatrixXd jac(m, n);
-  ASSERT_TRUE(u.Evaluate(pr.tau.data(), r.data(), jac.data()));
-  const double h = 1e-6;
-  Eigen::MatrixXd fd(m, n);
-  for (size_t i = 0; i < n; ++i) {
-    std::vector<double> tp = pr.tau, tm = pr.tau;
-    tp[i] += h;
-    tm[i] -= h;
-    Eigen::VectorXd rp(m), rm(m);
-    ASSERT_TRUE(u.Evaluate(tp.data(), rp.data(), nullptr));
-    ASSERT_TRUE(u.Evaluate(tm.data(), rm.data(), nullptr));
-    fd.col(i) = (rp - rm) / (2 * h);
-  }
+  const testing::JacobianPair j = testing::jacobians(u, pr.tau);
+  ASSERT_FALSE(::testing::Test::HasFailure());
+  const Eigen::MatrixXd& jac = j.analytic;
+  const Eigen::MatrixXd& fd = j.central;
   const double scale = jac.cwiseAbs().maxCoeff();
   ASSERT_GT(scale, 0.0);
   EXPECT_LT((jac - fd).cwiseAbs().maxCoeff(), 1e-5 * scale) << "J:\n"

@@ -16,6 +16,7 @@
 #include "sfcarve/goals/spin.h"
 #include "sfcarve/goals/stand.h"
 #include "sfcarve/goals/yoyo.h"
+#include "test_jacobian.h"
 
 namespace sfcarve {
 namespace {
@@ -217,20 +218,11 @@ void checkJacobian(const ObjectivePtr& spec) {
   const UniformTauObjective obj(spec, pr.geom, pr.body, pr.cells);
   const int m = obj.numResiduals();
   const size_t n = obj.numCells();
-  Eigen::VectorXd r(m);
-  Eigen::MatrixXd jac(m, n);
-  ASSERT_TRUE(obj.Evaluate(pr.tau.data(), r.data(), jac.data()));
-  const double h = 1e-6;
-  Eigen::MatrixXd fd(m, n);
-  for (size_t i = 0; i < n; ++i) {
-    std::vector<double> tp = pr.tau, tm = pr.tau;
-    tp[i] += h;
-    tm[i] -= h;
-    Eigen::VectorXd rp(m), rm(m);
-    ASSERT_TRUE(obj.Evaluate(tp.data(), rp.data(), nullptr));
-    ASSERT_TRUE(obj.Evaluate(tm.data(), rm.data(), nullptr));
-    fd.col(i) = (rp - rm) / (2 * h);
-  }
+  const testing::JacobianPair j = testing::jacobians(obj, pr.tau);
+  ASSERT_FALSE(::testing::Test::HasFailure());
+  const Eigen::MatrixXd& jac = j.analytic;
+  const Eigen::MatrixXd& fd = j.central;
+  const Eigen::VectorXd& r = j.residuals;
   const double scale = jac.cwiseAbs().maxCoeff();
   ASSERT_GT(scale, 0.0);
   EXPECT_LT((jac - fd).cwiseAbs().maxCoeff(), 1e-6 * scale) << "max |J| " << scale << "\nJ:\n"
