@@ -24,6 +24,9 @@
 #include <sstream>
 #include <string>
 
+#include "test_cli.h"
+#include "test_slicers.h"
+
 namespace sfcarve {
 namespace {
 namespace fs = std::filesystem;
@@ -37,31 +40,10 @@ const char kGuiValues[] =
     "-s layer_height=0.2 -s layer_height_0=0.2 -s wall_line_count=2 -s line_width=0.4 "
     "-s top_layers=4 -s bottom_layers=4";
 
-fs::path work() {
-  const fs::path d = fs::temp_directory_path() /
-                     ("sfcarve_cura_" + std::to_string(::getpid())) /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(d);
-  return d;
-}
-
-void clean(const fs::path& dir) {
-  std::error_code ec;
-  fs::remove_all(dir, ec);
-  fs::remove(dir.parent_path(), ec);  // fails (harmlessly) while the other test's dir exists
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-int sh(const std::string& cmd, const fs::path& log) {
-  const int st = std::system((cmd + " >" + log.string() + " 2>&1").c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+fs::path work() { return testing::slicerWorkDir("sfcarve_cura_"); }
+void clean(const fs::path& dir) { testing::cleanSlicerWorkDir(dir); }
+std::string slurp(const fs::path& p) { return testing::slurpFile(p); }
+int sh(const std::string& cmd, const fs::path& log) { return testing::shellToLog(cmd, log); }
 
 bool haveCura() {
   return std::system("command -v CuraEngine >/dev/null 2>&1") == 0 &&

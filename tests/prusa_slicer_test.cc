@@ -26,6 +26,8 @@
 #include "sfcarve/check/gcode.h"
 #include "sfcarve/check/gcode_compare.h"
 #include "sfcarve/io/mesh_io.h"
+#include "test_cli.h"
+#include "test_slicers.h"
 #include "test_meshes.h"
 
 namespace sfcarve {
@@ -35,33 +37,10 @@ namespace fs = std::filesystem;
 const std::string kCli = SFCARVE_BINARY_DIR "/bin/sfcarve";
 const fs::path kTower = fs::path(SFCARVE_SOURCE_DIR) / "vdb_samples" / "tower.obj";
 
-fs::path work() {
-  const fs::path d = fs::temp_directory_path() /
-                     ("sfcarve_slicer_" + std::to_string(::getpid())) /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(d);
-  return d;
-}
-
-// Removes a passed test's directory, and the per-process one above it once empty.
-void clean(const fs::path& dir) {
-  std::error_code ec;
-  fs::remove_all(dir, ec);
-  fs::remove(dir.parent_path(), ec);  // fails (harmlessly) while the other test's dir exists
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-// Runs a shell command with stdout and stderr into `log`; returns the exit code.
-int sh(const std::string& cmd, const fs::path& log) {
-  const int st = std::system((cmd + " >" + log.string() + " 2>&1").c_str());
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+fs::path work() { return testing::slicerWorkDir("sfcarve_slicer_"); }
+void clean(const fs::path& dir) { testing::cleanSlicerWorkDir(dir); }
+std::string slurp(const fs::path& p) { return testing::slurpFile(p); }
+int sh(const std::string& cmd, const fs::path& log) { return testing::shellToLog(cmd, log); }
 
 bool haveSlicer() { return std::system("command -v prusa-slicer >/dev/null 2>&1") == 0; }
 
