@@ -7,7 +7,12 @@ sfcarve_module(SOURCES shell.cc prepare.cc estimate.cc repair.cc repair_cgal.cc 
 # stays as it was). GCC 12 warns "may be used uninitialized" inside CGAL's and Boost's
 # boost::optional code once the sanitizers instrument it (a known false positive of
 # -Wmaybe-uninitialized): off for these files only.
+# In the sanitizer build these two files are compiled without the sanitizers
+# (-fno-sanitize=all; the rest of the module, repair.cc and orient.cc included, is instrumented,
+# and every allocation still goes through ASan's allocator): instrumenting CGAL's templates made
+# repair_cgal.cc take 130 s of one core instead of 42 s, the largest file of that build, and
+# the test command has a time budget (docs/build.md).
 set_source_files_properties(repair_cgal.cc hull_cgal.cc PROPERTIES
   COMPILE_DEFINITIONS "CGAL_USE_GMP;CGAL_USE_MPFR"
-  COMPILE_OPTIONS "-frounding-math;-Wno-maybe-uninitialized")
+  COMPILE_OPTIONS "-frounding-math;-Wno-maybe-uninitialized;$<$<CONFIG:Sanitize>:-fno-sanitize=all>")
 target_link_libraries(sfcarve_model PRIVATE gmp mpfr)
