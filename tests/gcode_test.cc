@@ -597,8 +597,45 @@ TEST(GcodeCli, VerifyGcodeHonoursOrRefusesEveryOption) {
   EXPECT_EQ(cli("verify " + mesh + " --contact-eps 0.3", &out), 2) << out;
   EXPECT_NE(out.find("needs --stand or --spin"), std::string::npos) << out;
   EXPECT_EQ(cli("verify " + mesh + " --stand --contact-eps 0.3", &out), 0) << out;
+  // --slicer / --first-layer-height set the contact section at half the slicer's first layer
+  // (PrusaSlicer 0.35 mm, Cura 0.2 mm): on a frustum standing on its small face, whose
+  // section grows with the height, each gives the support polygon of that --contact-eps.
+  TriMesh frustum;
+  for (int c = 0; c < 8; ++c) {
+    const double h = c & 4 ? 10.0 : 0.0, r = c & 4 ? 10.0 : 1.0;
+    frustum.vertices.emplace_back((c & 1 ? r : -r) + (c & 4 ? 3.0 : 0.0), c & 2 ? r : -r, h);
+  }
+  const TriMesh box = testing::makeBox({0, 0, 0}, {1, 1, 1});
+  frustum.triangles = box.triangles;  // the box's corner numbering and faces
+  const std::string fr = dir + "/sfcarve_gcode_frustum.stl";
+  writeMesh(fr, frustum);
+  const auto standLine = [&](const std::string& opts) {
+    std::string o;
+    EXPECT_EQ(cli("verify " + fr + " --stand " + opts, &o), 1) << opts << ": " << o;  // falls
+    const size_t at = o.find("stand: support polygon");
+    return at == std::string::npos ? "none: " + o : o.substr(at, o.find('\n', at) - at);
+  };
+  const std::string eps_prusa = standLine("--contact-eps 0.175"),
+                    eps_cura = standLine("--contact-eps 0.1"), eps_half = standLine("--contact-eps 0.25");
+  EXPECT_NE(eps_prusa, eps_cura);
+  EXPECT_NE(eps_cura, eps_half);
+  EXPECT_EQ(standLine(""), eps_prusa);
+  EXPECT_EQ(standLine("--slicer prusaslicer"), eps_prusa);
+  EXPECT_EQ(standLine("--slicer cura"), eps_cura);
+  EXPECT_EQ(standLine("--first-layer-height 0.5"), eps_half);
+  EXPECT_EQ(standLine("--slicer cura --first-layer-height 0.5"), eps_half);
+  for (const std::string bad : {"--slicer foo", "--slicer cura --contact-eps 0.1",
+                                "--first-layer-height 0"}) {
+    EXPECT_EQ(cli("verify " + fr + " --stand " + bad, &out), 2) << bad << ": " << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << bad << ": " << out;
+  }
+  EXPECT_EQ(cli("verify " + fr + " --slicer cura", &out), 2) << out;
+  EXPECT_NE(out.find("needs --stand or --spin"), std::string::npos) << out;
+  EXPECT_EQ(cli(base + " --stand --slicer cura", &out), 2) << out;
+  EXPECT_NE(out.find("is for a mesh"), std::string::npos) << out;
   std::remove(g.c_str());
   std::remove(mesh.c_str());
+  std::remove(fr.c_str());
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "sfcarve/check/gcode_compare.h"
 #include "sfcarve/io/mesh_io.h"
 #include "sfcarve/check/verify.h"
+#include "sfcarve/print/print_model.h"
 
 namespace sfcarve::cli {
 
@@ -75,8 +76,9 @@ static int runVerifyGcode(const std::string& path, const GcodeOptions& options,
 int runVerify(int argc, char** argv, RunContext& run) {
   VerifyOptions opt;
   MeshReadOptions read;
-  std::string mesh_path, json_path, gcode_path, report_path, axis, spin_point;
-  double min_margin = 0.0, spin_tol_deg = 0.0, filament_diameter = 0.0, line_width = 0.0;
+  std::string mesh_path, json_path, gcode_path, report_path, axis, spin_point, slicer;
+  double min_margin = 0.0, spin_tol_deg = 0.0, filament_diameter = 0.0, line_width = 0.0,
+         first_layer_mm = 0.0;
   int threads = 0;
   bool quiet = false;
 
@@ -105,7 +107,14 @@ int runVerify(int argc, char** argv, RunContext& run) {
        "check that the centre of mass projects inside the support polygon")
       ("contact-eps", po::value(&opt.contact_eps_mm)->default_value(opt.contact_eps_mm, "0.175"),
        "height of the contact section above the lowest point, mm (half the first layer height, "
-       "as a slicer prints it)")
+       "as a slicer prints it; default: PrusaSlicer's)")
+      ("slicer", po::value(&slicer),
+       "the slicer that will print the mesh, prusaslicer or cura: the contact section is at "
+       "half its first layer height (PrusaSlicer 0.35 mm, Cura 0.2 mm), as sfcarve carve "
+       "--slicer takes it")
+      ("first-layer-height", numberValue(&first_layer_mm, 0.0),
+       "first layer height, mm: the contact section is at half of it (overrides the "
+       "--slicer's)")
       ("spin", po::bool_switch(&opt.spin),
        "report spin properties (E_spin, axis angle, com offset); informational")
       ("max-spin-energy", numberValue(&opt.max_spin_energy, 0.0),
@@ -194,7 +203,8 @@ int runVerify(int argc, char** argv, RunContext& run) {
   if (!opt.floating)
     refuseGiven(vm, {"density", "fluid-density", "reserve", "float-tol-mm", "min-gm"},
                 "needs --float");
-  if (!opt.stand && !opt.spin) refuseGiven(vm, {"contact-eps"}, "needs --stand or --spin");
+  if (!opt.stand && !opt.spin)
+    refuseGiven(vm, {"contact-eps", "slicer", "first-layer-height"}, "needs --stand or --spin");
   if (axis == "x" || axis == "y" || axis == "z") opt.spin_axis = axis[0] - 'x';
   else throw Error(ErrorCode::kBadOptions, "--axis must be x, y or z (got '" + axis + "')");
   if (!spin_point.empty()) {
@@ -216,7 +226,7 @@ int runVerify(int argc, char** argv, RunContext& run) {
                 "is for a mesh: --gcode has no slice-by-slice print check");
     refuseGiven(vm, {"up", "units", "scale"},
                 "is for a mesh: --gcode reads the G-code's own frame, in mm");
-    refuseGiven(vm, {"contact-eps"},
+    refuseGiven(vm, {"contact-eps", "slicer", "first-layer-height"},
                 "is for a mesh: with --gcode the support is the first layer's footprint");
     refuseGiven(vm, {"float"},
                 "is for a mesh: a G-code file does not hold the closed outer surface that "
@@ -236,6 +246,23 @@ int runVerify(int argc, char** argv, RunContext& run) {
     return runVerifyGcode(gcode_path, g, report_path, json_path, quiet, run);
   }
   if (!report_path.empty()) throw Error(ErrorCode::kBadOptions, "--report needs --gcode");
+  // The contact section from the slicer's first layer (print_settings.h), as carve takes it.
+  const bool by_slicer = vm.count("slicer") > 0, by_layer = !vm["first-layer-height"].defaulted();
+  if (by_slicer || by_layer) {
+    if (!vm["contact-eps"].defaulted())
+      throw Error(ErrorCode::kBadOptions,
+                  "give --contact-eps or --slicer / --first-layer-height, not both");
+    if (by_slicer && slicer != "prusaslicer" && slicer != "cura")
+      throw Error(ErrorCode::kBadOptions,
+                  "--slicer must be prusaslicer or cura (got '" + slicer + "')");
+    double first = (slicer == "cura" ? curaDefaults() : prusaSlicerDefaults()).first_layer_height_mm;
+    if (by_layer) {
+      if (!(first_layer_mm > 0.0 && first_layer_mm <= 10.0))
+        throw Error(ErrorCode::kBadOptions, "--first-layer-height must be in (0, 10] mm");
+      first = first_layer_mm;
+    }
+    opt.contact_eps_mm = 0.5 * first;
+  }
   refuseGiven(vm, {"filament-diameter", "line-width"}, "is for --gcode (a mesh has no filament)");
   opt.min_margin_mm = min_margin;
   if (mesh_path.empty())
