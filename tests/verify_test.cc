@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 
+#include "sfcarve/check/gcode.h"
 #include "sfcarve/core/error.h"
 #include "sfcarve/lattice/lattice_geometry.h"
 
@@ -165,6 +166,26 @@ TEST(VerifyOptions, Validation) {
   o = {};
   o.contact_eps_mm = std::nan("");
   EXPECT_FALSE(o.IsValid(&err));
+  // The spin limits are refused alike for a mesh and for G-code (GcodeOptions), each with the
+  // same message.
+  for (int k = 0; k < 5; ++k) {
+    VerifyOptions v;
+    GcodeOptions g;
+    const auto set = [k](auto* x) {
+      if (k == 0) x->max_spin_energy = std::nan("");
+      if (k == 1) x->max_axis_angle_deg = 91.0;
+      if (k == 2) x->max_com_offset_mm = HUGE_VAL;
+      if (k == 3) x->spin_axis = -1;
+      if (k == 4) x->spin_point = Vector3d(0, std::nan(""), 0);
+    };
+    set(&v);
+    set(&g);
+    std::string ev, eg;
+    EXPECT_FALSE(v.IsValid(&ev)) << k;
+    EXPECT_FALSE(g.IsValid(&eg)) << k;
+    EXPECT_FALSE(ev.empty()) << k;
+    EXPECT_NE(eg.find(ev), std::string::npos) << k << ": " << eg << " / " << ev;
+  }
   o = {};
   o.layer_mm = -1;
   EXPECT_THROW(verifyMesh(box(Vector3d(0, 0, 0), Vector3d(1, 1, 1)), o), Error);

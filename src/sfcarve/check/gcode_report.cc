@@ -8,6 +8,7 @@
 
 #include "sfcarve/core/format_text.h"
 #include "sfcarve/check/gcode.h"
+#include "sfcarve/check/detail/spin_limits.h"
 #include "sfcarve/core/error.h"
 
 namespace sfcarve {
@@ -120,12 +121,9 @@ bool GcodeOptions::IsValid(std::string* error) const {
   if (!(arc_chord_deg >= 0.01 && arc_chord_deg <= 90.0))
     return fail("arc chord angle must be in [0.01, 90] degrees");
   if (!std::isfinite(min_margin_mm)) return fail("minimum margin must be finite");
-  if (!std::isfinite(max_spin_energy)) return fail("max spin energy must be finite");
-  if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
-    return fail("max axis angle must be <= 90 degrees");
-  if (!std::isfinite(max_com_offset_mm)) return fail("max com offset must be finite");
-  if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
-  if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
+  if (const char* m = detail::spinLimitsError(max_spin_energy, max_axis_angle_deg,
+                                              max_com_offset_mm, spin_axis, spin_point))
+    return fail(m);
   return true;
 }
 

@@ -11,6 +11,7 @@
 #include "sfcarve/geometry/topology.h"
 #include "sfcarve/check/verify_print.h"
 #include "sfcarve/check/verify_report.h"
+#include "sfcarve/check/detail/spin_limits.h"
 
 namespace sfcarve {
 
@@ -27,12 +28,9 @@ bool VerifyOptions::IsValid(std::string* error) const {
     return fail("max overhang must be in [0, 89] degrees");
   if (!std::isfinite(contact_eps_mm) || contact_eps_mm < 0.0 || contact_eps_mm > 100.0)
     return fail("contact eps must be in [0, 100] mm");
-  if (!std::isfinite(max_spin_energy)) return fail("max spin energy must be finite");
-  if (!std::isfinite(max_axis_angle_deg) || max_axis_angle_deg > 90.0)
-    return fail("max axis angle must be <= 90 degrees");
-  if (!std::isfinite(max_com_offset_mm)) return fail("max com offset must be finite");
-  if (spin_axis < 0 || spin_axis > 2) return fail("spin axis must be x, y or z");
-  if (spin_point && !spin_point->allFinite()) return fail("spin point must be finite");
+  if (const char* m = detail::spinLimitsError(max_spin_energy, max_axis_angle_deg,
+                                              max_com_offset_mm, spin_axis, spin_point))
+    return fail(m);
   if (worst_layers < 0 || worst_layers > 1000) return fail("worst layers must be in [0, 1000]");
   if (floating && !float_options.IsValid(error)) return false;
   if (floating && (!(float_tol_mm > 0.0) || !std::isfinite(float_tol_mm)))
