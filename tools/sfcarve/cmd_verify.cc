@@ -252,16 +252,15 @@ int runVerify(int argc, char** argv, RunContext& run) {
     if (!vm["contact-eps"].defaulted())
       throw Error(ErrorCode::kBadOptions,
                   "give --contact-eps or --slicer / --first-layer-height, not both");
-    if (by_slicer && slicer != "prusaslicer" && slicer != "cura")
-      throw Error(ErrorCode::kBadOptions,
-                  "--slicer must be prusaslicer or cura (got '" + slicer + "')");
-    double first = (slicer == "cura" ? curaDefaults() : prusaSlicerDefaults()).first_layer_height_mm;
-    if (by_layer) {
-      if (!(first_layer_mm > 0.0 && first_layer_mm <= 10.0))
-        throw Error(ErrorCode::kBadOptions, "--first-layer-height must be in (0, 10] mm");
-      first = first_layer_mm;
-    }
-    opt.contact_eps_mm = 0.5 * first;
+    // The slicer's settings, validated as carve's are (PrintSettings::IsValid: the slicer's
+    // name, the first layer's range).
+    PrintSettings ps = slicer == "cura" ? curaDefaults() : prusaSlicerDefaults();
+    if (by_slicer) ps.slicer = slicer;
+    if (by_layer) ps.first_layer_height_mm = first_layer_mm;
+    std::string why;
+    if (!ps.IsValid(&why))
+      throw Error(ErrorCode::kBadOptions, "--slicer / --first-layer-height: " + why);
+    opt.contact_eps_mm = 0.5 * ps.first_layer_height_mm;
   }
   refuseGiven(vm, {"filament-diameter", "line-width"}, "is for --gcode (a mesh has no filament)");
   opt.min_margin_mm = min_margin;
