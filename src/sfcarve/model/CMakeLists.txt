@@ -10,7 +10,7 @@ sfcarve_module(SOURCES shell.cc prepare.cc estimate.cc repair.cc repair_cgal.cc 
 # In the sanitizer build these two files are compiled without the sanitizers
 # (-fno-sanitize=all; the rest of the module, repair.cc and orient.cc included, is instrumented,
 # and every allocation still goes through ASan's allocator): instrumenting CGAL's templates made
-# repair_cgal.cc take 130 s of one core instead of 42 s, the largest file of that build, and
+# repair_cgal.cc take 110 s of user CPU instead of 37 s, the largest file of that build, and
 # the test command has a time budget (docs/build.md).
 set_source_files_properties(repair_cgal.cc hull_cgal.cc PROPERTIES
   COMPILE_DEFINITIONS "CGAL_USE_GMP;CGAL_USE_MPFR"
