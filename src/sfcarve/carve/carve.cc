@@ -135,29 +135,33 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Run
   for (int it = 1; it <= opt.max_iterations; ++it) {
     IterationRecord rec;
     rec.iteration = it;
-    SolveInput in;
-    in.body = body;
-    in.grid = grid;
-    in.print = pm;
-    if (have_prev) {
-      in.free.assign(n, 1);
-      for (size_t c = 0; c < n; ++c) in.free[c] = prev.cavity[c] < 0;
-      in.fixed = prev.structure;
-      // Warm start; a cell at exactly 1/2 sits on a stationary point and would never move.
-      in.tau_init = tau;
-      for (double& t : in.tau_init)
-        if (t >= 0.5 - 1e-12) t = opt.tau_start;
+    {
+      // The solver's input and result are released before the dithering: at a million cells
+      // each holds structure-sized copies (docs/performance.md, memory).
+      SolveInput in;
+      in.body = body;
+      in.grid = grid;
+      in.print = pm;
+      if (have_prev) {
+        in.free.assign(n, 1);
+        for (size_t c = 0; c < n; ++c) in.free[c] = prev.cavity[c] < 0;
+        in.fixed = prev.structure;
+        // Warm start; a cell at exactly 1/2 sits on a stationary point and would never move.
+        in.tau_init = tau;
+        for (double& t : in.tau_init)
+          if (t >= 0.5 - 1e-12) t = opt.tau_start;
+      }
+      rec.free_cells = have_prev ? size_t(std::count(in.free.begin(), in.free.end(), 1)) : n;
+      say("iteration " + std::to_string(it) + ": solving " + std::to_string(rec.free_cells) + " cells");
+      SolveResult sr = solveContinuous(in, so, run);
+      rec.solve_seconds = sr.seconds;
+      rec.solver_iterations = sr.iterations;
+      rec.solver_stopped_early = sr.stopped_early;
+      r.solve_seconds += sr.seconds;
+      rec.continuous = evaluate(sr.structure);
+      tau = std::move(sr.tau);
     }
-    rec.free_cells = have_prev ? size_t(std::count(in.free.begin(), in.free.end(), 1)) : n;
-    say("iteration " + std::to_string(it) + ": solving " + std::to_string(rec.free_cells) + " cells");
-    const SolveResult sr = solveContinuous(in, so, run);
-    rec.solve_seconds = sr.seconds;
-    rec.solver_iterations = sr.iterations;
-    rec.solver_stopped_early = sr.stopped_early;
-    r.solve_seconds += sr.seconds;
-    rec.continuous = evaluate(sr.structure);
-    tau = sr.tau;
-    std::vector<double> dtau = sr.tau;
+    std::vector<double> dtau = tau;
     if (have_prev)
       for (size_t c = 0; c < n; ++c)
         if (prev.cavity[c] >= 0) dtau[c] = 0.0;  // fixed cavity cells stay open
@@ -185,6 +189,7 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Run
     } else {
       dr = dither(grid, dtau, dopt, &prev, run);
     }
+    std::vector<double>().swap(dtau);
     size_t snapped = snapSmallVoids(&dr.structure, tau_min, min_width);
     rec.dither_seconds = dr.seconds;
     r.dither_seconds += dr.seconds;
@@ -227,7 +232,11 @@ CarveResult carve(const PrepareResult& model, const CarveOptions& opt, const Run
     have_prev = true;
     if (unchanged) break;
   }
-  refine_history = RefineHistory();  // its copies of the structure are not needed any more
+  // Not needed any more: the history's copies of the structure, the last dithering, the
+  // continuous solution.
+  refine_history = RefineHistory();
+  prev = DitherResult();
+  std::vector<double>().swap(tau);
   if (opt.refine) {
     // The goal's polish (goal.h; the spin goals: the goal terms alone, spin_objective.h).
     const Moments before = body - removedMoments(best, pm);

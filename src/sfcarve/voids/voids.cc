@@ -274,6 +274,19 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
   }
   res.fill_seconds = secondsSince(t0);
   if (!options.build_mesh) return res;
+  // The boxes at N (48 bytes a cell) are read again only for a colour meshed at N: when every
+  // colour is coarse they are released while the colours are meshed and rebuilt (the same
+  // values) by the first colour whose coarse mesh fails.
+  const bool fine_used = std::find(colN.begin(), colN.end(), ctx.n) != colN.end();
+  std::once_flag fine_boxes;
+  if (!fine_used) std::vector<IndexBox>().swap(ctx.box);
+  const auto fineContext = [&]() -> const VoidContext& {
+    if (!fine_used)
+      std::call_once(fine_boxes, [&] {
+        ctx.box = makeVoidContext(s, ctx.n, options.band_samples).box;
+      });
+    return ctx;
+  };
 
   // Colours are independent: meshed in parallel (each also uses TBB inside), merged in colour
   // order, so the result does not depend on the thread count or the order they are meshed in.
@@ -304,7 +317,7 @@ VoidMeshResult meshVoids(const Structure& s, const VoidMeshOptions& options,
           out = meshColour(cc, col, grid.geom, options, viewed ? &view : nullptr);
           if (cc.n != ctx.n && !out.passed) {
             const double fill = out.fill_seconds + out.mesh_seconds;
-            out = meshColour(ctx, col, grid.geom, options, nullptr);  // as without the rule
+            out = meshColour(fineContext(), col, grid.geom, options, nullptr);  // as without the rule
             out.fill_seconds += fill;
           }
           out.dev *= double(options.samples_per_cell) / double(out.n);  // in samples of N
