@@ -172,6 +172,11 @@ TEST(Refine, OptionsValidation) {
   o = RefineOptions();
   o.local_fraction = 1.5;
   EXPECT_FALSE(o.IsValid(&err));
+  for (const double f : {-0.1, 1.0}) {
+    o = RefineOptions();
+    o.near_repeat_fraction = f;
+    EXPECT_FALSE(o.IsValid(&err)) << f;
+  }
   const auto g = makeGrid({Ijk(0, 0, 0)});
   Structure s = Structure::uniform(g, 0.3);
   EXPECT_THROW(refine(bodyOf(*g), standAt({0, 0}), &s, o), Error);
@@ -346,7 +351,7 @@ TEST(Refine, CompoundSwapOfHoldersIsTakenWhereSingleMovesAreStuck) {
 TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
   int64_t accepted = 0, refused = 0, improved = 0, runs = 0, compound_accepted = 0;
   std::array<int64_t, kNumRefineMoves> per_kind{};
-  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
+  for (unsigned seed = 1; seed <= 24; ++seed) {  // seed 11 rejects its first round
     std::mt19937 rng(seed);
     const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
     const auto& grid = dc.grid;
@@ -485,7 +490,8 @@ TEST(Refine, HistorySkipsOnlyRepeatedRejectedRounds) {
     const ObjectivePtr other_ptr = randomGoalSpec(0, com, &rng);
     const Objective& other = *other_ptr;
     SCOPED_TRACE(::testing::Message() << "seed " << seed);
-    const RefineOptions o = opts();
+    RefineOptions o = opts();
+    o.near_repeat_fraction = 0.0;  // exact repeats only (near repeats: the next test)
     Structure plain = input, plain_other = input;
     const RefineResult r0 = refine(dc.body, spec, &plain, o);
     refine(dc.body, other, &plain_other, o);
@@ -507,6 +513,66 @@ TEST(Refine, HistorySkipsOnlyRepeatedRejectedRounds) {
     EXPECT_EQ(s3.off, plain_other.off);
   }
   EXPECT_GT(skipped, 0) << "no case rejected a round: the skip was not exercised";
+}
+
+// Near repeats (RefineOptions::near_repeat_fraction): after a call whose round was rejected, a
+// call on an input one wall different (so its round input differs from the remembered one in
+// a few cells) skips its round when the fraction allows that many cells, and gives the
+// single-move result; with the fraction 0 it tries the round and gives the plain result.
+TEST(Refine, HistorySkipsNearRepeatsOfRejectedRounds) {
+  int exercised = 0;
+  for (unsigned seed = 1; seed <= 24; ++seed) {  // seed 11 rejects its first round
+    std::mt19937 rng(seed);
+    const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
+    const Structure& input = dc.dithered.structure;
+    const ObjectivePtr spec_ptr = randomGoalSpec(0, dc.body.centreOfMass(), &rng);
+    const Objective& spec = *spec_ptr;
+    SCOPED_TRACE(::testing::Message() << "seed " << seed);
+    // The changed input: one wall of a hollow cell thicker by 0.01 (presence, hence support,
+    // unchanged).
+    Structure changed = input;
+    bool have = false;
+    for (size_t c = 0; c < changed.off.size() && !have; ++c) {
+      FaceOffsets& o = changed.off[c];
+      if (!changed.hasVoid(c)) continue;
+      for (int k = 0; k < 6 && !have; ++k)
+        if (o[size_t(k)] > kTauMin && o[size_t(k)] + o[size_t(k ^ 1)] + 0.01 < 0.9) {
+          o[size_t(k)] += 0.01;
+          have = true;
+        }
+    }
+    ASSERT_TRUE(have);
+    ASSERT_TRUE(isSupportFree(changed));
+    RefineOptions exact = opts(), near = opts(), single = opts();
+    exact.near_repeat_fraction = 0.0;
+    near.near_repeat_fraction = 0.5;
+    single.compound_rounds = 0;
+    Structure plain = changed, greedy = changed;
+    const RefineResult rp = refine(dc.body, spec, &plain, exact);
+    refine(dc.body, spec, &greedy, single);
+    for (const RefineOptions* o : {&exact, &near}) {
+      RefineHistory history;
+      Structure first = input, second = changed;
+      const RefineResult r1 = refine(dc.body, spec, &first, *o, &history);
+      // Only where the first round was rejected: the remembered input is then the single-move
+      // result of `input`, a few cells from that of `changed`.
+      if (r1.compound_tried != 1 || r1.compound_accepted != 0) break;
+      const RefineResult r2 = refine(dc.body, spec, &second, *o, &history);
+      EXPECT_TRUE(isSupportFree(second));
+      if (o == &exact) {
+        // Skipped only if the single moves made it an exact repeat: the plain result either way.
+        EXPECT_EQ(second.off, plain.off) << "the history changed the result at fraction 0";
+        EXPECT_EQ(r2.compound_tried + r2.compound_skipped, rp.compound_tried + rp.compound_skipped);
+      } else {
+        EXPECT_EQ(r2.compound_skipped, 1) << "the near repeat was not skipped";
+        EXPECT_EQ(r2.compound_tried, 0);
+        EXPECT_EQ(second.off, greedy.off);
+        EXPECT_LE(r2.energy_after, r2.energy_before);
+        ++exercised;
+      }
+    }
+  }
+  EXPECT_GT(exercised, 0) << "no case rejected a round: the near repeat was not exercised";
 }
 
 // A structure already at zero energy is left alone: two solid cells with the target under

@@ -41,6 +41,8 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (compound_rounds < 0) return fail("refine: compound_rounds must be >= 0");
   if (!(local_fraction >= 0.0 && local_fraction <= 1.0))
     return fail("refine: local_fraction must be in [0, 1]");
+  if (!(near_repeat_fraction >= 0.0 && near_repeat_fraction < 1.0))
+    return fail("refine: near_repeat_fraction must be in [0, 1)");
   return true;
 }
 
@@ -456,6 +458,7 @@ std::vector<double> historyKey(const Moments& body, const Objective& objective,
                                const Structure& s, const RefineOptions& o) {
   std::vector<double> k = {body.v, o.tau_min, o.min_void_width, double(o.max_passes),
                            double(o.local_passes), o.local_fraction, double(o.compound_rounds),
+                           o.near_repeat_fraction,
                            o.print.infill, o.print.wall_lat, o.print.wall_mm,
                            o.print.cap_below_mm, o.print.cap_above_mm,
                            double(s.grid->size())};
@@ -472,6 +475,18 @@ std::vector<double> historyKey(const Moments& body, const Objective& objective,
   k.push_back(double(g >> 32));
   k.push_back(double(g & 0xffffffffu));
   return k;
+}
+
+// True when `off` differs from one of `kept` in at most `max_cells` cells.
+bool nearRepeat(const std::vector<std::vector<FaceOffsets>>& kept,
+                const std::vector<FaceOffsets>& off, size_t max_cells) {
+  for (const std::vector<FaceOffsets>& k : kept) {
+    if (k.size() != off.size()) continue;
+    size_t d = 0;
+    for (size_t i = 0; i < k.size() && d <= max_cells; ++i) d += k[i] != off[i];
+    if (d <= max_cells) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -520,9 +535,10 @@ RefineResult refine(const Moments& body, const Objective& objective, Structure* 
     const bool compound = options.moves[size_t(RefineMove::kOpenFace)] &&
                           options.moves[size_t(RefineMove::kCloseFace)];
     for (int round = 0; compound && round < options.compound_rounds; ++round) {
-      if (history && std::find(history->rejected_.begin(), history->rejected_.end(), s->off) !=
-                         history->rejected_.end()) {
-        ++r.compound_skipped;  // this exact input was rejected before: it would be again
+      // This input (or, with near_repeat_fraction, one this close to it) was rejected before.
+      const size_t near = size_t(options.near_repeat_fraction * double(s->off.size()));
+      if (history && nearRepeat(history->rejected_, s->off, near)) {
+        ++r.compound_skipped;
         break;
       }
       auto snap = rf.snapshot();

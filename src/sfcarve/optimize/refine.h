@@ -90,6 +90,13 @@ struct RefineOptions {
   // passes and kept only if the energy dropped (the first round that does not pay ends them);
   // >= 0, 0 = single moves only. Needs kOpenFace and kCloseFace enabled.
   int compound_rounds = 2;
+  // With a RefineHistory: a round is also skipped when its input differs from a remembered
+  // rejected input in at most this fraction of the cells (differing offsets), [0, 1). The
+  // carve iterations after the first re-enter refine with inputs a few hundred cells from the
+  // one whose round was rejected (234 and 60 of 1.2M cells on the scan-like sample), and those
+  // rounds are rejected again at the full cost of a round. 0: skip exact repeats only (the
+  // result is then that of a run without history).
+  double near_repeat_fraction = 1e-3;
   // Mass model (print_model.h): every box a move changes is scored by its removed moments
   // R = V - (1 - f) E, `body` is then the uncarved print. Default solid: R = V, as above.
   PrintModel print;
@@ -109,7 +116,8 @@ struct RefineResult {
   int64_t compound_tried = 0, compound_accepted = 0;  // "open all, repair" rounds
   int64_t compound_opened = 0, compound_closed = 0;   // faces, summed over rounds tried
   // Rounds not run because a RefineHistory held the same input as a round that did not pay
-  // (the round would have been rejected again: same result, no work).
+  // (it would be rejected again: same result, no work), or a near repeat of it
+  // (near_repeat_fraction).
   int64_t compound_skipped = 0;
   double energy_before = 0.0;  // energy(body, input structure, objective), 0.5 |r|^2
   double energy_after = 0.0;   // energy(body, output structure, objective) <= energy_before
@@ -120,8 +128,11 @@ struct RefineResult {
 // Memory of refine() calls on the same problem (the carve iterations: same body, objective,
 // options and grid): the input states of compound rounds that did not pay. A round is a
 // deterministic function of its input state, so refine() skips a round whose input equals a
-// remembered one (counted in compound_skipped); the output is the same as without a history.
-// refine() clears the history when body, objective, options or grid differ from its last call.
+// remembered one (counted in compound_skipped): with near_repeat_fraction 0 the output is the
+// same as without a history. With near_repeat_fraction > 0 it also skips a round whose input
+// is that close to a remembered one (a near repeat), which may leave out a round that would
+// have paid. refine() clears the history when body, objective, options or grid differ from its
+// last call.
 class RefineHistory {
  public:
   // Rejected round inputs kept (the most recent ones).
@@ -139,7 +150,8 @@ class RefineHistory {
 // kBadInput); the output is support-free and its energy is never higher (if rounding made the
 // exactly recomputed energy higher, *s is restored and energy_after = energy_before).
 // Throws Error kBadOptions for invalid options. Deterministic for any thread count.
-// history (may be null): see RefineHistory; the result does not depend on it. `run` is polled
+// history (may be null): see RefineHistory; the result does not depend on it when
+// options.near_repeat_fraction is 0. `run` is polled
 // for a cancel once per pass; the full scans are counted on a WorkMeter.
 RefineResult refine(const Moments& body, const Objective& objective, Structure* s,
                     const RefineOptions& options, RefineHistory* history = nullptr,
