@@ -505,6 +505,7 @@ TEST(Refine, HistorySkipsOnlyRepeatedRejectedRounds) {
     EXPECT_EQ(s2.off, plain.off) << "the history changed the result";
     const bool rejected = r1.compound_tried > r1.compound_accepted;
     EXPECT_EQ(r2.compound_skipped, rejected ? 1 : 0);
+    EXPECT_EQ(r2.compound_skipped_cells, rejected ? 0 : -1);  // an exact repeat
     EXPECT_EQ(r2.compound_tried, r1.compound_accepted);
     EXPECT_EQ(r2.compound_accepted, r1.compound_accepted);
     skipped += r2.compound_skipped;
@@ -565,6 +566,8 @@ TEST(Refine, HistorySkipsNearRepeatsOfRejectedRounds) {
         EXPECT_EQ(r2.compound_tried + r2.compound_skipped, rp.compound_tried + rp.compound_skipped);
       } else {
         EXPECT_EQ(r2.compound_skipped, 1) << "the near repeat was not skipped";
+        EXPECT_GT(r2.compound_skipped_cells, 0);  // not an exact repeat
+        EXPECT_LE(r2.compound_skipped_cells, int64_t(second.off.size() / 2));
         EXPECT_EQ(r2.compound_tried, 0);
         EXPECT_EQ(second.off, greedy.off);
         EXPECT_LE(r2.energy_after, r2.energy_before);

@@ -185,7 +185,8 @@ std::string carveReportJson(const PrepareResult& model, const CarveOptions& opt,
                          {"accepted", it.refine.compound_accepted},
                          {"opened", it.refine.compound_opened},
                          {"closed", it.refine.compound_closed},
-                         {"skipped", it.refine.compound_skipped}};
+                         {"skipped", it.refine.compound_skipped},
+                         {"skipped_cells", it.refine.compound_skipped_cells}};
       if (timings) rf["seconds"] = it.refine.seconds;
       e["refine"] = rf;
     }

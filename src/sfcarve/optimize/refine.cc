@@ -477,16 +477,18 @@ std::vector<double> historyKey(const Moments& body, const Objective& objective,
   return k;
 }
 
-// True when `off` differs from one of `kept` in at most `max_cells` cells.
-bool nearRepeat(const std::vector<std::vector<FaceOffsets>>& kept,
-                const std::vector<FaceOffsets>& off, size_t max_cells) {
+// The fewest cells in which `off` differs from one of `kept`, if that is at most `max_cells`;
+// else -1.
+int64_t nearRepeat(const std::vector<std::vector<FaceOffsets>>& kept,
+                   const std::vector<FaceOffsets>& off, size_t max_cells) {
+  int64_t best = -1;
   for (const std::vector<FaceOffsets>& k : kept) {
     if (k.size() != off.size()) continue;
     size_t d = 0;
     for (size_t i = 0; i < k.size() && d <= max_cells; ++i) d += k[i] != off[i];
-    if (d <= max_cells) return true;
+    if (d <= max_cells && (best < 0 || int64_t(d) < best)) best = int64_t(d);
   }
-  return false;
+  return best;
 }
 
 }  // namespace
@@ -537,8 +539,10 @@ RefineResult refine(const Moments& body, const Objective& objective, Structure* 
     for (int round = 0; compound && round < options.compound_rounds; ++round) {
       // This input (or, with near_repeat_fraction, one this close to it) was rejected before.
       const size_t near = size_t(options.near_repeat_fraction * double(s->off.size()));
-      if (history && nearRepeat(history->rejected_, s->off, near)) {
+      const int64_t d = history ? nearRepeat(history->rejected_, s->off, near) : -1;
+      if (d >= 0) {
         ++r.compound_skipped;
+        r.compound_skipped_cells = d;
         break;
       }
       auto snap = rf.snapshot();

@@ -119,6 +119,9 @@ struct RefineResult {
   // (it would be rejected again: same result, no work), or a near repeat of it
   // (near_repeat_fraction).
   int64_t compound_skipped = 0;
+  // For a skipped round: the cells whose offsets differ between its input and the remembered
+  // one (0: an exact repeat); -1 when no round was skipped.
+  int64_t compound_skipped_cells = -1;
   double energy_before = 0.0;  // energy(body, input structure, objective), 0.5 |r|^2
   double energy_after = 0.0;   // energy(body, output structure, objective) <= energy_before
   int64_t face_evaluations = 0;  // incremental support re-checks (SupportState work counter)
