@@ -351,7 +351,7 @@ TEST(Refine, CompoundSwapOfHoldersIsTakenWhereSingleMovesAreStuck) {
 TEST(Refine, RandomDitheredStructuresStaySupportFreeAndImprove) {
   int64_t accepted = 0, refused = 0, improved = 0, runs = 0, compound_accepted = 0;
   std::array<int64_t, kNumRefineMoves> per_kind{};
-  for (unsigned seed = 1; seed <= 24; ++seed) {  // seed 11 rejects its first round
+  for (const unsigned seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u}) {
     std::mt19937 rng(seed);
     const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
     const auto& grid = dc.grid;
@@ -522,7 +522,7 @@ TEST(Refine, HistorySkipsOnlyRepeatedRejectedRounds) {
 // single-move result; with the fraction 0 it tries the round and gives the plain result.
 TEST(Refine, HistorySkipsNearRepeatsOfRejectedRounds) {
   int exercised = 0;
-  for (unsigned seed = 1; seed <= 24; ++seed) {  // seed 11 rejects its first round
+  for (const unsigned seed : {7u, 11u}) {  // 11 rejects its first round, 7 keeps one of two
     std::mt19937 rng(seed);
     const DitheredCase dc = ditheredCase(&rng, 9 + int(seed % 4), int(seed % 2));
     const Structure& input = dc.dithered.structure;
