@@ -432,6 +432,8 @@ TEST(Voids, SnappingRestoresCornersAtAnyAdaptivity) {
     const Checked plain = run(s, o);
     EXPECT_TRUE(plain.r.closed);
     EXPECT_LT(plain.volume, 0.9 * exact) << ad;  // volumeToMesh alone cuts the corners
+    std::printf("1.6-sample box, adaptivity %.0f: volumeToMesh alone keeps %.1f%% of the volume\n",
+                ad, 100.0 * plain.volume / exact);  // docs/method.md section 13
   }
 }
 

@@ -260,7 +260,7 @@ int runVerify(int argc, char** argv, RunContext& run) {
     std::string why;
     if (!ps.IsValid(&why))
       throw Error(ErrorCode::kBadOptions, "--slicer / --first-layer-height: " + why);
-    opt.contact_eps_mm = 0.5 * ps.first_layer_height_mm;
+    opt.contact_eps_mm = ps.contactHeightMm();
   }
   refuseGiven(vm, {"filament-diameter", "line-width"}, "is for --gcode (a mesh has no filament)");
   opt.min_margin_mm = min_margin;

@@ -62,7 +62,7 @@ struct CarveOptions {
   // (--contact-eps).
   double contact_eps_mm = -1;             // < 0: print.first_layer_height_mm / 2
   double contactHeightMm() const {
-    return contact_eps_mm >= 0 ? contact_eps_mm : 0.5 * print.first_layer_height_mm;
+    return contact_eps_mm >= 0 ? contact_eps_mm : print.contactHeightMm();
   }
   ContactOptions contactOptions() const { return ContactOptions{contactHeightMm(), true}; }
   double t_min_mm = 0.25;                 // minimum printable wall, perpendicular, mm

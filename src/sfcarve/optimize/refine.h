@@ -93,8 +93,8 @@ struct RefineOptions {
   // With a RefineHistory: a round is also skipped when its input differs from a remembered
   // rejected input in at most this fraction of the cells (differing offsets), [0, 1). The
   // carve iterations after the first re-enter refine with inputs a few hundred cells from the
-  // one whose round was rejected (234 and 60 of 1.2M cells on the scan-like sample), and those
-  // rounds are rejected again at the full cost of a round. 0: skip exact repeats only (the
+  // one whose round was rejected (234 of 1.2M cells on the scan-like sample: the report's
+  // compound.skipped_cells), and those rounds are rejected again at the full cost of a round. 0: skip exact repeats only (the
   // result is then that of a run without history).
   double near_repeat_fraction = 1e-3;
   // Mass model (print_model.h): every box a move changes is scored by its removed moments

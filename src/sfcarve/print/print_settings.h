@@ -48,6 +48,9 @@ struct PrintSettings {
   // [fill_pattern] With slicer "cura" one of Cura's names {infill_pattern}: grid, lines, ...
   std::string fill_pattern = "rectilinear";
   bool cura() const { return slicer == "cura"; }
+  // The section the slicer prints as the first layer, mm above the lowest point: half the
+  // first layer's height (the ground contact of carve and verify, body.h section rule).
+  double contactHeightMm() const { return 0.5 * first_layer_height_mm; }
 
   // Infill density as PrusaSlicer writes it: "100%", "20%", "12.5%" (at most 6 significant
   // digits, no trailing zeros).
