@@ -43,6 +43,8 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 # one-surface check of the base-cut search (BaseCutSearch.SolidScan*: 30 s) run in the Release
 # suite only; every step of the repair, the level set and decimation included
 # (Repair.SameResultAtOneAndTwoThreads), runs sanitized in the other Repair.* tests.
+# CarveCli.NoSolverLogLines* (20 s sanitized: a whole CLI carve, to check that glog stays
+# silent) runs in the Release suite only; the carve it runs is covered sanitized by the tower's.
 # Every other test, including the carve pipeline tests on smaller models, the reliability
 # tests and the bounded fuzz runs (FuzzReaders.*), runs sanitized.
 # LSan: tests/lsan.supp lists the two third-party leaks (assimp's 3MF error path, OpenVDB's
@@ -52,4 +54,4 @@ bash scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Sanitize -DSFCARVE_SANITIZE=
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 \
    LSAN_OPTIONS=suppressions="$PWD/../tests/lsan.supp":print_suppressions=0 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest --output-on-failure -j"$(nproc)" \
-     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|FloatSamples\.|BaseCutSearch\.(AutoCut|SolidScan)|PrintModel\..*BruteForce|PrusaSlicer\.|Cura\.|Blender\.|Repair\.SelfIntersectingShell|DirtyModels\.CarveTo')
+     -E 'CarveSample.*(spheres|ellipsoid)|CarveSpinSample|FloatSamples\.|BaseCutSearch\.(AutoCut|SolidScan)|PrintModel\..*BruteForce|PrusaSlicer\.|Cura\.|Blender\.|Repair\.SelfIntersectingShell|DirtyModels\.CarveTo|CarveCli\.NoSolverLogLines')
